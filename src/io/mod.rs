@@ -1,0 +1,1 @@
+//! Writing and reading results: the per-frame OpenVDB cache.

@@ -1,0 +1,425 @@
+//! The scene file: every artist control in one TOML file, the thesis'
+//! Houdini digital asset rebuilt as text.
+//!
+//! A scene has one table per pipeline stage (`output`, `character`, `groom`,
+//! `hair`, `control`, `fuel`, `pyro`, `render`). A missing key takes its
+//! default; an unknown key, a wrong type or an out-of-range value is an
+//! error naming the file, line, column, key and allowed range. The default
+//! scene is embedded in the binary (`scenes/default.toml`).
+//!
+//! ```
+//! use firehair::scene::Scene;
+//! let scene = Scene::from_str("[pyro]\ndissipation = 0.5\n", "shot.toml").unwrap();
+//! assert_eq!(scene.pyro.dissipation, 0.5);
+//! let err = Scene::from_str("[pyro]\ndissipation = 7\n", "shot.toml").unwrap_err();
+//! assert!(err.to_string().starts_with("shot.toml:2:15: pyro.dissipation"));
+//! ```
+
+pub mod output;
+pub mod param;
+pub mod ramp;
+pub mod reference;
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::Path;
+
+use serde::Serialize;
+use toml::Spanned;
+
+pub use output::OutputParameters;
+use param::{Section, SetError};
+
+use crate::control::ControlParameters;
+use crate::hair::{CharacterParameters, GroomParameters, HairParameters};
+use crate::pyro::PyroParameters;
+use crate::render::RenderParameters;
+use crate::source::FuelParameters;
+
+/// The built-in default scene, embedded at compile time.
+pub const DEFAULT_SCENE: &str = include_str!("../../scenes/default.toml");
+
+/// A scene error: where it is and what is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    /// File name as given (or `--set`).
+    pub file: String,
+    /// 1-based line, 0 when unknown.
+    pub line: usize,
+    /// 1-based column, 0 when unknown.
+    pub column: usize,
+    /// `section.key`, when the error concerns one parameter.
+    pub key: Option<String>,
+    /// What is wrong, including the allowed range or the known keys.
+    pub message: String,
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if self.line > 0 {
+            write!(f, ":{}:{}", self.line, self.column)?;
+        }
+        match &self.key {
+            Some(k) => write!(f, ": {k}: {}", self.message),
+            None => write!(f, ": {}", self.message),
+        }
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+/// Several scene errors, reported together in file order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneErrors(pub Vec<SceneError>);
+
+impl fmt::Display for SceneErrors {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, e) in self.0.iter().enumerate() {
+            if i > 0 {
+                writeln!(f)?;
+            }
+            write!(f, "{e}")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for SceneErrors {}
+
+impl SceneErrors {
+    /// The first error (there is always at least one).
+    pub fn first(&self) -> &SceneError {
+        &self.0[0]
+    }
+}
+
+/// 1-based line and column of a byte offset.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+type SpannedSection = BTreeMap<Spanned<String>, Spanned<toml::Value>>;
+
+macro_rules! scene_sections {
+    ($( $field:ident : $ty:ty ),* $(,)?) => {
+        /// A whole scene: one parameter struct per pipeline stage.
+        #[derive(Debug, Clone, PartialEq, Serialize, Default)]
+        pub struct Scene {
+            $(
+                #[doc = concat!("The `[", stringify!($field), "]` table.")]
+                pub $field: $ty,
+            )*
+        }
+
+        impl Scene {
+            /// Names of every section, in pipeline order.
+            pub const SECTIONS: &'static [&'static str] = &[$(stringify!($field)),*];
+
+            fn section_set(
+                &mut self,
+                section: &str,
+                key: &str,
+                value: &toml::Value,
+            ) -> Option<Result<(), SetError>> {
+                match section {
+                    $( stringify!($field) => Some(self.$field.set(key, value)), )*
+                    _ => None,
+                }
+            }
+
+            fn section_specs(section: &str) -> Vec<param::ParamSpec> {
+                match section {
+                    $( stringify!($field) => <$ty as Section>::specs(), )*
+                    _ => Vec::new(),
+                }
+            }
+
+            /// Every section's (name, doc, specs), in pipeline order: the
+            /// single source of the parameter reference.
+            pub fn reference() -> Vec<(&'static str, &'static str, Vec<param::ParamSpec>)> {
+                vec![$( (
+                    <$ty as Section>::NAME,
+                    <$ty as Section>::doc(),
+                    <$ty as Section>::specs(),
+                ), )*]
+            }
+
+            /// Reads one parameter back as TOML.
+            pub fn get(&self, section: &str, key: &str) -> Option<toml::Value> {
+                match section {
+                    $( stringify!($field) => self.$field.get(key), )*
+                    _ => None,
+                }
+            }
+        }
+    };
+}
+
+scene_sections! {
+    output: OutputParameters,
+    character: CharacterParameters,
+    groom: GroomParameters,
+    hair: HairParameters,
+    control: ControlParameters,
+    fuel: FuelParameters,
+    pyro: PyroParameters,
+    render: RenderParameters,
+}
+
+impl Scene {
+    /// The embedded default scene.
+    pub fn builtin() -> Scene {
+        Scene::from_str(DEFAULT_SCENE, "<default scene>")
+            .expect("the embedded default scene is valid (checked by a unit test)")
+    }
+
+    /// Reads and validates a scene file.
+    pub fn load(path: &Path) -> Result<Scene, SceneErrors> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            SceneErrors(vec![SceneError {
+                file: name.clone(),
+                line: 0,
+                column: 0,
+                key: None,
+                message: format!("cannot read the scene: {e}"),
+            }])
+        })?;
+        Scene::from_str(&text, &name)
+    }
+
+    /// Parses and validates scene text; `file` names it in errors.
+    #[allow(clippy::should_implement_trait)]
+    pub fn from_str(text: &str, file: &str) -> Result<Scene, SceneErrors> {
+        let mut scene = Scene::default();
+        scene.merge_str(text, file)?;
+        Ok(scene)
+    }
+
+    /// Applies the keys present in `text` on top of this scene.
+    pub fn merge_str(&mut self, text: &str, file: &str) -> Result<(), SceneErrors> {
+        let at = |offset: usize, key: Option<String>, message: String| {
+            let (line, column) = line_col(text, offset);
+            SceneError {
+                file: file.to_string(),
+                line,
+                column,
+                key,
+                message,
+            }
+        };
+        // First pass: every top-level item must be a table.
+        let top: BTreeMap<Spanned<String>, Spanned<toml::Value>> =
+            toml::from_str(text).map_err(|e| {
+                let offset = e.span().map_or(0, |s| s.start);
+                SceneErrors(vec![at(
+                    offset,
+                    None,
+                    format!("not valid TOML: {}", e.message()),
+                )])
+            })?;
+        let mut errors = Vec::new();
+        let mut tables = Vec::new();
+        for (name, value) in &top {
+            let known = Scene::SECTIONS.contains(&name.get_ref().as_str());
+            if !known {
+                errors.push(at(
+                    name.span().start,
+                    Some(name.get_ref().clone()),
+                    format!("unknown section (known: {})", Scene::SECTIONS.join(", ")),
+                ));
+            } else if !value.get_ref().is_table() {
+                errors.push(at(
+                    value.span().start,
+                    Some(name.get_ref().clone()),
+                    format!(
+                        "expected a table [{}], found {}",
+                        name.get_ref(),
+                        value.get_ref().type_str()
+                    ),
+                ));
+            } else {
+                tables.push(name.get_ref().clone());
+            }
+        }
+        if errors.is_empty() {
+            // Second pass with spans for each key of each section.
+            let nested: BTreeMap<String, SpannedSection> = toml::from_str(text).map_err(|e| {
+                let offset = e.span().map_or(0, |s| s.start);
+                SceneErrors(vec![at(offset, None, e.message().to_string())])
+            })?;
+            for (section, keys) in &nested {
+                for (key, value) in keys {
+                    let full = format!("{section}.{}", key.get_ref());
+                    let result = self
+                        .section_set(section, key.get_ref(), value.get_ref())
+                        .expect("sections were checked in the first pass");
+                    if let Err(e) = result {
+                        let (offset, message) = match e {
+                            SetError::UnknownKey => {
+                                (key.span().start, unknown_key_message(section))
+                            }
+                            other => (
+                                value.span().start,
+                                self.describe(section, key.get_ref(), other),
+                            ),
+                        };
+                        errors.push(at(offset, Some(full), message));
+                    }
+                }
+            }
+        }
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            errors.sort_by_key(|e| (e.line, e.column));
+            Err(SceneErrors(errors))
+        }
+    }
+
+    fn describe(&self, section: &str, key: &str, e: SetError) -> String {
+        let allowed = Scene::section_specs(section)
+            .into_iter()
+            .find(|s| s.key == key)
+            .map(|s| s.allowed())
+            .unwrap_or_default();
+        match e {
+            SetError::Type(m) => format!("{m} (allowed: {allowed})"),
+            SetError::Range(m) => format!("{m} (allowed: {allowed})"),
+            SetError::UnknownKey => unknown_key_message(section),
+        }
+    }
+
+    /// Applies one `section.key=value` override from the command line, with
+    /// the same validation as the file. A value that is not TOML is taken as
+    /// a string, so `--set output.name=shot010` works unquoted.
+    pub fn apply_override(&mut self, assignment: &str) -> Result<(), SceneError> {
+        let err = |key: Option<String>, message: String| SceneError {
+            file: format!("--set {assignment}"),
+            line: 0,
+            column: 0,
+            key,
+            message,
+        };
+        let (path, raw) = assignment
+            .split_once('=')
+            .ok_or_else(|| err(None, "expected section.key=value".into()))?;
+        let path = path.trim();
+        let (section, key) = path
+            .split_once('.')
+            .ok_or_else(|| err(None, format!("`{path}` is not section.key")))?;
+        if !Scene::SECTIONS.contains(&section) {
+            return Err(err(
+                Some(path.into()),
+                format!("unknown section (known: {})", Scene::SECTIONS.join(", ")),
+            ));
+        }
+        let raw = raw.trim();
+        let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
+            Ok(mut t) => t.remove("v").expect("parsed one key"),
+            Err(_) => toml::Value::String(raw.to_string()),
+        };
+        match self.section_set(section, key, &value) {
+            Some(Ok(())) => Ok(()),
+            Some(Err(e)) => Err(err(Some(path.into()), self.describe(section, key, e))),
+            None => unreachable!("section checked above"),
+        }
+    }
+
+    /// A stable 64-bit hash of every parameter (FNV-1a over the JSON form),
+    /// stamped into each cache file so a pipeline can tell shots apart.
+    pub fn hash(&self) -> u64 {
+        let json = serde_json::to_string(self).unwrap_or_default();
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in json.bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        h
+    }
+}
+
+fn unknown_key_message(section: &str) -> String {
+    let keys: Vec<_> = Scene::section_specs(section)
+        .iter()
+        .map(|s| s.key)
+        .collect();
+    if keys.is_empty() {
+        format!("unknown key: [{section}] has no parameters yet")
+    } else {
+        format!("unknown key (known in [{section}]: {})", keys.join(", "))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_scene_parses() {
+        let s = Scene::builtin();
+        assert_eq!(s.output.name, "firehair");
+    }
+
+    #[test]
+    fn line_col_counts_from_one() {
+        assert_eq!(line_col("ab\ncd", 0), (1, 1));
+        assert_eq!(line_col("ab\ncd", 4), (2, 2));
+    }
+
+    #[test]
+    fn unknown_key_wrong_type_and_range_are_located() {
+        let text = "[output]\nname = \"a\"\nnmae = 3\nfps = \"x\"\n";
+        let e = Scene::from_str(text, "s.toml").unwrap_err();
+        assert_eq!(e.0.len(), 2);
+        assert_eq!((e.0[0].line, e.0[0].column), (3, 1));
+        assert_eq!(e.0[0].key.as_deref(), Some("output.nmae"));
+        assert!(e.0[0].message.contains("known in [output]"), "{}", e.0[0]);
+        assert_eq!((e.0[1].line, e.0[1].column), (4, 7));
+        assert!(e.0[1].message.contains("expected a number"), "{}", e.0[1]);
+        let e = Scene::from_str("[output]\nfps = 0\n", "s.toml").unwrap_err();
+        assert!(e.first().message.contains("from 1 to"), "{}", e.first());
+    }
+
+    #[test]
+    fn unknown_section_and_bad_toml() {
+        let e = Scene::from_str("[pyrro]\nx = 1\n", "s.toml").unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("s.toml:1:2: pyrro: unknown section"),
+            "{e}"
+        );
+        let e = Scene::from_str("[output\n", "s.toml").unwrap_err();
+        assert!(e.to_string().starts_with("s.toml:1:"), "{e}");
+        assert!(e.to_string().contains("not valid TOML"), "{e}");
+        let e = Scene::from_str("output = 3\n", "s.toml").unwrap_err();
+        assert!(e.to_string().contains("expected a table"), "{e}");
+    }
+
+    #[test]
+    fn overrides_validate_like_the_file() {
+        let mut s = Scene::default();
+        s.apply_override("output.name=shot010").unwrap();
+        assert_eq!(s.output.name, "shot010");
+        s.apply_override("output.fps = 30").unwrap();
+        assert_eq!(s.output.fps, 30.0);
+        let e = s.apply_override("output.fps=-1").unwrap_err();
+        assert!(e.to_string().contains("out of range"), "{e}");
+        assert!(s.apply_override("output.zzz=1").is_err());
+        assert!(s.apply_override("nosection.x=1").is_err());
+        assert!(s.apply_override("novalue").is_err());
+    }
+
+    #[test]
+    fn hash_changes_with_parameters() {
+        let a = Scene::default();
+        let mut b = Scene::default();
+        b.output.fps = 25.0;
+        assert_ne!(a.hash(), b.hash());
+        assert_eq!(a.hash(), Scene::default().hash());
+    }
+}

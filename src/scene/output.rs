@@ -1,0 +1,49 @@
+//! The `[output]` section: which frames are simulated and how the cache is written.
+//!
+//! ```
+//! use firehair::scene::OutputParameters;
+//! let o = OutputParameters::default();
+//! assert_eq!(o.frame_file(7), "firehair.0007.vdb");
+//! ```
+
+use crate::{param_enum, parameters};
+
+param_enum! {
+    /// Compression of grid data inside a `.vdb` file.
+    pub enum Compression {
+        /// Blosc LZ4: fast and small, OpenVDB's usual choice.
+        Blosc = "blosc",
+        /// zlib: slower, readable by every OpenVDB build.
+        Zip = "zip",
+        /// No compression.
+        None = "none",
+    }
+}
+
+parameters! {
+    /// Which frames are simulated and how the per-frame OpenVDB cache is written.
+    section "output";
+    pub struct OutputParameters {
+        /// Base name of every output file: `<name>.<frame:04>.vdb`, `<name>_hair.<frame:04>.obj`.
+        name: String = "firehair".to_string(), "";
+        /// First frame of the shot.
+        frame_start: u32 = 1, "frame", 0 => 99999;
+        /// Last frame of the shot (inclusive).
+        frame_end: u32 = 48, "frame", 0 => 99999;
+        /// Frames per second.
+        fps: f32 = 24.0, "1/s", 1.0 => 1000.0;
+        /// Grids written to the cache (any of density, temperature, flame, heat, fuel, vel, control_vel, fuel_source).
+        grids: Vec<String> = ["density", "temperature", "flame", "heat", "fuel", "vel"].map(String::from).to_vec(), "";
+        /// Store grid values as 16-bit half floats (smaller files; about 3 significant digits).
+        half_float: bool = true, "";
+        /// Compression of grid data.
+        compression: Compression = Compression::Blosc, "";
+    }
+}
+
+impl OutputParameters {
+    /// File name of a frame's cache.
+    pub fn frame_file(&self, frame: u32) -> String {
+        format!("{}.{frame:04}.vdb", self.name)
+    }
+}

@@ -1,0 +1,459 @@
+//! Parameter declarations: every scene parameter's default, unit, range and
+//! meaning, written once.
+//!
+//! The [`parameters!`] macro turns one declaration into a `XxxParameters`
+//! struct (with `Default` and serde `Serialize`), a table of [`ParamSpec`]s
+//! that feeds the README's parameter reference and `firehair scene`, and a
+//! validating setter used by the scene parser and `--set`.
+//!
+//! ```
+//! use firehair::parameters;
+//! parameters! {
+//!     /// An example stage.
+//!     section "example";
+//!     pub struct ExampleParameters {
+//!         /// How fast things fade.
+//!         rate: f32 = 0.4, "1/s", 0.0 => 10.0;
+//!         /// A label, any string.
+//!         label: String = "x".to_string(), "";
+//!     }
+//! }
+//! let p = ExampleParameters::default();
+//! assert_eq!(p.rate, 0.4);
+//! ```
+
+use glam::Vec3;
+
+/// One parameter's description: the single source of its documentation.
+#[derive(Debug, Clone)]
+pub struct ParamSpec {
+    /// Key inside its section.
+    pub key: &'static str,
+    /// Unit, empty when dimensionless.
+    pub unit: &'static str,
+    /// One-line meaning (the doc comment).
+    pub doc: String,
+    /// Inclusive numeric range, when the parameter has one.
+    pub range: Option<(f64, f64)>,
+    /// Human name of the accepted type (e.g. "number", "one of walk, dance").
+    pub type_name: String,
+    /// The default, as TOML text.
+    pub default: String,
+}
+
+impl ParamSpec {
+    /// The allowed range as text ("0 to 10", "≥ 0"), or the accepted type.
+    pub fn allowed(&self) -> String {
+        match self.range {
+            Some((lo, hi)) if lo.is_finite() && hi.is_finite() => {
+                format!("{} from {} to {}", self.type_name, fmt_num(lo), fmt_num(hi))
+            }
+            Some((lo, _)) if lo.is_finite() => format!("{} ≥ {}", self.type_name, fmt_num(lo)),
+            Some((_, hi)) if hi.is_finite() => format!("{} ≤ {}", self.type_name, fmt_num(hi)),
+            _ => self.type_name.clone(),
+        }
+    }
+}
+
+fn fmt_num(v: f64) -> String {
+    if v == v.trunc() && v.abs() < 1e15 {
+        format!("{}", v as i64)
+    } else {
+        format!("{v}")
+    }
+}
+
+/// A value type a scene parameter may have.
+pub trait ParamValue: Sized {
+    /// Human name of the accepted TOML type.
+    fn type_name() -> String;
+    /// Converts from TOML, or says what is wrong.
+    fn from_toml(v: &toml::Value) -> Result<Self, String>;
+    /// Converts to TOML (for printing the commented scene).
+    fn to_toml(&self) -> toml::Value;
+    /// The numbers the parameter's range applies to.
+    fn range_values(&self) -> Vec<f64> {
+        Vec::new()
+    }
+}
+
+impl ParamValue for f32 {
+    fn type_name() -> String {
+        "number".into()
+    }
+    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+        match v {
+            toml::Value::Float(f) => Ok(*f as f32),
+            toml::Value::Integer(i) => Ok(*i as f32),
+            other => Err(format!("expected a number, found {}", other.type_str())),
+        }
+    }
+    fn to_toml(&self) -> toml::Value {
+        // Round-trip through the shortest f32 text so 0.4 prints as 0.4.
+        toml::Value::Float(format!("{self}").parse::<f64>().unwrap_or(*self as f64))
+    }
+    fn range_values(&self) -> Vec<f64> {
+        vec![*self as f64]
+    }
+}
+
+impl ParamValue for u32 {
+    fn type_name() -> String {
+        "integer".into()
+    }
+    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+        match v {
+            toml::Value::Integer(i) => {
+                u32::try_from(*i).map_err(|_| format!("{i} does not fit a non-negative integer"))
+            }
+            other => Err(format!("expected an integer, found {}", other.type_str())),
+        }
+    }
+    fn to_toml(&self) -> toml::Value {
+        toml::Value::Integer(*self as i64)
+    }
+    fn range_values(&self) -> Vec<f64> {
+        vec![*self as f64]
+    }
+}
+
+impl ParamValue for u64 {
+    fn type_name() -> String {
+        "integer".into()
+    }
+    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+        match v {
+            toml::Value::Integer(i) => {
+                u64::try_from(*i).map_err(|_| format!("{i} does not fit a non-negative integer"))
+            }
+            other => Err(format!("expected an integer, found {}", other.type_str())),
+        }
+    }
+    fn to_toml(&self) -> toml::Value {
+        toml::Value::Integer(*self as i64)
+    }
+    fn range_values(&self) -> Vec<f64> {
+        vec![*self as f64]
+    }
+}
+
+impl ParamValue for bool {
+    fn type_name() -> String {
+        "boolean".into()
+    }
+    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+        v.as_bool()
+            .ok_or_else(|| format!("expected true or false, found {}", v.type_str()))
+    }
+    fn to_toml(&self) -> toml::Value {
+        toml::Value::Boolean(*self)
+    }
+}
+
+impl ParamValue for String {
+    fn type_name() -> String {
+        "string".into()
+    }
+    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+        v.as_str()
+            .map(str::to_owned)
+            .ok_or_else(|| format!("expected a string, found {}", v.type_str()))
+    }
+    fn to_toml(&self) -> toml::Value {
+        toml::Value::String(self.clone())
+    }
+}
+
+impl ParamValue for Vec3 {
+    fn type_name() -> String {
+        "[x, y, z]".into()
+    }
+    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+        let arr = v
+            .as_array()
+            .ok_or_else(|| format!("expected [x, y, z], found {}", v.type_str()))?;
+        if arr.len() != 3 {
+            return Err(format!("expected 3 numbers [x, y, z], found {}", arr.len()));
+        }
+        let mut out = [0.0f32; 3];
+        for (o, item) in out.iter_mut().zip(arr) {
+            *o = f32::from_toml(item).map_err(|e| format!("in [x, y, z]: {e}"))?;
+        }
+        Ok(Vec3::from(out))
+    }
+    fn to_toml(&self) -> toml::Value {
+        toml::Value::Array(self.to_array().iter().map(|c| c.to_toml()).collect())
+    }
+    fn range_values(&self) -> Vec<f64> {
+        self.to_array().iter().map(|&c| c as f64).collect()
+    }
+}
+
+impl<T: ParamValue> ParamValue for Vec<T> {
+    fn type_name() -> String {
+        format!("list of {}", T::type_name())
+    }
+    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+        let arr = v
+            .as_array()
+            .ok_or_else(|| format!("expected a list, found {}", v.type_str()))?;
+        arr.iter()
+            .enumerate()
+            .map(|(i, item)| T::from_toml(item).map_err(|e| format!("item {}: {e}", i + 1)))
+            .collect()
+    }
+    fn to_toml(&self) -> toml::Value {
+        toml::Value::Array(self.iter().map(ParamValue::to_toml).collect())
+    }
+    fn range_values(&self) -> Vec<f64> {
+        self.iter().flat_map(ParamValue::range_values).collect()
+    }
+}
+
+/// A section of the scene file, generated by [`parameters!`].
+pub trait Section: Default {
+    /// The TOML table name.
+    const NAME: &'static str;
+    /// What the section is for.
+    fn doc() -> &'static str;
+    /// Every parameter's description, in declaration order.
+    fn specs() -> Vec<ParamSpec>;
+    /// Sets one parameter from TOML after checking its type and range.
+    fn set(&mut self, key: &str, value: &toml::Value) -> Result<(), SetError>;
+    /// Reads one parameter back as TOML.
+    fn get(&self, key: &str) -> Option<toml::Value>;
+}
+
+/// Why a parameter could not be set.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SetError {
+    /// No parameter of that name in the section.
+    UnknownKey,
+    /// The value has the wrong type or shape.
+    Type(String),
+    /// The value is outside the allowed range.
+    Range(String),
+}
+
+/// Checks a value against a parameter's range. Used by the generated setters.
+pub fn check_range<T: ParamValue>(value: &T, range: Option<(f64, f64)>) -> Result<(), String> {
+    let Some((lo, hi)) = range else {
+        return Ok(());
+    };
+    for v in value.range_values() {
+        if !v.is_finite() || v < lo || v > hi {
+            return Err(format!("{v} is out of range"));
+        }
+    }
+    Ok(())
+}
+
+/// Declares a scene section. See the module documentation.
+#[macro_export]
+macro_rules! parameters {
+    (
+        $(#[doc = $sdoc:literal])*
+        section $section:literal;
+        pub struct $name:ident {
+            $(
+                $(#[doc = $doc:literal])*
+                $field:ident : $ty:ty = $default:expr, $unit:literal $(, $lo:expr => $hi:expr)? ;
+            )*
+        }
+    ) => {
+        $(#[doc = $sdoc])*
+        #[derive(Debug, Clone, PartialEq, serde::Serialize)]
+        pub struct $name {
+            $(
+                $(#[doc = $doc])*
+                #[doc = concat!("\n\nUnit: `", $unit, "`. Default: `", stringify!($default), "`.")]
+                pub $field: $ty,
+            )*
+        }
+
+        impl Default for $name {
+            fn default() -> Self {
+                Self { $($field: $default,)* }
+            }
+        }
+
+        impl $crate::scene::param::Section for $name {
+            const NAME: &'static str = $section;
+            fn doc() -> &'static str {
+                concat!($($sdoc, "\n",)*)
+            }
+            fn specs() -> Vec<$crate::scene::param::ParamSpec> {
+                let d = Self::default();
+                vec![$(
+                    $crate::scene::param::ParamSpec {
+                        key: stringify!($field),
+                        unit: $unit,
+                        doc: [$($doc),*].iter().map(|l| l.trim()).collect::<Vec<_>>().join(" "),
+                        range: $crate::__param_range!($($lo => $hi)?),
+                        type_name: <$ty as $crate::scene::param::ParamValue>::type_name(),
+                        default: $crate::scene::param::ParamValue::to_toml(&d.$field).to_string(),
+                    },
+                )*]
+            }
+            fn set(
+                &mut self,
+                key: &str,
+                value: &toml::Value,
+            ) -> Result<(), $crate::scene::param::SetError> {
+                use $crate::scene::param::{ParamValue, SetError};
+                match key {
+                    $(
+                        stringify!($field) => {
+                            let v = <$ty as ParamValue>::from_toml(value).map_err(SetError::Type)?;
+                            let r: Option<(f64, f64)> = $crate::__param_range!($($lo => $hi)?);
+                            $crate::scene::param::check_range(&v, r).map_err(SetError::Range)?;
+                            self.$field = v;
+                            Ok(())
+                        }
+                    )*
+                    _ => Err(SetError::UnknownKey),
+                }
+            }
+            fn get(&self, key: &str) -> Option<toml::Value> {
+                match key {
+                    $( stringify!($field) => Some($crate::scene::param::ParamValue::to_toml(&self.$field)), )*
+                    _ => None,
+                }
+            }
+        }
+    };
+}
+
+/// The optional range of a parameter declaration (internal to [`parameters!`]).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __param_range {
+    () => {
+        None
+    };
+    ($lo:expr => $hi:expr) => {
+        Some(($lo as f64, $hi as f64))
+    };
+}
+
+/// Declares an enum parameter type whose TOML form is one of a fixed set of strings.
+#[macro_export]
+macro_rules! param_enum {
+    (
+        $(#[doc = $edoc:literal])*
+        pub enum $name:ident {
+            $( $(#[doc = $doc:literal])* $variant:ident = $text:literal ),+ $(,)?
+        }
+    ) => {
+        $(#[doc = $edoc])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum $name {
+            $( $(#[doc = $doc])* $variant, )+
+        }
+
+        impl $name {
+            /// Every accepted spelling, in declaration order.
+            pub const NAMES: &'static [&'static str] = &[$($text),+];
+            /// The TOML spelling.
+            pub fn as_str(self) -> &'static str {
+                match self { $( Self::$variant => $text, )+ }
+            }
+        }
+
+        impl serde::Serialize for $name {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.serialize_str(self.as_str())
+            }
+        }
+
+        impl $crate::scene::param::ParamValue for $name {
+            fn type_name() -> String {
+                format!("one of {}", Self::NAMES.join(", "))
+            }
+            fn from_toml(v: &toml::Value) -> Result<Self, String> {
+                let s = v.as_str().ok_or_else(|| {
+                    format!("expected one of {}, found {}", Self::NAMES.join(", "), v.type_str())
+                })?;
+                match s {
+                    $( $text => Ok(Self::$variant), )+
+                    other => Err(format!(
+                        "\"{other}\" is not one of {}",
+                        Self::NAMES.join(", ")
+                    )),
+                }
+            }
+            fn to_toml(&self) -> toml::Value {
+                toml::Value::String(self.as_str().to_string())
+            }
+        }
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    param_enum! {
+        /// Test enum.
+        pub enum Mode { Add = "add", Max = "max" }
+    }
+
+    parameters! {
+        /// Test section.
+        section "t";
+        pub struct TestParameters {
+            /// A rate.
+            rate: f32 = 0.4, "1/s", 0.0 => 1.0;
+            /// Count.
+            count: u32 = 3, "", 1 => 10;
+            /// Mode.
+            mode: Mode = Mode::Add, "";
+            /// Offset.
+            offset: Vec3 = Vec3::ZERO, "m";
+        }
+    }
+
+    #[test]
+    fn defaults_and_specs_come_from_one_declaration() {
+        let p = TestParameters::default();
+        assert_eq!(p.rate, 0.4);
+        let specs = TestParameters::specs();
+        assert_eq!(specs.len(), 4);
+        assert_eq!(specs[0].key, "rate");
+        assert_eq!(specs[0].default, "0.4");
+        assert_eq!(specs[0].range, Some((0.0, 1.0)));
+        assert_eq!(specs[0].allowed(), "number from 0 to 1");
+        assert_eq!(specs[2].type_name, "one of add, max");
+        assert_eq!(specs[3].default, "[0.0, 0.0, 0.0]");
+    }
+
+    #[test]
+    fn setter_checks_type_and_range() {
+        let mut p = TestParameters::default();
+        assert_eq!(p.set("rate", &toml::Value::Float(0.5)), Ok(()));
+        assert_eq!(p.rate, 0.5);
+        assert!(matches!(
+            p.set("rate", &toml::Value::Float(2.0)),
+            Err(SetError::Range(_))
+        ));
+        assert!(matches!(
+            p.set("rate", &toml::Value::Boolean(true)),
+            Err(SetError::Type(_))
+        ));
+        assert!(matches!(
+            p.set("count", &toml::Value::Integer(-1)),
+            Err(SetError::Type(_))
+        ));
+        assert!(matches!(
+            p.set("nope", &toml::Value::Integer(1)),
+            Err(SetError::UnknownKey)
+        ));
+        assert_eq!(p.set("mode", &toml::Value::String("max".into())), Ok(()));
+        assert_eq!(p.mode, Mode::Max);
+        assert!(matches!(
+            p.set("mode", &toml::Value::String("min".into())),
+            Err(SetError::Type(_))
+        ));
+        assert_eq!(p.get("count"), Some(toml::Value::Integer(3)));
+    }
+}

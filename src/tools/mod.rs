@@ -1,0 +1,11 @@
+//! Algorithms over the sparse grid, one per file (as OpenVDB's `tools/`).
+//!
+//! - [`sample`]: trilinear sampling, cell-centred and staggered (MAC).
+//! - [`activate`]: allocate the tiles a world-space box or capsule touches.
+//! - [`dilate`]: grow the active region by voxels or by whole tiles.
+//! - [`prune`]: retire tiles whose fields are all below a threshold.
+
+pub mod activate;
+pub mod dilate;
+pub mod prune;
+pub mod sample;

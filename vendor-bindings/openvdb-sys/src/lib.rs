@@ -1,0 +1,1 @@
+//! Raw bindings to OpenVDB through a small C shim (being built).
