@@ -5,5 +5,6 @@
 //! frame) feeds the control field and the fuel source.
 
 pub mod parameters;
+pub mod strand;
 
 pub use parameters::{CharacterParameters, GroomParameters, HairParameters};

@@ -3,9 +3,11 @@
 //! - [`sample`]: trilinear sampling, cell-centred and staggered (MAC).
 //! - [`activate`]: allocate the tiles a world-space box or capsule touches.
 //! - [`dilate`]: grow the active region by voxels or by whole tiles.
+//! - [`noise`]: gradient, fractal and curl noise.
 //! - [`prune`]: retire tiles whose fields are all below a threshold.
 
 pub mod activate;
 pub mod dilate;
+pub mod noise;
 pub mod prune;
 pub mod sample;
