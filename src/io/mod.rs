@@ -1,1 +1,4 @@
-//! Writing and reading results: the per-frame OpenVDB cache.
+//! Writing and reading results: the per-frame OpenVDB cache and its
+//! companions. Every file is written atomically ([`atomic`]).
+
+pub mod atomic;

@@ -1,0 +1,128 @@
+//! Atomic file writes: data goes to a temporary file in the destination's
+//! folder, is flushed to disk, and is renamed over the final name only when
+//! complete. A crash, a full disk or an error mid-write never leaves a
+//! partial file under the final name.
+//!
+//! ```
+//! use firehair::io::atomic::write_atomic;
+//! let dir = std::env::temp_dir().join(format!("fh-atomic-doc-{}", std::process::id()));
+//! std::fs::create_dir_all(&dir).unwrap();
+//! let path = dir.join("a.txt");
+//! write_atomic(&path, |tmp| std::fs::write(tmp, b"hello").map_err(|e| e.to_string())).unwrap();
+//! assert_eq!(std::fs::read(&path).unwrap(), b"hello");
+//! std::fs::remove_dir_all(&dir).unwrap();
+//! ```
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A failed write: which file and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WriteError {
+    /// The final path that was not written.
+    pub path: PathBuf,
+    /// Why.
+    pub reason: String,
+}
+
+impl fmt::Display for WriteError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "cannot write {}: {}", self.path.display(), self.reason)
+    }
+}
+
+impl std::error::Error for WriteError {}
+
+/// The temporary name used while `path` is being written: hidden, in the
+/// same folder (so the rename cannot cross file systems), unique per process.
+pub fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// Writes `path` atomically: `write` fills the temporary file it is given;
+/// on success the file is synced and renamed to `path`, on failure removed.
+pub fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), WriteError> {
+    write_atomic_with(path, write, || Ok(()))
+}
+
+/// As [`write_atomic`], with a hook run between the write and the rename
+/// (tests use it to simulate a crash at the worst moment).
+pub fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), String>,
+    before_rename: impl FnOnce() -> Result<(), String>,
+) -> Result<(), WriteError> {
+    let fail = |reason: String| WriteError {
+        path: path.to_path_buf(),
+        reason,
+    };
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            return Err(fail(format!("folder {} does not exist", dir.display())));
+        }
+    }
+    let tmp = temp_path(path);
+    let result = write(&tmp)
+        .and_then(|()| {
+            std::fs::File::open(&tmp)
+                .and_then(|f| f.sync_all())
+                .map_err(|e| format!("cannot flush the temporary file: {e}"))
+        })
+        .and_then(|()| before_rename())
+        .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| format!("cannot rename: {e}")));
+    if let Err(reason) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(fail(reason));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("fh-atomic-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn failure_before_rename_leaves_nothing_under_either_name() {
+        let dir = scratch("crash");
+        let path = dir.join("f.vdb");
+        let err = write_atomic_with(
+            &path,
+            |tmp| std::fs::write(tmp, b"partial").map_err(|e| e.to_string()),
+            || Err("simulated crash".into()),
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("f.vdb") && err.to_string().contains("simulated crash"));
+        assert!(!path.exists());
+        assert!(!temp_path(&path).exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_old_file_survives_a_failed_rewrite() {
+        let dir = scratch("keep");
+        let path = dir.join("f.txt");
+        std::fs::write(&path, b"old").unwrap();
+        assert!(write_atomic(&path, |_| Err("disk full".into())).is_err());
+        assert_eq!(std::fs::read(&path).unwrap(), b"old");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn missing_folder_is_named() {
+        let err = write_atomic(Path::new("/nonexistent-fh/x.vdb"), |_| Ok(())).unwrap_err();
+        assert!(err.to_string().contains("does not exist"), "{err}");
+    }
+}
