@@ -1,5 +1,118 @@
-//! The `firehair` command line.
+//! The `firehair` command line. Every user error is one clear line on
+//! stderr and a non-zero exit code; nothing panics on user input.
 
-fn main() {
-    println!("{}", firehair::build_info::long_version());
+mod cli;
+
+use std::path::Path;
+use std::process::ExitCode;
+
+use clap::Parser;
+use firehair::scene::{reference, Scene};
+
+use cli::args::parse_frames;
+use cli::{Cli, Command};
+
+/// A failure to report: the message and the exit code.
+struct Failure {
+    message: String,
+    code: u8,
+}
+
+impl Failure {
+    /// Bad input from the user (scene, flags, files): exit code 2.
+    fn input(message: impl ToString) -> Self {
+        Self {
+            message: message.to_string(),
+            code: 2,
+        }
+    }
+    /// The run itself failed (I/O, numerical blow-up): exit code 1.
+    fn run(message: impl ToString) -> Self {
+        Self {
+            message: message.to_string(),
+            code: 1,
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            for line in f.message.lines() {
+                eprintln!("error: {line}");
+            }
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+/// Loads a scene (or the built-in one) and applies `--set` overrides.
+fn load_scene(path: Option<&Path>, overrides: &[String]) -> Result<Scene, Failure> {
+    let mut scene = match path {
+        Some(p) => Scene::load(p).map_err(Failure::input)?,
+        None => Scene::builtin(),
+    };
+    for o in overrides {
+        scene.apply_override(o).map_err(Failure::input)?;
+    }
+    Ok(scene)
+}
+
+fn thread_pool(threads: Option<usize>) -> Result<(), Failure> {
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(Failure::input("--threads must be at least 1"));
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| Failure::run(format!("cannot start {n} threads: {e}")))?;
+    }
+    Ok(())
+}
+
+fn run(cli: Cli) -> Result<(), Failure> {
+    match cli.command {
+        Command::Scene { markdown, from } => {
+            if markdown {
+                print!("{}", reference::markdown());
+            } else {
+                let scene = load_scene(from.as_deref(), &[])?;
+                print!("{}", reference::commented_scene(&scene));
+            }
+            Ok(())
+        }
+        Command::Simulate {
+            scene,
+            out: _,
+            frames,
+            threads,
+            set,
+            hair_only: _,
+            render: _,
+        } => {
+            let mut scene = load_scene(scene.as_deref(), &set)?;
+            if let Some(f) = frames {
+                let (a, b) = parse_frames(&f).map_err(Failure::input)?;
+                scene.output.frame_start = a;
+                scene.output.frame_end = b;
+            }
+            if scene.output.frame_end < scene.output.frame_start {
+                return Err(Failure::input(format!(
+                    "output.frame_end ({}) comes before output.frame_start ({})",
+                    scene.output.frame_end, scene.output.frame_start
+                )));
+            }
+            thread_pool(threads)?;
+            Err(Failure::run(
+                "the simulation stages are not in this build yet",
+            ))
+        }
+        Command::Inspect { files: _, json: _ } => {
+            Err(Failure::run("inspect is not in this build yet"))
+        }
+        Command::Render { .. } => Err(Failure::run("render is not in this build yet")),
+    }
 }

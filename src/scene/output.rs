@@ -20,6 +20,28 @@ param_enum! {
     }
 }
 
+param_enum! {
+    /// A grid the cache can hold (names as Blender and Houdini expect).
+    pub enum CacheGrid {
+        /// Smoke density.
+        Density = "density",
+        /// Temperature.
+        Temperature = "temperature",
+        /// The emissive burning field (Blender's name).
+        Flame = "flame",
+        /// Heat of burning (Houdini's name; drives the colour ramp).
+        Heat = "heat",
+        /// Unburned fuel.
+        Fuel = "fuel",
+        /// Cell-centred fluid velocity.
+        Vel = "vel",
+        /// The hair-driven control velocity (debug; thesis Fig 8.15).
+        ControlVel = "control_vel",
+        /// The fuel source (debug).
+        FuelSource = "fuel_source",
+    }
+}
+
 parameters! {
     /// Which frames are simulated and how the per-frame OpenVDB cache is written.
     section "output";
@@ -32,8 +54,8 @@ parameters! {
         frame_end: u32 = 48, "frame", 0 => 99999;
         /// Frames per second.
         fps: f32 = 24.0, "1/s", 1.0 => 1000.0;
-        /// Grids written to the cache (any of density, temperature, flame, heat, fuel, vel, control_vel, fuel_source).
-        grids: Vec<String> = ["density", "temperature", "flame", "heat", "fuel", "vel"].map(String::from).to_vec(), "";
+        /// Grids written to the cache; `control_vel` and `fuel_source` are debug views of the sources.
+        grids: Vec<CacheGrid> = vec![CacheGrid::Density, CacheGrid::Temperature, CacheGrid::Flame, CacheGrid::Heat, CacheGrid::Fuel, CacheGrid::Vel], "";
         /// Store grid values as 16-bit half floats (smaller files; about 3 significant digits).
         half_float: bool = true, "";
         /// Compression of grid data.

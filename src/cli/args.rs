@@ -1,0 +1,136 @@
+//! Arguments of every subcommand, with the help text users read.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+/// firehair: art-directed fire-hair. Hair strands on an animated character
+/// steer a sparse-grid fire simulation; the result is a per-frame OpenVDB
+/// cache that Houdini, Blender and compositors load, plus preview renders.
+///
+/// Method: C. Wang, "Art Directed Fire-Hair Simulation", Texas A&M, 2016.
+#[derive(Debug, Parser)]
+#[command(name = "firehair", version = crate_version(), long_version = long_version(), propagate_version = true)]
+pub struct Cli {
+    /// Show nothing on stderr but errors.
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+fn crate_version() -> &'static str {
+    firehair::build_info::VERSION
+}
+
+fn long_version() -> &'static str {
+    static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TEXT.get_or_init(firehair::build_info::long_version)
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulate a shot: hair, control field and fuel, fire; write one .vdb per frame.
+    ///
+    /// Writes DIR/<name>.<frame:04>.vdb (grids chosen by output.grids),
+    /// DIR/<name>_hair.<frame:04>.obj with a velocity sidecar, and
+    /// DIR/<name>.log.jsonl with per-frame timings and memory. Without SCENE
+    /// the built-in default scene runs (print it with `firehair scene`).
+    Simulate {
+        /// Scene file (TOML). Omit to run the built-in default scene.
+        scene: Option<PathBuf>,
+        /// Output folder (created if missing).
+        #[arg(long, short, default_value = "out")]
+        out: PathBuf,
+        /// Frames to simulate, "A-B" or "A"; overrides output.frame_start and output.frame_end.
+        #[arg(long, value_name = "A-B")]
+        frames: Option<String>,
+        /// Worker threads (default: all cores). Results are identical for any count.
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// Override a scene value, e.g. --set pyro.dissipation=0.3 (repeatable; same validation as the file).
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<String>,
+        /// Simulate and write only the hair (fast look development).
+        #[arg(long)]
+        hair_only: bool,
+        /// Also render a preview EXR and PNG of every frame as it is written.
+        #[arg(long)]
+        render: bool,
+    },
+    /// Describe .vdb files: grids, classes, value types, active voxels, ranges, bounds, metadata.
+    Inspect {
+        /// Files to describe.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Print JSON for machines instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print the default scene with every parameter commented (meaning, unit, range, default).
+    Scene {
+        /// Print the parameter reference as Markdown tables instead.
+        #[arg(long)]
+        markdown: bool,
+        /// Print this scene file's effective values (defaults filled in) instead of the default scene.
+        #[arg(long, value_name = "SCENE")]
+        from: Option<PathBuf>,
+    },
+    /// Render preview images (multi-layer EXR and sRGB PNG) of a cache.
+    Render {
+        /// A cache folder or one .vdb file.
+        input: PathBuf,
+        /// Scene whose [render] section sets the camera and shading (default: built-in).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Frames to render from a cache folder, "A-B" or "A".
+        #[arg(long, value_name = "A-B")]
+        frames: Option<String>,
+        /// Output folder for the images.
+        #[arg(long, short, default_value = "render")]
+        out: PathBuf,
+        /// Override a scene value, e.g. --set render.width=1280 (repeatable).
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+    },
+}
+
+/// Parses "A-B" or "A" into an inclusive frame range.
+pub fn parse_frames(text: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("--frames {text}: expected A-B or A with whole frame numbers, e.g. 1-48");
+    let (a, b) = match text.split_once('-') {
+        Some((a, b)) => (a.trim(), b.trim()),
+        None => (text.trim(), text.trim()),
+    };
+    let a: u32 = a.parse().map_err(|_| bad())?;
+    let b: u32 = b.parse().map_err(|_| bad())?;
+    if b < a {
+        return Err(format!("--frames {text}: the last frame comes before the first"));
+    }
+    Ok((a, b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_ranges() {
+        assert_eq!(parse_frames("1-48"), Ok((1, 48)));
+        assert_eq!(parse_frames("7"), Ok((7, 7)));
+        assert!(parse_frames("9-3").is_err());
+        assert!(parse_frames("a-b").is_err());
+        assert!(parse_frames("-3").is_err());
+    }
+
+    #[test]
+    fn cli_is_well_formed() {
+        use clap::CommandFactory;
+        Cli::command().debug_assert();
+    }
+}

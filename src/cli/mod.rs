@@ -1,0 +1,6 @@
+//! The command-line interface (clap derive). Each subcommand parses its
+//! arguments here and calls into the library; only `main` exits.
+
+pub mod args;
+
+pub use args::{Cli, Command};
