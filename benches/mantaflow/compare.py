@@ -1,0 +1,109 @@
+#!/usr/bin/env python3
+"""Benchmark firehair against Blender 3.4's Mantaflow on the same shot, one after the other.
+
+Both simulate 30 strands on a sphere head as fire emitters, at the same voxel size, for the same
+frames. firehair runs first (release build) and writes its hair OBJ; Mantaflow then emits fire from
+tubes around those strands (frame 1's strands, held still: Mantaflow has no hair solver) with an
+adaptive domain. Prints per-frame wall time, peak resident memory and cache bytes for each, and
+the ratios.
+
+    python3 benches/mantaflow/compare.py --voxel-size 0.0159 --frames 12
+
+Needs: cargo, blender (Debian package `blender`), GNU time is not needed (memory is read from
+each process: firehair's log and Mantaflow's getrusage).
+"""
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+
+
+def run(cmd, **kw):
+    print("+ " + " ".join(cmd), file=sys.stderr, flush=True)
+    return subprocess.run(cmd, check=True, **kw)
+
+
+def peak_rss_of(cmd):
+    """Runs cmd, returning (stdout text, wall seconds, peak RSS bytes of the child)."""
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    out, _ = proc.communicate()
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        sys.exit(f"{cmd[0]} failed with exit code {proc.returncode}")
+    import resource
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
+    return out, wall, peak
+
+
+def dir_bytes(path, suffix=""):
+    return sum(
+        os.path.getsize(os.path.join(r, f))
+        for r, _, fs in os.walk(path) for f in fs if f.endswith(suffix)
+    )
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--voxel-size", type=float, default=0.0159)
+    ap.add_argument("--frames", type=int, default=12)
+    ap.add_argument("--scene", default=None, help="firehair scene (default: the built-in one)")
+    ap.add_argument("--work", default=None, help="scratch folder (default: a temporary one)")
+    args = ap.parse_args()
+
+    work = args.work or tempfile.mkdtemp(prefix="firehair-bench-")
+    fh_out = os.path.join(work, "firehair")
+    manta_cache = os.path.join(work, "mantaflow")
+    for d in (fh_out, manta_cache):
+        shutil.rmtree(d, ignore_errors=True)
+        os.makedirs(d)
+
+    run(["cargo", "build", "--release", "--quiet"], cwd=ROOT)
+    exe = os.path.join(ROOT, "target", "release", "firehair")
+    cmd = [exe, "simulate", "--quiet", "--out", fh_out, "--frames", f"1-{args.frames}",
+           "--set", f"pyro.voxel_size={args.voxel_size}", "--set", "groom.strands=30"]
+    if args.scene:
+        cmd.insert(2, args.scene)
+    _, fh_wall, fh_peak = peak_rss_of(cmd)
+    log = [json.loads(l) for l in open(os.path.join(fh_out, "firehair.log.jsonl"))]
+    fh_frames = {r["frame"]: r["seconds"] for r in log if "frame" in r}
+    fh_bytes = dir_bytes(fh_out, ".vdb")
+
+    strands = os.path.join(fh_out, "firehair_hair.0001.obj")
+    manta_cmd = ["blender", "-b", "--factory-startup", "--python-exit-code", "1",
+                 "-P", os.path.join(HERE, "mantaflow_fire.py"), "--",
+                 "--strands", strands, "--voxel-size", str(args.voxel_size),
+                 "--frames", str(args.frames), "--cache", manta_cache]
+    out, manta_wall, _ = peak_rss_of(manta_cmd)
+    manta = [json.loads(l) for l in out.splitlines() if l.startswith("{")]
+    manta_frames = {r["frame"]: r["seconds"] for r in manta if "frame" in r}
+    summary = next(r for r in manta if r.get("summary"))
+
+    print(f"\nshot: 30 strands, voxel size {args.voxel_size} m, frames 2-{args.frames}")
+    print(f"{'frame':>5} {'firehair s':>11} {'mantaflow s':>12} {'speed-up':>9}")
+    common = sorted(set(fh_frames) & set(manta_frames))
+    for f in common:
+        print(f"{f:>5} {fh_frames[f]:>11.3f} {manta_frames[f]:>12.3f} {manta_frames[f] / max(fh_frames[f], 1e-9):>8.1f}x")
+    fh_mean = sum(fh_frames[f] for f in common) / max(len(common), 1)
+    manta_mean = sum(manta_frames[f] for f in common) / max(len(common), 1)
+    peak_fh = max([r.get("rss_bytes", 0) for r in log] + [fh_peak if fh_peak else 0])
+    print(f"\nmean per frame : firehair {fh_mean:.3f} s, mantaflow {manta_mean:.3f} s, "
+          f"ratio {manta_mean / max(fh_mean, 1e-9):.1f}x faster")
+    print(f"peak memory    : firehair {peak_fh / 2**20:.0f} MiB, mantaflow {summary['peak_rss_bytes'] / 2**20:.0f} MiB, "
+          f"ratio {peak_fh / max(summary['peak_rss_bytes'], 1):.2f}")
+    print(f"cache bytes    : firehair {fh_bytes / 2**20:.1f} MiB, mantaflow {summary['cache_bytes'] / 2**20:.1f} MiB, "
+          f"ratio {fh_bytes / max(summary['cache_bytes'], 1):.2f}")
+    last = [r for r in log if "frame" in r][-1]
+    if "bytes_per_active_voxel" in last:
+        print(f"firehair bytes per active voxel (last frame): {last['bytes_per_active_voxel']:.1f}")
+
+
+main()
