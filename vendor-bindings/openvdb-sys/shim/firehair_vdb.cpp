@@ -1,0 +1,430 @@
+// firehair_vdb.cpp: the C++ side of firehair_vdb.h, over OpenVDB 10.
+//
+// One translation unit (OpenVDB's headers are slow to compile). Every
+// extern "C" function runs its body through guard(), which turns any C++
+// exception into FH_VDB_ERROR plus a thread-local message, so nothing
+// unwinds or aborts across the C boundary.
+
+#include "firehair_vdb.h"
+
+#include <openvdb/openvdb.h>
+#include <openvdb/io/GridDescriptor.h>
+
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <mutex>
+#include <string>
+#include <vector>
+
+using openvdb::FloatGrid;
+using openvdb::GridBase;
+using openvdb::Vec3fGrid;
+
+struct FhVdbGrid {
+    explicit FhVdbGrid(GridBase::Ptr g) : grid(std::move(g)) {}
+    GridBase::Ptr grid;
+    bool voxelized = false; // active tiles split into leaves (for reading)
+    std::vector<const void *> leaves; // leaf pointers in tree order, built on first read
+};
+
+struct FhVdbWriter {
+    openvdb::GridCPtrVec grids;
+    openvdb::MetaMap meta;
+};
+
+struct FhVdbFile {
+    std::vector<GridBase::Ptr> grids;
+    openvdb::MetaMap::Ptr meta;
+    uint32_t compression = 0;
+};
+
+namespace {
+
+thread_local std::string last_error;
+thread_local std::string meta_text; // rendering of a non-string metadata value
+thread_local std::string meta_type; // its OpenVDB type name
+
+void init_once() {
+    static std::once_flag flag;
+    std::call_once(flag, [] { openvdb::initialize(); });
+}
+
+template <typename F> int guard(F &&body) {
+    try {
+        init_once();
+        body();
+        last_error.clear();
+        return FH_VDB_OK;
+    } catch (const std::exception &e) {
+        last_error = e.what();
+    } catch (...) {
+        last_error = "unknown C++ exception";
+    }
+    if (last_error.empty()) last_error = "unspecified OpenVDB error";
+    return FH_VDB_ERROR;
+}
+
+[[noreturn]] void fail(const std::string &why) { throw std::runtime_error(why); }
+
+void need(const void *p, const char *what) {
+    if (!p) fail(std::string("null ") + what);
+}
+
+openvdb::MetaMap *as_map(FhVdbMeta *m) { return reinterpret_cast<openvdb::MetaMap *>(m); }
+const openvdb::MetaMap *as_map(const FhVdbMeta *m) {
+    return reinterpret_cast<const openvdb::MetaMap *>(m);
+}
+FhVdbMeta *as_handle(openvdb::MetaMap *m) { return reinterpret_cast<FhVdbMeta *>(m); }
+
+// Copies one leaf in or out of a typed tree; N is the floats per voxel.
+template <typename GridT, int N> struct Leaves {
+    using LeafT = typename GridT::TreeType::LeafNodeType;
+    using ValueT = typename GridT::ValueType;
+
+    static void add(GridBase &base, const openvdb::Coord &origin, const float *v,
+                    const uint64_t mask[8]) {
+        auto &grid = static_cast<GridT &>(base);
+        LeafT *leaf = grid.tree().touchLeaf(origin);
+        if (leaf->origin() != origin) fail("leaf origin is not a multiple of 8");
+        for (openvdb::Index n = 0; n < LeafT::SIZE; ++n) leaf->setValueOnly(n, load(v + N * n));
+        typename LeafT::NodeMaskType m;
+        for (openvdb::Index w = 0; w < 8; ++w) m.template getWord<uint64_t>(w) = mask[w];
+        leaf->setValueMask(m);
+    }
+
+    static void collect(FhVdbGrid &h) {
+        auto &tree = static_cast<GridT &>(*h.grid).tree();
+        tree.voxelizeActiveTiles();
+        h.leaves.clear();
+        for (auto it = tree.cbeginLeaf(); it; ++it) h.leaves.push_back(it.getLeaf());
+    }
+
+    static void read(const void *p, int32_t origin[3], float *v, uint64_t mask[8]) {
+        const auto *leaf = static_cast<const LeafT *>(p);
+        const openvdb::Coord o = leaf->origin();
+        for (int i = 0; i < 3; ++i) origin[i] = o[i];
+        for (openvdb::Index n = 0; n < LeafT::SIZE; ++n) store(leaf->getValue(n), v + N * n);
+        for (openvdb::Index w = 0; w < 8; ++w)
+            mask[w] = leaf->getValueMask().template getWord<uint64_t>(w);
+    }
+
+    static ValueT load(const float *p) {
+        if constexpr (N == 1) return p[0];
+        else return ValueT(p[0], p[1], p[2]);
+    }
+    static void store(const ValueT &x, float *p) {
+        if constexpr (N == 1) p[0] = x;
+        else for (int i = 0; i < 3; ++i) p[i] = x[i];
+    }
+};
+
+int value_type_of(const GridBase &g) {
+    if (g.isType<FloatGrid>()) return FH_VDB_TYPE_FLOAT;
+    if (g.isType<Vec3fGrid>()) return FH_VDB_TYPE_VEC3F;
+    return FH_VDB_TYPE_OTHER;
+}
+
+size_t floats_per_leaf(int value_type) {
+    return value_type == FH_VDB_TYPE_VEC3F ? 3 * FH_VDB_LEAF_VOXELS : FH_VDB_LEAF_VOXELS;
+}
+
+void copy_name(char *dst, size_t cap, const std::string &src, const char *what) {
+    if (src.size() >= cap) fail(std::string(what) + " longer than " + std::to_string(cap - 1) + " bytes");
+    std::memcpy(dst, src.c_str(), src.size() + 1);
+}
+
+// Reads the compression flags stored with the first grid of a file (since
+// file format 222 they are stored per grid, not in the header).
+struct CompressionPeek : openvdb::io::Archive {
+    uint32_t read(const std::string &path) {
+        std::ifstream is(path, std::ios_base::in | std::ios_base::binary);
+        if (!is) fail("cannot open " + path);
+        readHeader(is);
+        setFormatVersion(is);
+        setLibraryVersion(is);
+        setDataCompression(is);
+        openvdb::MetaMap().readMeta(is);
+        if (readGridCount(is) <= 0) return compression();
+        openvdb::io::GridDescriptor gd;
+        gd.read(is);
+        is.seekg(gd.getGridPos(), std::ios_base::beg);
+        readGridCompression(is);
+        return openvdb::io::getDataCompression(is);
+    }
+};
+
+} // namespace
+
+extern "C" {
+
+const char *fh_vdb_last_error(void) { return last_error.c_str(); }
+
+const char *fh_vdb_library_version(void) { return OPENVDB_LIBRARY_VERSION_STRING; }
+
+int fh_vdb_has_blosc(void) { return openvdb::io::Archive::hasBloscCompression() ? 1 : 0; }
+
+int fh_vdb_grid_new(int value_type, double voxel_size, const double translation[3],
+                    const float *background, FhVdbGrid **out) {
+    return guard([&] {
+        need(translation, "translation");
+        need(background, "background");
+        need(out, "output handle");
+        if (!(voxel_size > 0.0)) fail("voxel size must be positive");
+        GridBase::Ptr g;
+        if (value_type == FH_VDB_TYPE_FLOAT) g = FloatGrid::create(background[0]);
+        else if (value_type == FH_VDB_TYPE_VEC3F)
+            g = Vec3fGrid::create(openvdb::Vec3f(background[0], background[1], background[2]));
+        else fail("unsupported value type " + std::to_string(value_type));
+        auto xf = openvdb::math::Transform::createLinearTransform(voxel_size);
+        xf->postTranslate(openvdb::Vec3d(translation[0], translation[1], translation[2]));
+        g->setTransform(xf);
+        *out = new FhVdbGrid(g);
+    });
+}
+
+void fh_vdb_grid_free(FhVdbGrid *grid) { delete grid; }
+
+int fh_vdb_grid_set_name(FhVdbGrid *grid, const char *name) {
+    return guard([&] {
+        need(grid, "grid");
+        need(name, "name");
+        grid->grid->setName(name);
+    });
+}
+
+int fh_vdb_grid_set_class(FhVdbGrid *grid, int grid_class) {
+    return guard([&] {
+        need(grid, "grid");
+        if (grid_class < FH_VDB_CLASS_UNKNOWN || grid_class > FH_VDB_CLASS_STAGGERED)
+            fail("unknown grid class " + std::to_string(grid_class));
+        grid->grid->setGridClass(static_cast<openvdb::GridClass>(grid_class));
+    });
+}
+
+int fh_vdb_grid_set_vector_type(FhVdbGrid *grid, int vector_type) {
+    return guard([&] {
+        need(grid, "grid");
+        if (vector_type < FH_VDB_VEC_INVARIANT || vector_type > FH_VDB_VEC_CONTRAVARIANT_ABSOLUTE)
+            fail("unknown vector type " + std::to_string(vector_type));
+        grid->grid->setVectorType(static_cast<openvdb::VecType>(vector_type));
+    });
+}
+
+int fh_vdb_grid_set_save_half(FhVdbGrid *grid, int save_half) {
+    return guard([&] {
+        need(grid, "grid");
+        grid->grid->setSaveFloatAsHalf(save_half != 0);
+    });
+}
+
+int fh_vdb_grid_add_leaf(FhVdbGrid *grid, const int32_t origin[3], const float *values,
+                         size_t value_count, const uint64_t mask[8]) {
+    return guard([&] {
+        need(grid, "grid");
+        need(origin, "origin");
+        need(values, "values");
+        need(mask, "mask");
+        const int type = value_type_of(*grid->grid);
+        if (value_count != floats_per_leaf(type))
+            fail("a leaf of this grid takes " + std::to_string(floats_per_leaf(type)) +
+                 " floats, got " + std::to_string(value_count));
+        const openvdb::Coord o(origin[0], origin[1], origin[2]);
+        if (type == FH_VDB_TYPE_FLOAT) Leaves<FloatGrid, 1>::add(*grid->grid, o, values, mask);
+        else Leaves<Vec3fGrid, 3>::add(*grid->grid, o, values, mask);
+        grid->leaves.clear();
+        grid->voxelized = false;
+    });
+}
+
+int fh_vdb_grid_info(const FhVdbGrid *grid, FhVdbGridInfo *out) {
+    return guard([&] {
+        need(grid, "grid");
+        need(out, "output");
+        const GridBase &g = *grid->grid;
+        *out = FhVdbGridInfo{};
+        copy_name(out->name, sizeof out->name, g.getName(), "grid name");
+        copy_name(out->value_type_name, sizeof out->value_type_name, g.valueType(), "value type");
+        out->value_type = value_type_of(g);
+        out->grid_class = static_cast<int>(g.getGridClass());
+        out->vector_type = static_cast<int>(g.getVectorType());
+        out->save_half = g.saveFloatAsHalf() ? 1 : 0;
+        out->linear = g.transform().isLinear() ? 1 : 0;
+        const openvdb::Vec3d vs = g.voxelSize();
+        const openvdb::Vec3d t = g.transform().indexToWorld(openvdb::Vec3d(0.0));
+        for (int i = 0; i < 3; ++i) {
+            out->voxel_size[i] = vs[i];
+            out->translation[i] = t[i];
+        }
+        if (out->value_type == FH_VDB_TYPE_FLOAT) {
+            out->background[0] = static_cast<const FloatGrid &>(g).background();
+        } else if (out->value_type == FH_VDB_TYPE_VEC3F) {
+            const auto b = static_cast<const Vec3fGrid &>(g).background();
+            for (int i = 0; i < 3; ++i) out->background[i] = b[i];
+        }
+        out->active_voxels = g.activeVoxelCount();
+        if (out->value_type == FH_VDB_TYPE_FLOAT)
+            out->leaf_count = static_cast<const FloatGrid &>(g).tree().leafCount();
+        else if (out->value_type == FH_VDB_TYPE_VEC3F)
+            out->leaf_count = static_cast<const Vec3fGrid &>(g).tree().leafCount();
+        if (grid->voxelized) out->leaf_count = grid->leaves.size();
+    });
+}
+
+int fh_vdb_grid_read_leaf(FhVdbGrid *grid, uint64_t index, int32_t origin[3], float *values,
+                          size_t value_count, uint64_t mask[8]) {
+    return guard([&] {
+        need(grid, "grid");
+        need(origin, "origin");
+        need(values, "values");
+        need(mask, "mask");
+        const int type = value_type_of(*grid->grid);
+        if (type == FH_VDB_TYPE_OTHER) fail("leaves of " + grid->grid->valueType() + " grids are not supported");
+        if (value_count != floats_per_leaf(type))
+            fail("a leaf of this grid holds " + std::to_string(floats_per_leaf(type)) + " floats");
+        if (!grid->voxelized) {
+            if (type == FH_VDB_TYPE_FLOAT) Leaves<FloatGrid, 1>::collect(*grid);
+            else Leaves<Vec3fGrid, 3>::collect(*grid);
+            grid->voxelized = true;
+        }
+        if (index >= grid->leaves.size()) fail("leaf index " + std::to_string(index) + " out of range");
+        const void *leaf = grid->leaves[index];
+        if (type == FH_VDB_TYPE_FLOAT) Leaves<FloatGrid, 1>::read(leaf, origin, values, mask);
+        else Leaves<Vec3fGrid, 3>::read(leaf, origin, values, mask);
+    });
+}
+
+FhVdbMeta *fh_vdb_grid_meta(FhVdbGrid *grid) {
+    return grid ? as_handle(static_cast<openvdb::MetaMap *>(grid->grid.get())) : nullptr;
+}
+
+int fh_vdb_meta_set_string(FhVdbMeta *meta, const char *name, const char *value) {
+    return guard([&] {
+        need(meta, "metadata");
+        need(name, "name");
+        need(value, "value");
+        as_map(meta)->insertMeta(name, openvdb::StringMetadata(value));
+    });
+}
+
+int fh_vdb_meta_set_float(FhVdbMeta *meta, const char *name, float value) {
+    return guard([&] {
+        need(meta, "metadata");
+        need(name, "name");
+        as_map(meta)->insertMeta(name, openvdb::FloatMetadata(value));
+    });
+}
+
+int fh_vdb_meta_set_int(FhVdbMeta *meta, const char *name, int64_t value) {
+    return guard([&] {
+        need(meta, "metadata");
+        need(name, "name");
+        as_map(meta)->insertMeta(name, openvdb::Int64Metadata(value));
+    });
+}
+
+size_t fh_vdb_meta_count(const FhVdbMeta *meta) { return meta ? as_map(meta)->metaCount() : 0; }
+
+int fh_vdb_meta_get(const FhVdbMeta *meta, size_t index, FhVdbMetaEntry *out) {
+    return guard([&] {
+        need(meta, "metadata");
+        need(out, "output");
+        const openvdb::MetaMap &map = *as_map(meta);
+        if (index >= map.metaCount()) fail("metadata index out of range");
+        auto it = map.beginMeta();
+        std::advance(it, index);
+        const openvdb::Metadata &m = *it->second;
+        *out = FhVdbMetaEntry{};
+        out->name = it->first.c_str();
+        meta_type = m.typeName();
+        out->type_name = meta_type.c_str();
+        const std::string &type = meta_type;
+        if (type == "string") {
+            out->kind = FH_VDB_META_STRING;
+            out->text = static_cast<const openvdb::StringMetadata &>(m).value().c_str();
+            return;
+        }
+        meta_text = m.str();
+        out->text = meta_text.c_str();
+        if (type == "float" || type == "double") {
+            out->kind = FH_VDB_META_FLOAT;
+            out->number = type == "float" ? static_cast<const openvdb::FloatMetadata &>(m).value()
+                                          : static_cast<const openvdb::DoubleMetadata &>(m).value();
+        } else if (type == "int32" || type == "int64" || type == "bool") {
+            out->kind = FH_VDB_META_INT;
+            out->integer = type == "int32"   ? static_cast<const openvdb::Int32Metadata &>(m).value()
+                           : type == "int64" ? static_cast<const openvdb::Int64Metadata &>(m).value()
+                                             : static_cast<const openvdb::BoolMetadata &>(m).value();
+        } else {
+            out->kind = FH_VDB_META_OTHER;
+        }
+    });
+}
+
+int fh_vdb_writer_new(FhVdbWriter **out) {
+    return guard([&] {
+        need(out, "output handle");
+        *out = new FhVdbWriter{};
+    });
+}
+
+void fh_vdb_writer_free(FhVdbWriter *writer) { delete writer; }
+
+int fh_vdb_writer_add_grid(FhVdbWriter *writer, const FhVdbGrid *grid) {
+    return guard([&] {
+        need(writer, "writer");
+        need(grid, "grid");
+        writer->grids.push_back(grid->grid);
+    });
+}
+
+FhVdbMeta *fh_vdb_writer_meta(FhVdbWriter *writer) {
+    return writer ? as_handle(&writer->meta) : nullptr;
+}
+
+int fh_vdb_writer_write(const FhVdbWriter *writer, const char *path, uint32_t compression) {
+    return guard([&] {
+        need(writer, "writer");
+        need(path, "path");
+        if ((compression & FH_VDB_COMPRESS_BLOSC) && !openvdb::io::Archive::hasBloscCompression())
+            fail("this OpenVDB build has no Blosc compression");
+        openvdb::io::File file(path);
+        file.setCompression(compression);
+        file.write(writer->grids, writer->meta);
+        file.close();
+    });
+}
+
+int fh_vdb_file_open(const char *path, FhVdbFile **out) {
+    return guard([&] {
+        need(path, "path");
+        need(out, "output handle");
+        openvdb::io::File file(path);
+        file.open(/*delayLoad=*/false);
+        auto handle = std::make_unique<FhVdbFile>();
+        handle->meta = file.getMetadata();
+        for (const auto &g : *file.getGrids()) handle->grids.push_back(g);
+        file.close();
+        handle->compression = CompressionPeek().read(path);
+        *out = handle.release();
+    });
+}
+
+void fh_vdb_file_free(FhVdbFile *file) { delete file; }
+
+size_t fh_vdb_file_grid_count(const FhVdbFile *file) { return file ? file->grids.size() : 0; }
+
+int fh_vdb_file_grid(const FhVdbFile *file, size_t index, FhVdbGrid **out) {
+    return guard([&] {
+        need(file, "file");
+        need(out, "output handle");
+        if (index >= file->grids.size()) fail("grid index out of range");
+        *out = new FhVdbGrid(file->grids[index]);
+    });
+}
+
+FhVdbMeta *fh_vdb_file_meta(FhVdbFile *file) { return file ? as_handle(file->meta.get()) : nullptr; }
+
+uint32_t fh_vdb_file_compression(const FhVdbFile *file) { return file ? file->compression : 0; }
+
+} // extern "C"
