@@ -117,9 +117,10 @@ int fh_vdb_grid_set_save_half(FhVdbGrid *grid, int save_half);
  * holds 512 (float) or 1536 (vec3) floats, `value_count` says which. */
 int fh_vdb_grid_add_leaf(FhVdbGrid *grid, const int32_t origin[3], const float *values,
                          size_t value_count, const uint64_t mask[8]);
-int fh_vdb_grid_info(const FhVdbGrid *grid, FhVdbGridInfo *out);
-/* Reads leaf `index` (0 .. leaf_count) in the tree's order; active tiles of
- * the tree are first split into leaves, so every active voxel is in a leaf. */
+/* Describes a grid. Active tiles of the tree are first split into leaves,
+ * so every active voxel is in one of the `leaf_count` leaves. */
+int fh_vdb_grid_info(FhVdbGrid *grid, FhVdbGridInfo *out);
+/* Reads leaf `index` (0 .. leaf_count) in the tree's order. */
 int fh_vdb_grid_read_leaf(FhVdbGrid *grid, uint64_t index, int32_t origin[3], float *values,
                           size_t value_count, uint64_t mask[8]);
 /* The grid's metadata table (borrowed; lives as long as the grid). */

@@ -134,6 +134,14 @@ void copy_name(char *dst, size_t cap, const std::string &src, const char *what) 
     std::memcpy(dst, src.c_str(), src.size() + 1);
 }
 
+// Splits active tiles into leaves and lists the leaves, once per change.
+void prepare_leaves(FhVdbGrid &h, int type) {
+    if (h.voxelized) return;
+    if (type == FH_VDB_TYPE_FLOAT) Leaves<FloatGrid, 1>::collect(h);
+    else Leaves<Vec3fGrid, 3>::collect(h);
+    h.voxelized = true;
+}
+
 // Reads the compression flags stored with the first grid of a file (since
 // file format 222 they are stored per grid, not in the header).
 struct CompressionPeek : openvdb::io::Archive {
@@ -237,7 +245,7 @@ int fh_vdb_grid_add_leaf(FhVdbGrid *grid, const int32_t origin[3], const float *
     });
 }
 
-int fh_vdb_grid_info(const FhVdbGrid *grid, FhVdbGridInfo *out) {
+int fh_vdb_grid_info(FhVdbGrid *grid, FhVdbGridInfo *out) {
     return guard([&] {
         need(grid, "grid");
         need(out, "output");
@@ -263,11 +271,10 @@ int fh_vdb_grid_info(const FhVdbGrid *grid, FhVdbGridInfo *out) {
             for (int i = 0; i < 3; ++i) out->background[i] = b[i];
         }
         out->active_voxels = g.activeVoxelCount();
-        if (out->value_type == FH_VDB_TYPE_FLOAT)
-            out->leaf_count = static_cast<const FloatGrid &>(g).tree().leafCount();
-        else if (out->value_type == FH_VDB_TYPE_VEC3F)
-            out->leaf_count = static_cast<const Vec3fGrid &>(g).tree().leafCount();
-        if (grid->voxelized) out->leaf_count = grid->leaves.size();
+        if (out->value_type != FH_VDB_TYPE_OTHER) {
+            prepare_leaves(*grid, out->value_type);
+            out->leaf_count = grid->leaves.size();
+        }
     });
 }
 
@@ -282,11 +289,7 @@ int fh_vdb_grid_read_leaf(FhVdbGrid *grid, uint64_t index, int32_t origin[3], fl
         if (type == FH_VDB_TYPE_OTHER) fail("leaves of " + grid->grid->valueType() + " grids are not supported");
         if (value_count != floats_per_leaf(type))
             fail("a leaf of this grid holds " + std::to_string(floats_per_leaf(type)) + " floats");
-        if (!grid->voxelized) {
-            if (type == FH_VDB_TYPE_FLOAT) Leaves<FloatGrid, 1>::collect(*grid);
-            else Leaves<Vec3fGrid, 3>::collect(*grid);
-            grid->voxelized = true;
-        }
+        prepare_leaves(*grid, type);
         if (index >= grid->leaves.size()) fail("leaf index " + std::to_string(index) + " out of range");
         const void *leaf = grid->leaves[index];
         if (type == FH_VDB_TYPE_FLOAT) Leaves<FloatGrid, 1>::read(leaf, origin, values, mask);
@@ -403,7 +406,8 @@ int fh_vdb_file_open(const char *path, FhVdbFile **out) {
         file.open(/*delayLoad=*/false);
         auto handle = std::make_unique<FhVdbFile>();
         handle->meta = file.getMetadata();
-        for (const auto &g : *file.getGrids()) handle->grids.push_back(g);
+        const openvdb::GridPtrVecPtr grids = file.getGrids(); // keep alive while copying
+        handle->grids.assign(grids->begin(), grids->end());
         file.close();
         handle->compression = CompressionPeek().read(path);
         *out = handle.release();

@@ -169,10 +169,8 @@ unsafe extern "C" {
     ) -> ::std::os::raw::c_int;
 }
 unsafe extern "C" {
-    pub fn fh_vdb_grid_info(
-        grid: *const FhVdbGrid,
-        out: *mut FhVdbGridInfo,
-    ) -> ::std::os::raw::c_int;
+    pub fn fh_vdb_grid_info(grid: *mut FhVdbGrid, out: *mut FhVdbGridInfo)
+        -> ::std::os::raw::c_int;
 }
 unsafe extern "C" {
     pub fn fh_vdb_grid_read_leaf(

@@ -1,0 +1,144 @@
+//! `inspect`: what a `.vdb` file holds, per grid (name, class, type, active
+//! voxels, leaves, value range, world bounds, voxel size, half or full
+//! floats, metadata) and for the file (compression, size, metadata), as a
+//! serialisable report.
+//!
+//! ```no_run
+//! let report = firehair::io::vdb::inspect(std::path::Path::new("fire.0001.vdb")).unwrap();
+//! println!("{}", serde_json::to_string_pretty(&report).unwrap());
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use glam::{IVec3, Vec3};
+use serde::Serialize;
+
+use super::read::{read, Leaf, Leaves, VdbGrid};
+use super::{GridClass, MetaValue, ValueType, VdbError, VectorType};
+use crate::grid::offset_to_local;
+use crate::scene::output::Compression;
+
+/// What one grid holds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GridReport {
+    /// Grid name.
+    pub name: String,
+    /// Grid class.
+    pub class: GridClass,
+    /// Value type.
+    pub value_type: ValueType,
+    /// Vector type, for vector grids.
+    pub vector_type: Option<VectorType>,
+    /// Active voxels.
+    pub active_voxels: u64,
+    /// Leaves (8×8×8 blocks) stored.
+    pub leaf_count: u64,
+    /// Smallest and largest active value (vector grids: length), if any voxel is active.
+    pub value_range: Option<[f32; 2]>,
+    /// World box covered by the active voxels (voxel faces, not centres), m.
+    pub world_bbox: Option<[[f64; 3]; 2]>,
+    /// Voxel size per axis (m).
+    pub voxel_size: [f64; 3],
+    /// Stored as 16-bit half floats.
+    pub half_float: bool,
+    /// Every metadata entry (OpenVDB's own included).
+    pub metadata: BTreeMap<String, MetaValue>,
+}
+
+/// What a file holds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FileReport {
+    /// The file.
+    pub path: String,
+    /// Size on disk (bytes).
+    pub file_bytes: u64,
+    /// Compression of the grid data.
+    pub compression: Compression,
+    /// File metadata.
+    pub metadata: BTreeMap<String, MetaValue>,
+    /// Grids, by name.
+    pub grids: Vec<GridReport>,
+}
+
+/// Reads `path` and describes it.
+pub fn inspect(path: &Path) -> Result<FileReport, VdbError> {
+    let file = read(path)?;
+    let file_bytes = std::fs::metadata(path)
+        .map_err(|e| VdbError::Read { path: path.to_path_buf(), reason: e.to_string() })?
+        .len();
+    Ok(FileReport {
+        path: path.display().to_string(),
+        file_bytes,
+        compression: file.compression(),
+        metadata: file.metadata.iter().cloned().collect(),
+        grids: file.grids.iter().map(grid_report).collect(),
+    })
+}
+
+fn grid_report(g: &VdbGrid) -> GridReport {
+    let (leaf_count, value_range, index_box) = match &g.leaves {
+        Leaves::Scalar(l) => stats(l, |v| *v),
+        Leaves::Vector(l) => stats(l, |v: &Vec3| v.length()),
+        Leaves::Unsupported => (0, None, None),
+    };
+    let world = |ijk: IVec3, half: f64| {
+        let mut p = [0.0; 3];
+        for (a, p) in p.iter_mut().enumerate() {
+            *p = g.translation[a] + g.voxel_size[a] * (ijk[a] as f64 + half);
+        }
+        p
+    };
+    GridReport {
+        name: g.name.clone(),
+        class: g.class,
+        value_type: g.value_type.clone(),
+        vector_type: (g.value_type == ValueType::Vec3).then_some(g.vector_type),
+        active_voxels: g.active_voxels,
+        leaf_count,
+        value_range,
+        world_bbox: index_box.map(|(lo, hi)| [world(lo, -0.5), world(hi, 0.5)]),
+        voxel_size: g.voxel_size,
+        half_float: g.half,
+        metadata: g.metadata.iter().cloned().collect(),
+    }
+}
+
+type Stats = (u64, Option<[f32; 2]>, Option<(IVec3, IVec3)>);
+
+/// Leaf count, range of `measure` over active voxels, index box of active voxels.
+fn stats<T>(leaves: &[Leaf<T>], measure: impl Fn(&T) -> f32) -> Stats {
+    let mut range: Option<[f32; 2]> = None;
+    let mut bbox: Option<(IVec3, IVec3)> = None;
+    for l in leaves {
+        for n in l.mask.iter_on() {
+            let m = measure(&l.values[n]);
+            range = Some(range.map_or([m, m], |[lo, hi]| [lo.min(m), hi.max(m)]));
+            let ijk = l.origin + offset_to_local(n);
+            bbox = Some(bbox.map_or((ijk, ijk), |(lo, hi)| (lo.min(ijk), hi.max(ijk))));
+        }
+    }
+    (leaves.len() as u64, range, bbox)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Mask;
+
+    #[test]
+    fn stats_cover_only_active_voxels() {
+        let mut values = Box::new([0.0f32; 512]);
+        values[0] = -7.0; // inactive: ignored
+        values[(1 << 6) | (2 << 3) | 3] = 2.5;
+        values[511] = -1.0;
+        let mut mask = Mask::EMPTY;
+        mask.set((1 << 6) | (2 << 3) | 3, true);
+        mask.set(511, true);
+        let leaf = Leaf { origin: IVec3::new(8, -8, 0), mask, values };
+        let (n, range, bbox) = stats(&[leaf], |v| *v);
+        assert_eq!(n, 1);
+        assert_eq!(range, Some([-1.0, 2.5]));
+        assert_eq!(bbox, Some((IVec3::new(9, -6, 3), IVec3::new(15, -1, 7))));
+    }
+}

@@ -1,0 +1,236 @@
+//! Reading a `.vdb` file back: every grid's description, metadata and
+//! leaves, and the conversion of a grid into the sparse grid's
+//! ([`Topology`], [`Field`]) pair.
+//!
+//! ```no_run
+//! let file = firehair::io::vdb::read(std::path::Path::new("fire.0001.vdb")).unwrap();
+//! for g in &file.grids {
+//!     println!("{} {:?} {} active", g.name, g.value_type, g.active_voxels);
+//! }
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use glam::{IVec3, Vec3};
+use openvdb_sys as sys;
+
+use super::ffi::{self, Grid};
+use super::{GridClass, MetaValue, ValueType, VdbError, VectorType};
+use crate::grid::{Field, GridValue, Mask, Topology, Transform, TILE_LOG2, TILE_VOXELS};
+use crate::scene::output::Compression;
+
+/// One 8×8×8 leaf as stored in the file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Leaf<T> {
+    /// Index-space origin (a multiple of 8).
+    pub origin: IVec3,
+    /// Active voxels.
+    pub mask: Mask,
+    /// Values in leaf order (inactive ones included).
+    pub values: Box<[T; TILE_VOXELS]>,
+}
+
+/// The leaves of a grid, by value type.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Leaves {
+    /// FloatGrid leaves.
+    Scalar(Vec<Leaf<f32>>),
+    /// Vec3fGrid leaves.
+    Vector(Vec<Leaf<Vec3>>),
+    /// A value type firehair does not read.
+    Unsupported,
+}
+
+/// One grid read from a file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VdbGrid {
+    /// Grid name.
+    pub name: String,
+    /// Value type.
+    pub value_type: ValueType,
+    /// Grid class.
+    pub class: GridClass,
+    /// Vector type (`Invariant` for scalars).
+    pub vector_type: VectorType,
+    /// Whether the transform is linear (voxel size and translation are exact).
+    pub linear: bool,
+    /// Voxel size per axis (m).
+    pub voxel_size: [f64; 3],
+    /// World position of voxel (0, 0, 0)'s centre (m).
+    pub translation: [f64; 3],
+    /// Stored as 16-bit half floats.
+    pub half: bool,
+    /// Background value (`[v, 0, 0]` for scalars).
+    pub background: [f32; 3],
+    /// Active voxels, as OpenVDB counts them.
+    pub active_voxels: u64,
+    /// Every metadata entry, OpenVDB's own (class, file_bbox_min, …) included, by name.
+    pub metadata: Vec<(String, MetaValue)>,
+    /// Values.
+    pub leaves: Leaves,
+}
+
+/// A file's grids and metadata.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VdbFile {
+    /// The file.
+    pub path: PathBuf,
+    /// Grids, in the order OpenVDB returns them (by name, not write order).
+    pub grids: Vec<VdbGrid>,
+    /// File metadata, by name.
+    pub metadata: Vec<(String, MetaValue)>,
+    /// OpenVDB compression flags of the grid data.
+    pub compression_flags: u32,
+}
+
+impl VdbFile {
+    /// The grid called `name`.
+    pub fn grid(&self, name: &str) -> Option<&VdbGrid> {
+        self.grids.iter().find(|g| g.name == name)
+    }
+
+    /// A file metadata value.
+    pub fn meta(&self, key: &str) -> Option<&MetaValue> {
+        find(&self.metadata, key)
+    }
+
+    /// Compression of the grid data.
+    pub fn compression(&self) -> Compression {
+        compression_of(self.compression_flags)
+    }
+}
+
+pub(super) fn compression_of(flags: u32) -> Compression {
+    if flags & sys::FH_VDB_COMPRESS_BLOSC != 0 {
+        Compression::Blosc
+    } else if flags & sys::FH_VDB_COMPRESS_ZIP != 0 {
+        Compression::Zip
+    } else {
+        Compression::None
+    }
+}
+
+fn find<'a>(entries: &'a [(String, MetaValue)], key: &str) -> Option<&'a MetaValue> {
+    entries.iter().find(|(k, _)| k == key).map(|(_, v)| v)
+}
+
+impl VdbGrid {
+    /// A metadata value.
+    pub fn meta(&self, key: &str) -> Option<&MetaValue> {
+        find(&self.metadata, key)
+    }
+
+    /// The grid's transform as the sparse grid's (linear, uniform voxels).
+    pub fn transform(&self) -> Result<Transform, VdbError> {
+        let [x, y, z] = self.voxel_size;
+        let uniform = (x - y).abs() <= 1e-9 * x && (x - z).abs() <= 1e-9 * x;
+        if !self.linear || !uniform {
+            return Err(self.err(format!(
+                "transform is not linear with cubic voxels (voxel size {:?})",
+                self.voxel_size
+            )));
+        }
+        let t = self.translation;
+        Ok(Transform::new(x as f32, Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32)))
+    }
+
+    /// The grid as a scalar field on its own topology.
+    pub fn to_scalar_field(&self) -> Result<(Topology, Field<f32>), VdbError> {
+        match &self.leaves {
+            Leaves::Scalar(l) => to_field(self.transform()?, l, self.background[0]),
+            _ => Err(self.err(format!("is {:?}, not a scalar grid", self.value_type))),
+        }
+    }
+
+    /// The grid as a vector field on its own topology.
+    pub fn to_vector_field(&self) -> Result<(Topology, Field<Vec3>), VdbError> {
+        match &self.leaves {
+            Leaves::Vector(l) => to_field(self.transform()?, l, Vec3::from_array(self.background)),
+            _ => Err(self.err(format!("is {:?}, not a vector grid", self.value_type))),
+        }
+    }
+
+    fn err(&self, reason: String) -> VdbError {
+        VdbError::Grid { grid: self.name.clone(), reason }
+    }
+}
+
+fn to_field<T: GridValue>(
+    transform: Transform,
+    leaves: &[Leaf<T>],
+    background: T,
+) -> Result<(Topology, Field<T>), VdbError> {
+    let mut topo = Topology::new(transform);
+    let tile = |l: &Leaf<T>| l.origin >> TILE_LOG2;
+    topo.insert_tiles_masked(leaves.iter().map(|l| (tile(l), l.mask)));
+    let mut field = Field::new(&topo, background);
+    for l in leaves {
+        let slot = topo.slot(tile(l)).expect("tile inserted above");
+        field.tiles_mut()[slot] = *l.values;
+    }
+    Ok((topo, field))
+}
+
+/// Reads every grid (fully) and the metadata of a `.vdb` file.
+pub fn read(path: &Path) -> Result<VdbFile, VdbError> {
+    let fail = |reason: String| VdbError::Read { path: path.to_path_buf(), reason };
+    if !path.is_file() {
+        return Err(fail("no such file".into()));
+    }
+    let mut file = ffi::File::open(path).map_err(fail)?;
+    let metadata = file.meta().entries().map_err(fail)?;
+    let compression_flags = file.compression();
+    let grids = file
+        .grids()
+        .map_err(fail)?
+        .into_iter()
+        .map(|g| read_grid(g).map_err(fail))
+        .collect::<Result<_, _>>()?;
+    Ok(VdbFile { path: path.to_path_buf(), grids, metadata, compression_flags })
+}
+
+fn read_grid(mut g: Grid) -> Result<VdbGrid, String> {
+    let info = g.info()?;
+    let n = info.leaf_count;
+    let leaves = match info.value_type as u32 {
+        sys::FH_VDB_TYPE_FLOAT => Leaves::Scalar(read_leaves(&mut g, n, |v: &mut [f32; TILE_VOXELS]| &mut v[..])?),
+        sys::FH_VDB_TYPE_VEC3F => Leaves::Vector(read_leaves(&mut g, n, |v: &mut [Vec3; TILE_VOXELS]| {
+            // SAFETY: Vec3 is #[repr(C)] { x, y, z: f32 } (size checked in ffi.rs).
+            unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<f32>(), 3 * TILE_VOXELS) }
+        })?),
+        _ => Leaves::Unsupported,
+    };
+    let type_name = ffi::fixed_text(&info.value_type_name);
+    Ok(VdbGrid {
+        name: ffi::fixed_text(&info.name),
+        value_type: match &leaves {
+            Leaves::Scalar(_) => ValueType::Float,
+            Leaves::Vector(_) => ValueType::Vec3,
+            Leaves::Unsupported => ValueType::Other(type_name),
+        },
+        class: GridClass::from_raw(info.grid_class),
+        vector_type: VectorType::from_raw(info.vector_type),
+        linear: info.linear != 0,
+        voxel_size: info.voxel_size,
+        translation: info.translation,
+        half: info.save_half != 0,
+        background: info.background,
+        active_voxels: info.active_voxels,
+        metadata: g.meta().entries()?,
+        leaves,
+    })
+}
+
+fn read_leaves<T: GridValue>(
+    g: &mut Grid,
+    count: u64,
+    floats: impl Fn(&mut [T; TILE_VOXELS]) -> &mut [f32],
+) -> Result<Vec<Leaf<T>>, String> {
+    (0..count)
+        .map(|i| {
+            let mut values = Box::new([T::default(); TILE_VOXELS]);
+            let (origin, mask) = g.read_leaf(i, floats(&mut values))?;
+            Ok(Leaf { origin, mask, values })
+        })
+        .collect()
+}

@@ -1,0 +1,316 @@
+//! Writing several grids of the sparse grid into one `.vdb` file,
+//! atomically, after refusing values OpenVDB would store wrongly.
+//!
+//! ```
+//! use firehair::grid::{Field, Topology, Transform};
+//! use firehair::io::vdb::{write, FileOptions, GridToWrite, VdbError};
+//! use glam::{IVec3, Vec3};
+//! let mut topo = Topology::new(Transform::new(0.1, Vec3::ZERO));
+//! topo.insert_tiles([IVec3::ZERO]);
+//! let mut heat = Field::new(&topo, 0.0f32);
+//! heat.set(&topo, IVec3::new(1, 2, 3), f32::NAN);
+//! let path = std::env::temp_dir().join("fh-never-written.vdb");
+//! let err = write(&path, &[GridToWrite::scalar("heat", &topo, &heat)], &FileOptions::new(1, 24.0, "")).unwrap_err();
+//! assert!(matches!(&err, VdbError::BadValue { grid, voxel, .. } if grid == "heat" && *voxel == IVec3::new(1, 2, 3)));
+//! assert!(!path.exists());
+//! ```
+
+use std::path::Path;
+
+use glam::Vec3;
+use openvdb_sys as sys;
+use rayon::prelude::*;
+
+use super::ffi::{Grid, Writer};
+use super::{GridClass, MetaValue, VdbError, VectorType};
+use crate::grid::{offset_to_local, tile_origin, Field, GridValue, Topology, TILE_VOXELS};
+use crate::io::atomic::{write_atomic_with, WriteError};
+use crate::scene::output::Compression;
+
+/// Largest finite half-float value.
+const HALF_MAX: f32 = 65504.0;
+
+/// Keys of the file metadata that firehair writes itself.
+pub const RESERVED_FILE_KEYS: [&str; 7] =
+    ["creator", "firehair_version", "frame", "fps", "scene_hash", "units", "openvdb_version"];
+
+/// Values of one grid to write.
+#[derive(Debug, Clone, Copy)]
+pub enum GridData<'a> {
+    /// A scalar field (FloatGrid).
+    Scalar(&'a Field<f32>),
+    /// A vector field (Vec3fGrid).
+    Vector(&'a Field<Vec3>),
+}
+
+/// One grid of a file: its values, topology and how OpenVDB labels them.
+#[derive(Debug, Clone)]
+pub struct GridToWrite<'a> {
+    /// Grid name (unique in the file).
+    pub name: String,
+    /// Tiles, active masks and transform.
+    pub topology: &'a Topology,
+    /// Values, aligned with the topology's slots.
+    pub data: GridData<'a>,
+    /// What the grid represents.
+    pub class: GridClass,
+    /// How a vector grid transforms (ignored for scalars).
+    pub vector_type: VectorType,
+    /// Store as 16-bit half floats (about 3 significant digits, |v| ≤ 65504).
+    pub half: bool,
+    /// Extra per-grid metadata.
+    pub metadata: Vec<(String, MetaValue)>,
+}
+
+impl<'a> GridToWrite<'a> {
+    /// A density-like scalar grid: fog volume, half floats.
+    pub fn scalar(name: &str, topology: &'a Topology, field: &'a Field<f32>) -> Self {
+        Self {
+            name: name.into(),
+            topology,
+            data: GridData::Scalar(field),
+            class: GridClass::FogVolume,
+            vector_type: VectorType::Invariant,
+            half: true,
+            metadata: Vec::new(),
+        }
+    }
+
+    /// A velocity grid: class unknown, contravariant relative, half floats.
+    pub fn vector(name: &str, topology: &'a Topology, field: &'a Field<Vec3>) -> Self {
+        Self {
+            name: name.into(),
+            topology,
+            data: GridData::Vector(field),
+            class: GridClass::Unknown,
+            vector_type: VectorType::ContravariantRelative,
+            half: true,
+            metadata: Vec::new(),
+        }
+    }
+
+    /// Sets half-float storage.
+    pub fn half(mut self, on: bool) -> Self {
+        self.half = on;
+        self
+    }
+
+    /// Sets the grid class.
+    pub fn class(mut self, class: GridClass) -> Self {
+        self.class = class;
+        self
+    }
+
+    /// Sets the vector type.
+    pub fn vector_type(mut self, ty: VectorType) -> Self {
+        self.vector_type = ty;
+        self
+    }
+
+    /// Adds a metadata entry.
+    pub fn meta(mut self, key: &str, value: MetaValue) -> Self {
+        self.metadata.push((key.into(), value));
+        self
+    }
+}
+
+/// File-level metadata and compression.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FileOptions {
+    /// Frame number.
+    pub frame: u32,
+    /// Frames per second.
+    pub fps: f32,
+    /// Hash of the scene that produced the file.
+    pub scene_hash: String,
+    /// Compression of grid data (Blosc by default).
+    pub compression: Compression,
+    /// Extra file metadata (keys must not be in [`RESERVED_FILE_KEYS`]).
+    pub metadata: Vec<(String, MetaValue)>,
+}
+
+impl FileOptions {
+    /// Blosc-compressed file of `frame`.
+    pub fn new(frame: u32, fps: f32, scene_hash: &str) -> Self {
+        Self {
+            frame,
+            fps,
+            scene_hash: scene_hash.into(),
+            compression: Compression::Blosc,
+            metadata: Vec::new(),
+        }
+    }
+
+    /// Every file metadata entry written, in order.
+    fn entries(&self) -> Vec<(String, MetaValue)> {
+        let b = crate::build_info::VERSION;
+        let mut out = vec![
+            ("creator".into(), MetaValue::Str(format!("firehair {b}"))),
+            (
+                "firehair_version".into(),
+                MetaValue::Str(format!("{b} ({})", crate::build_info::GIT_COMMIT)),
+            ),
+            ("openvdb_version".into(), MetaValue::Str(super::openvdb_version())),
+            ("frame".into(), MetaValue::Int(self.frame as i64)),
+            ("fps".into(), MetaValue::Float(self.fps as f64)),
+            ("scene_hash".into(), MetaValue::Str(self.scene_hash.clone())),
+            ("units".into(), MetaValue::Str("m".into())),
+        ];
+        out.extend(self.metadata.iter().cloned());
+        out
+    }
+}
+
+/// OpenVDB compression flags for a choice (active-mask compression is
+/// lossless and always on, as in OpenVDB's defaults).
+pub(super) fn compression_flags(c: Compression) -> u32 {
+    sys::FH_VDB_COMPRESS_ACTIVE_MASK
+        | match c {
+            Compression::Blosc => sys::FH_VDB_COMPRESS_BLOSC,
+            Compression::Zip => sys::FH_VDB_COMPRESS_ZIP,
+            Compression::None => sys::FH_VDB_COMPRESS_NONE,
+        }
+}
+
+/// Writes `grids` and the file metadata to `path` atomically.
+pub fn write(path: &Path, grids: &[GridToWrite], options: &FileOptions) -> Result<(), VdbError> {
+    write_with(path, grids, options, || Ok(()))
+}
+
+/// As [`write`], with a hook run between writing the temporary file and
+/// renaming it (tests simulate a crash there).
+pub fn write_with(
+    path: &Path,
+    grids: &[GridToWrite],
+    options: &FileOptions,
+    before_rename: impl FnOnce() -> Result<(), String>,
+) -> Result<(), VdbError> {
+    let fail = |reason: String| VdbError::Write(WriteError { path: path.to_path_buf(), reason });
+    validate(path, grids, options)?;
+    let mut writer = Writer::new().map_err(fail)?;
+    // The C side shares the grids; keep our handles alive until written.
+    let mut built = Vec::with_capacity(grids.len());
+    for g in grids {
+        let grid = build(g).map_err(|reason| VdbError::Grid { grid: g.name.clone(), reason })?;
+        writer.add(&grid).map_err(fail)?;
+        built.push(grid);
+    }
+    for (k, v) in options.entries() {
+        writer.meta().set(&k, &v).map_err(fail)?;
+    }
+    let flags = compression_flags(options.compression);
+    write_atomic_with(path, |tmp| writer.write(tmp, flags), before_rename)?;
+    Ok(())
+}
+
+/// Refuses, before anything is written, what OpenVDB would store wrongly.
+fn validate(path: &Path, grids: &[GridToWrite], options: &FileOptions) -> Result<(), VdbError> {
+    let grid_err = |g: &str, reason: String| VdbError::Grid { grid: g.into(), reason };
+    for (i, g) in grids.iter().enumerate() {
+        if g.name.is_empty() || g.name.len() > 255 {
+            return Err(grid_err(&g.name, "a grid name must have 1 to 255 bytes".into()));
+        }
+        if grids[..i].iter().any(|o| o.name == g.name) {
+            return Err(grid_err(&g.name, "two grids have this name".into()));
+        }
+        let t = g.topology.transform;
+        if !(t.voxel_size.is_finite() && t.voxel_size > 0.0 && t.origin.is_finite()) {
+            return Err(grid_err(&g.name, format!("invalid transform {t:?}")));
+        }
+        let len = match g.data {
+            GridData::Scalar(f) => f.len(),
+            GridData::Vector(f) => f.len(),
+        };
+        if len != g.topology.len() {
+            return Err(grid_err(
+                &g.name,
+                format!("field has {len} tiles, topology {} (missing resize?)", g.topology.len()),
+            ));
+        }
+        match g.data {
+            GridData::Scalar(f) => check_values(path, g, f)?,
+            GridData::Vector(f) => check_values(path, g, f)?,
+        }
+    }
+    if let Some((k, _)) = options.metadata.iter().find(|(k, _)| RESERVED_FILE_KEYS.contains(&k.as_str())) {
+        return Err(VdbError::Write(WriteError {
+            path: path.to_path_buf(),
+            reason: format!("file metadata key `{k}` is written by firehair itself"),
+        }));
+    }
+    Ok(())
+}
+
+/// First value (in slot, then leaf order) that is non-finite, or outside
+/// the half-float range when the grid is stored as halves.
+fn check_values<T: GridValue>(path: &Path, g: &GridToWrite, f: &Field<T>) -> Result<(), VdbError> {
+    let bad = |v: &T| !v.is_finite_value() || (g.half && v.magnitude() > HALF_MAX);
+    let reason = |v: &T| {
+        if v.is_finite_value() {
+            format!("beyond the half-float range ±{HALF_MAX}; store this grid as full floats")
+        } else {
+            "not finite".to_string()
+        }
+    };
+    let background_voxel = None;
+    let found = if bad(&f.background) {
+        Some((background_voxel, f.background))
+    } else {
+        f.tiles()
+            .par_iter()
+            .enumerate()
+            .filter_map(|(s, t)| t.iter().position(&bad).map(|o| (s, o)))
+            .min()
+            .map(|(s, o)| (Some((s, o)), f.tiles()[s][o]))
+    };
+    let Some((at, v)) = found else { return Ok(()) };
+    let voxel = match at {
+        Some((s, o)) => tile_origin(g.topology.coords()[s]) + offset_to_local(o),
+        None => glam::IVec3::splat(i32::MIN), // the background, everywhere outside the tiles
+    };
+    Err(VdbError::BadValue {
+        path: path.to_path_buf(),
+        grid: g.name.clone(),
+        voxel,
+        world: g.topology.transform.index_to_world(voxel).to_array(),
+        value: format!("{v:?}"),
+        reason: if at.is_none() { format!("background {}", reason(&v)) } else { reason(&v) },
+    })
+}
+
+/// The OpenVDB grid of one [`GridToWrite`], filled leaf by leaf.
+fn build(g: &GridToWrite) -> Result<Grid, String> {
+    let t = g.topology.transform;
+    let translation = t.origin.as_dvec3().to_array();
+    let (vector, background) = match g.data {
+        GridData::Scalar(f) => (false, [f.background, 0.0, 0.0]),
+        GridData::Vector(f) => (true, f.background.to_array()),
+    };
+    let mut grid = Grid::new(vector, t.voxel_size as f64, translation, background)?;
+    grid.set_name(&g.name)?;
+    grid.set_class(g.class as i32)?;
+    if vector {
+        grid.set_vector_type(g.vector_type as i32)?;
+    }
+    grid.set_save_half(g.half)?;
+    for (k, v) in &g.metadata {
+        grid.meta().set(k, v)?;
+    }
+    let coords = g.topology.coords().iter().zip(g.topology.masks());
+    for (slot, (&c, mask)) in coords.enumerate() {
+        if mask.is_empty() {
+            continue; // an all-inactive leaf would only cost space
+        }
+        match g.data {
+            GridData::Scalar(f) => grid.add_leaf(tile_origin(c), &f.tiles()[slot], mask)?,
+            GridData::Vector(f) => grid.add_leaf(tile_origin(c), vec3_floats(&f.tiles()[slot]), mask)?,
+        }
+    }
+    Ok(grid)
+}
+
+/// A vector tile as its 1536 interleaved floats.
+fn vec3_floats(tile: &[Vec3; TILE_VOXELS]) -> &[f32] {
+    // SAFETY: glam's Vec3 is #[repr(C)] { x, y, z: f32 } (size checked in ffi.rs).
+    unsafe { std::slice::from_raw_parts(tile.as_ptr().cast::<f32>(), 3 * TILE_VOXELS) }
+}
