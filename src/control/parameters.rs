@@ -1,6 +1,8 @@
 //! The `[control]` section.
 
 use crate::parameters;
+use crate::scene::ramp::{Interpolation, Ramp};
+use crate::source::mode::SourceMode;
 
 parameters! {
     /// The velocity control field built around each strand (thesis §7.2, §8.2).
@@ -8,5 +10,36 @@ parameters! {
     pub struct ControlParameters {
         /// Points each strand is resampled to, by equal arc length (thesis default 1000).
         samples: u32 = 1000, "", 2 => 1_000_000;
+        /// Target spacing of the scattered point cloud (thesis "Point Distance"). Each sample
+        /// gets on average π·r²·Δs / point_distance³ scattered copies (r the local tube radius,
+        /// Δs the sample spacing), at least one, so smaller values give a denser cloud.
+        point_distance: f32 = 0.005, "m", 0.0001 => 10.0;
+        /// Tube radius multiplier (thesis "Tube thickness"): radius = tube_thickness × tube_shape(u).
+        tube_thickness: f32 = 0.025, "m", 0.0 => 10.0;
+        /// Tube radius profile from root (u = 0) to tip (u = 1) (thesis "Tube shape").
+        tube_shape: Ramp = Ramp::new(Interpolation::Linear, vec![(0.0, 1.0), (1.0, 0.6)]), "", 0.0 => 100.0;
+        /// Speed along the strand tangent (thesis "velocity scale").
+        velocity_scale: f32 = 1.0, "m/s", -1000.0 => 1000.0;
+        /// Multiplier of the tangent speed and the noise along the strand (thesis "Velocity ramp").
+        velocity_ramp: Ramp = Ramp::constant(1.0), "", -100.0 => 100.0;
+        /// Flip the tangent to point tip → root (thesis Reverse SOP, step 6). Ramps stay root → tip.
+        reverse: bool = false, "";
+        /// Weight of the strand's own simulated velocity added to each point: 1 = the field
+        /// moves with the hair so the fire keeps up with a moving head, 0 = tangents only.
+        follow_motion: f32 = 1.0, "", 0.0 => 100.0;
+        /// Curl-noise speed added to each point (Bridson et al. 2007), evaluated at the scattered position.
+        noise_amplitude: f32 = 0.1, "m/s", 0.0 => 1000.0;
+        /// Curl-noise spatial frequency (features ≈ 1 / frequency).
+        noise_frequency: f32 = 8.0, "1/m", 0.0 => 10000.0;
+        /// How fast the curl noise evolves.
+        noise_speed: f32 = 1.0, "1/s", 0.0 => 1000.0;
+        /// Seed of the scatter and the noise.
+        seed: u64 = 1, "";
+        /// Kernel radius with which each point reaches the voxels around it (thesis Fluid Source
+        /// "sample distance"); never less than 0.87 voxel, so each point reaches its nearest voxel.
+        sample_distance: f32 = 0.01, "m", 0.0 => 1.0;
+        /// How the field's velocity combines with the fire's (thesis Fig 8.24b: add; fuel and
+        /// temperature are never sourced from the control field).
+        velocity_mode: SourceMode = SourceMode::Add, "";
     }
 }

@@ -5,4 +5,6 @@
 
 pub mod parameters;
 
-pub use parameters::FuelParameters;
+pub mod mode;
+
+pub use parameters::{FuelMode, FuelParameters};

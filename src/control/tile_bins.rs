@@ -1,0 +1,149 @@
+//! Binning items (points, cylinders) by the tiles they touch, so each tile
+//! can gather its items in a fixed order: a parallel rasterizer that is
+//! bit-identical for any thread count, because no two threads ever add
+//! into the same voxel and every voxel sums its items in item order.
+//!
+//! A counting sort: one serial pass records (tile, item) pairs, bins are
+//! ordered by tile coordinate, and items land in each bin in ascending
+//! order. Owns its scratch memory, so rebuilding every step reuses it.
+//!
+//! ```
+//! use firehair::control::tile_bins::TileBins;
+//! use glam::IVec3;
+//! let mut bins = TileBins::new();
+//! // Item 0 touches tiles (1,0,0) and (0,0,0); item 1 touches (0,0,0).
+//! bins.build(2, |item, out| {
+//!     if item == 0 {
+//!         out.extend([IVec3::X, IVec3::ZERO]);
+//!     } else {
+//!         out.push(IVec3::ZERO);
+//!     }
+//! });
+//! assert_eq!(bins.tiles(), &[IVec3::ZERO, IVec3::X]);
+//! assert_eq!(bins.items(0), &[0, 1]);
+//! assert_eq!(bins.items(1), &[0]);
+//! ```
+
+use glam::IVec3;
+use hashbrown::HashMap;
+
+/// Items grouped by tile; tiles sorted by coordinate, items ascending.
+#[derive(Debug, Default)]
+pub struct TileBins {
+    tiles: Vec<IVec3>,
+    starts: Vec<usize>,
+    items: Vec<u32>,
+    // Scratch.
+    index: HashMap<IVec3, u32>,
+    pairs: Vec<(u32, u32)>,
+    seen: Vec<IVec3>,
+    rank: Vec<u32>,
+    scratch_tiles: Vec<IVec3>,
+}
+
+impl TileBins {
+    /// Empty bins.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Rebuilds the bins for `count` items; `tiles_of(item, out)` pushes the
+    /// tiles item touches (duplicates within one item are ignored).
+    pub fn build(&mut self, count: usize, mut tiles_of: impl FnMut(usize, &mut Vec<IVec3>)) {
+        self.index.clear();
+        self.pairs.clear();
+        self.seen.clear();
+        for item in 0..count {
+            self.scratch_tiles.clear();
+            tiles_of(item, &mut self.scratch_tiles);
+            self.scratch_tiles.sort_unstable_by_key(|t| t.to_array());
+            self.scratch_tiles.dedup();
+            for &t in &self.scratch_tiles {
+                let next = self.seen.len() as u32;
+                let bin = *self.index.entry(t).or_insert(next);
+                if bin == next {
+                    self.seen.push(t);
+                }
+                self.pairs.push((bin, item as u32));
+            }
+        }
+        // Order bins by coordinate: rank[first-seen id] = sorted position.
+        let mut order: Vec<u32> = (0..self.seen.len() as u32).collect();
+        order.sort_unstable_by_key(|&b| self.seen[b as usize].to_array());
+        self.rank.clear();
+        self.rank.resize(order.len(), 0);
+        for (pos, &b) in order.iter().enumerate() {
+            self.rank[b as usize] = pos as u32;
+        }
+        self.tiles.clear();
+        self.tiles
+            .extend(order.iter().map(|&b| self.seen[b as usize]));
+        // Counting sort of the pairs by rank, stable, so items stay ascending.
+        self.starts.clear();
+        self.starts.resize(order.len() + 1, 0);
+        for &(bin, _) in &self.pairs {
+            self.starts[self.rank[bin as usize] as usize + 1] += 1;
+        }
+        for i in 1..self.starts.len() {
+            self.starts[i] += self.starts[i - 1];
+        }
+        self.items.clear();
+        self.items.resize(self.pairs.len(), 0);
+        let mut fill = self.starts.clone();
+        for &(bin, item) in &self.pairs {
+            let r = self.rank[bin as usize] as usize;
+            self.items[fill[r]] = item;
+            fill[r] += 1;
+        }
+    }
+
+    /// Number of tiles touched.
+    pub fn len(&self) -> usize {
+        self.tiles.len()
+    }
+
+    /// No tile touched.
+    pub fn is_empty(&self) -> bool {
+        self.tiles.is_empty()
+    }
+
+    /// Tile coordinates, sorted.
+    pub fn tiles(&self) -> &[IVec3] {
+        &self.tiles
+    }
+
+    /// Items touching bin `i`, ascending.
+    pub fn items(&self, i: usize) -> &[u32] {
+        &self.items[self.starts[i]..self.starts[i + 1]]
+    }
+
+    /// Total (tile, item) pairs.
+    pub fn pair_count(&self) -> usize {
+        self.items.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_pair_lands_once_in_order() {
+        let mut bins = TileBins::new();
+        let tile = |i: usize| IVec3::new((i % 3) as i32 - 1, (i % 5) as i32, 0);
+        bins.build(40, |i, out| {
+            out.push(tile(i));
+            out.push(tile(i)); // duplicate ignored
+        });
+        assert_eq!(bins.pair_count(), 40);
+        assert!(bins
+            .tiles()
+            .windows(2)
+            .all(|w| w[0].to_array() < w[1].to_array()));
+        for b in 0..bins.len() {
+            let items = bins.items(b);
+            assert!(items.windows(2).all(|w| w[0] < w[1]));
+            assert!(items.iter().all(|&i| tile(i as usize) == bins.tiles()[b]));
+        }
+    }
+}
