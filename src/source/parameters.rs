@@ -36,9 +36,11 @@ parameters! {
         /// Weight of the strand's velocity written as the source velocity.
         velocity_scale: f32 = 1.0, "", 0.0 => 100.0;
         /// Strength of the animated noise that breaks up the emission (0 = uniform).
-        noise_amplitude: f32 = 0.8, "", 0.0 => 100.0;
-        /// Spatial frequency of the emission noise (features ≈ 1 / frequency).
-        noise_frequency: f32 = 6.0, "1/m", 0.0 => 10000.0;
+        noise_amplitude: f32 = 1.0, "", 0.0 => 100.0;
+        /// Spatial frequency of the emission noise (features ≈ 1 / frequency). The default is
+        /// low enough that one noise over a whole strand looks uniform (thesis Fig 8.21, right),
+        /// so it is the per-segment noise that breaks the emission up.
+        noise_frequency: f32 = 1.5, "1/m", 0.0 => 10000.0;
         /// Drift speed of each cylinder's noise, along its own random direction.
         noise_speed: f32 = 0.5, "m/s", 0.0 => 1000.0;
         /// Seed of the per-cylinder noise.
