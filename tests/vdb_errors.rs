@@ -35,17 +35,25 @@ fn write_interrupted_before_the_rename_leaves_no_file() {
     let dir = scratch("crash");
     let path = dir.join("fire.0003.vdb");
     let (topo, d, v) = fields();
-    let grids = [GridToWrite::scalar("density", &topo, &d), GridToWrite::vector("vel", &topo, &v)];
+    let grids = [
+        GridToWrite::scalar("density", &topo, &d),
+        GridToWrite::vector("vel", &topo, &v),
+    ];
     let mut temp_was_complete = false;
     let err = vdb::write_with(&path, &grids, &opts(), || {
         // The whole file exists under the temporary name at this point.
-        temp_was_complete = vdb::read(&temp_path(&path)).map(|f| f.grids.len() == 2).unwrap_or(false);
+        temp_was_complete = vdb::read(&temp_path(&path))
+            .map(|f| f.grids.len() == 2)
+            .unwrap_or(false);
         Err("simulated crash".into())
     })
     .unwrap_err();
     assert!(temp_was_complete);
     let msg = err.to_string();
-    assert!(msg.contains("fire.0003.vdb") && msg.contains("simulated crash"), "{msg}");
+    assert!(
+        msg.contains("fire.0003.vdb") && msg.contains("simulated crash"),
+        "{msg}"
+    );
     assert!(!path.exists() && !temp_path(&path).exists());
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
 
@@ -67,28 +75,55 @@ fn non_finite_values_are_refused_naming_grid_and_voxel() {
     let (topo, d, mut v) = fields();
     let ijk = IVec3::new(-3, 4, 21);
     assert!(v.set(&topo, ijk, Vec3::new(0.0, f32::NAN, 0.0)));
-    let grids = [GridToWrite::scalar("density", &topo, &d), GridToWrite::vector("vel", &topo, &v)];
+    let grids = [
+        GridToWrite::scalar("density", &topo, &d),
+        GridToWrite::vector("vel", &topo, &v),
+    ];
     let err = vdb::write(&path, &grids, &opts()).unwrap_err();
     match &err {
         VdbError::BadValue { grid, voxel, .. } => assert_eq!((grid.as_str(), *voxel), ("vel", ijk)),
         e => panic!("{e}"),
     }
     let msg = err.to_string();
-    assert!(msg.contains("`vel`") && msg.contains("[-3, 4, 21]") && msg.contains("bad.vdb") && msg.contains("not finite"), "{msg}");
+    assert!(
+        msg.contains("`vel`")
+            && msg.contains("[-3, 4, 21]")
+            && msg.contains("bad.vdb")
+            && msg.contains("not finite"),
+        "{msg}"
+    );
     assert!(!path.exists());
 
     let (topo, mut d, _) = fields();
     d.background = f32::INFINITY;
     let err = vdb::write(&path, &[GridToWrite::scalar("heat", &topo, &d)], &opts()).unwrap_err();
-    assert!(err.to_string().contains("`heat`") && err.to_string().contains("background"), "{err}");
+    assert!(
+        err.to_string().contains("`heat`") && err.to_string().contains("background"),
+        "{err}"
+    );
 
     // Finite but beyond the half range: refused with half on, kept exactly with it off.
     let (topo, mut d, _) = fields();
     d.set(&topo, IVec3::new(1, 1, 1), 1.0e5);
-    let err = vdb::write(&path, &[GridToWrite::scalar("temperature", &topo, &d)], &opts()).unwrap_err();
+    let err = vdb::write(
+        &path,
+        &[GridToWrite::scalar("temperature", &topo, &d)],
+        &opts(),
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("half-float range"), "{err}");
-    vdb::write(&path, &[GridToWrite::scalar("temperature", &topo, &d).half(false)], &opts()).unwrap();
-    let (t, back) = vdb::read(&path).unwrap().grid("temperature").unwrap().to_scalar_field().unwrap();
+    vdb::write(
+        &path,
+        &[GridToWrite::scalar("temperature", &topo, &d).half(false)],
+        &opts(),
+    )
+    .unwrap();
+    let (t, back) = vdb::read(&path)
+        .unwrap()
+        .grid("temperature")
+        .unwrap()
+        .to_scalar_field()
+        .unwrap();
     assert_eq!(back.get(&t, IVec3::new(1, 1, 1)), 1.0e5);
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -97,10 +132,15 @@ fn non_finite_values_are_refused_naming_grid_and_voxel() {
 fn missing_folder_broken_file_and_bad_requests_are_named() {
     let (topo, d, _) = fields();
     let grids = [GridToWrite::scalar("density", &topo, &d)];
-    let missing = std::env::temp_dir().join("fh-no-such-folder-xyz").join("f.0001.vdb");
+    let missing = std::env::temp_dir()
+        .join("fh-no-such-folder-xyz")
+        .join("f.0001.vdb");
     let err = vdb::write(&missing, &grids, &opts()).unwrap_err();
     let msg = err.to_string();
-    assert!(msg.contains("fh-no-such-folder-xyz/f.0001.vdb") && msg.contains("does not exist"), "{msg}");
+    assert!(
+        msg.contains("fh-no-such-folder-xyz/f.0001.vdb") && msg.contains("does not exist"),
+        "{msg}"
+    );
 
     let dir = scratch("broken");
     let junk = dir.join("junk.vdb");
@@ -108,18 +148,34 @@ fn missing_folder_broken_file_and_bad_requests_are_named() {
     let err = vdb::read(&junk).unwrap_err(); // an OpenVDB exception, caught in the shim
     assert!(err.to_string().contains("junk.vdb"), "{err}");
     let err = vdb::read(&dir.join("absent.vdb")).unwrap_err();
-    assert!(err.to_string().contains("absent.vdb") && err.to_string().contains("no such file"), "{err}");
+    assert!(
+        err.to_string().contains("absent.vdb") && err.to_string().contains("no such file"),
+        "{err}"
+    );
 
     let path = dir.join("x.vdb");
-    let twice = [GridToWrite::scalar("a", &topo, &d), GridToWrite::scalar("a", &topo, &d)];
-    assert!(vdb::write(&path, &twice, &opts()).unwrap_err().to_string().contains("two grids"));
+    let twice = [
+        GridToWrite::scalar("a", &topo, &d),
+        GridToWrite::scalar("a", &topo, &d),
+    ];
+    assert!(vdb::write(&path, &twice, &opts())
+        .unwrap_err()
+        .to_string()
+        .contains("two grids"));
     let mut o = opts();
-    o.metadata.push(("units".into(), MetaValue::Str("cm".into())));
-    assert!(vdb::write(&path, &grids, &o).unwrap_err().to_string().contains("`units`"));
+    o.metadata
+        .push(("units".into(), MetaValue::Str("cm".into())));
+    assert!(vdb::write(&path, &grids, &o)
+        .unwrap_err()
+        .to_string()
+        .contains("`units`"));
     let mut grown = topo.clone();
     grown.insert_tiles([IVec3::splat(5)]);
     let stale = [GridToWrite::scalar("density", &grown, &d)];
-    assert!(vdb::write(&path, &stale, &opts()).unwrap_err().to_string().contains("missing resize"));
+    assert!(vdb::write(&path, &stale, &opts())
+        .unwrap_err()
+        .to_string()
+        .contains("missing resize"));
     assert!(!path.exists());
     let err = vdb::read(&junk).unwrap_err();
     eprintln!("broken file: {err}");

@@ -10,7 +10,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use firehair::grid::{offset_to_local, tile_origin, Field, Mask, Topology, Transform};
-use firehair::io::vdb::{self, FileOptions, GridClass, GridToWrite, MetaValue, ValueType, VectorType};
+use firehair::io::vdb::{
+    self, FileOptions, GridClass, GridToWrite, MetaValue, ValueType, VectorType,
+};
 use firehair::scene::output::Compression;
 use firehair::tools::noise::random01;
 use glam::{IVec3, Vec3};
@@ -29,7 +31,15 @@ fn scratch(name: &str) -> PathBuf {
 /// the others with about 60 % of voxels active.
 fn random_fields(seed: u64) -> (Topology, Field<f32>, Field<Vec3>) {
     let mut topo = Topology::new(Transform::new(0.037, Vec3::new(0.3, -1.2, 2.5)));
-    let tiles = [(0, 0, 0), (1, 0, 0), (-1, 2, 0), (3, -2, 5), (-4, -4, -4), (0, 1, -1), (2, 2, 2)];
+    let tiles = [
+        (0, 0, 0),
+        (1, 0, 0),
+        (-1, 2, 0),
+        (3, -2, 5),
+        (-4, -4, -4),
+        (0, 1, -1),
+        (2, 2, 2),
+    ];
     let mut r = 0u64;
     let mut next = || {
         r += 1;
@@ -60,14 +70,21 @@ fn random_fields(seed: u64) -> (Topology, Field<f32>, Field<Vec3>) {
 fn options(compression: Compression) -> FileOptions {
     let mut o = FileOptions::new(17, 24.0, "5eed");
     o.compression = compression;
-    o.metadata.push(("shot".into(), MetaValue::Str("sq010_sh020".into())));
+    o.metadata
+        .push(("shot".into(), MetaValue::Str("sq010_sh020".into())));
     o
 }
 
-fn write_pair(path: &Path, half: bool, compression: Compression) -> (Topology, Field<f32>, Field<Vec3>) {
+fn write_pair(
+    path: &Path,
+    half: bool,
+    compression: Compression,
+) -> (Topology, Field<f32>, Field<Vec3>) {
     let (topo, density, vel) = random_fields(42);
     let grids = [
-        GridToWrite::vector("vel", &topo, &vel).half(half).meta("solver", MetaValue::Str("test".into())),
+        GridToWrite::vector("vel", &topo, &vel)
+            .half(half)
+            .meta("solver", MetaValue::Str("test".into())),
         GridToWrite::scalar("density", &topo, &density)
             .half(half)
             .meta("dissipation", MetaValue::Float(0.4))
@@ -78,22 +95,42 @@ fn write_pair(path: &Path, half: bool, compression: Compression) -> (Topology, F
 }
 
 fn vdb_print(path: &Path) -> String {
-    let out = Command::new("vdb_print").arg("-l").arg("-m").arg(path).output().unwrap_or_else(|e| {
-        panic!("cannot run vdb_print ({e}): install the Debian package libopenvdb-tools")
-    });
-    assert!(out.status.success(), "vdb_print failed: {}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new("vdb_print")
+        .arg("-l")
+        .arg("-m")
+        .arg(path)
+        .output()
+        .unwrap_or_else(|e| {
+            panic!("cannot run vdb_print ({e}): install the Debian package libopenvdb-tools")
+        });
+    assert!(
+        out.status.success(),
+        "vdb_print failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8(out.stdout).unwrap()
 }
 
 /// Runs a pyopenvdb script with the file path as argv[1]; returns its JSON output.
 fn python(script: &str, path: &Path) -> Value {
-    let probe = Command::new(PYTHON).args(["-c", "import pyopenvdb"]).output();
+    let probe = Command::new(PYTHON)
+        .args(["-c", "import pyopenvdb"])
+        .output();
     match probe {
         Ok(o) if o.status.success() => {}
         _ => panic!("{PYTHON} cannot import pyopenvdb: install the Debian package python3-openvdb"),
     }
-    let out = Command::new(PYTHON).arg("-c").arg(script).arg(path).output().unwrap();
-    assert!(out.status.success(), "python failed: {}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new(PYTHON)
+        .arg("-c")
+        .arg(script)
+        .arg(path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "python failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -120,7 +157,10 @@ for g in grids:
 print(json.dumps(out))
 "#;
 
-fn active_values<T: firehair::grid::GridValue>(topo: &Topology, f: &Field<T>) -> BTreeMap<String, T> {
+fn active_values<T: firehair::grid::GridValue>(
+    topo: &Topology,
+    f: &Field<T>,
+) -> BTreeMap<String, T> {
     let mut out = BTreeMap::new();
     for (s, (&c, m)) in topo.coords().iter().zip(topo.masks()).enumerate() {
         for n in m.iter_on() {
@@ -146,7 +186,10 @@ fn vdb_print_lists_names_voxel_size_counts_and_metadata() {
     let path = dir.join("fire.0017.vdb");
     let (topo, _, _) = write_pair(&path, true, Compression::Blosc);
     let text = vdb_print(&path);
-    let names: Vec<&str> = text.lines().filter_map(|l| l.strip_prefix("Name: ")).collect();
+    let names: Vec<&str> = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("Name: "))
+        .collect();
     assert_eq!(names, ["density", "vel"], "{text}"); // OpenVDB lists by name
     let sizes: Vec<f64> = text
         .lines()
@@ -165,18 +208,41 @@ fn vdb_print_lists_names_voxel_size_counts_and_metadata() {
     assert_eq!(counts, [topo.active_voxels(), topo.active_voxels()]);
     // File metadata precedes the first grid; grid metadata follows "Additional metadata:".
     let head: Vec<&str> = text.split("\nName: ").next().unwrap().lines().collect();
-    for key in ["creator", "firehair_version", "frame", "fps", "scene_hash", "units", "shot"] {
-        assert!(head.iter().any(|l| l.starts_with(&format!("{key}: "))), "file key {key}: {text}");
+    for key in [
+        "creator",
+        "firehair_version",
+        "frame",
+        "fps",
+        "scene_hash",
+        "units",
+        "shot",
+    ] {
+        assert!(
+            head.iter().any(|l| l.starts_with(&format!("{key}: "))),
+            "file key {key}: {text}"
+        );
     }
-    assert!(head.contains(&"units: m") && head.contains(&"frame: 17"), "{text}");
-    for (grid, keys) in [("density", &["dissipation", "substeps", "class"][..]), ("vel", &["solver", "vector_type"][..])] {
+    assert!(
+        head.contains(&"units: m") && head.contains(&"frame: 17"),
+        "{text}"
+    );
+    for (grid, keys) in [
+        ("density", &["dissipation", "substeps", "class"][..]),
+        ("vel", &["solver", "vector_type"][..]),
+    ] {
         let block = text.split(&format!("Name: {grid}\n")).nth(1).unwrap();
         let block = block.split("\nName: ").next().unwrap();
         for k in keys {
-            assert!(block.contains(&format!("\n  {k}: ")), "{grid} lacks {k}: {block}");
+            assert!(
+                block.contains(&format!("\n  {k}: ")),
+                "{grid} lacks {k}: {block}"
+            );
         }
     }
-    assert!(text.contains("vector_type: contravariant relative"), "{text}");
+    assert!(
+        text.contains("vector_type: contravariant relative"),
+        "{text}"
+    );
     assert!(text.contains("class: fog volume"), "{text}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -191,11 +257,20 @@ fn pyopenvdb_reads_names_class_transform_metadata_and_exact_values() {
     assert_eq!(py["meta"]["frame"], 17);
     assert_eq!(py["meta"]["fps"], 24.0);
     assert_eq!(py["meta"]["scene_hash"], "5eed");
-    assert_eq!(py["meta"]["creator"], format!("firehair {}", firehair::build_info::VERSION));
+    assert_eq!(
+        py["meta"]["creator"],
+        format!("firehair {}", firehair::build_info::VERSION)
+    );
     let d = &py["grids"]["density"];
     let v = &py["grids"]["vel"];
-    assert_eq!((d["class"].as_str(), d["type"].as_str(), d["half"].as_bool()), (Some("fog volume"), Some("float"), Some(false)));
-    assert_eq!((v["class"].as_str(), v["vector_type"].as_str()), (Some("unknown"), Some("contravariant relative")));
+    assert_eq!(
+        (d["class"].as_str(), d["type"].as_str(), d["half"].as_bool()),
+        (Some("fog volume"), Some("float"), Some(false))
+    );
+    assert_eq!(
+        (v["class"].as_str(), v["vector_type"].as_str()),
+        (Some("unknown"), Some("contravariant relative"))
+    );
     assert_eq!(d["meta"]["substeps"], 3);
     assert!((f(&d["meta"]["dissipation"]) - 0.4).abs() < 1e-7);
     assert_eq!(v["meta"]["solver"], "test");
@@ -206,7 +281,11 @@ fn pyopenvdb_reads_names_class_transform_metadata_and_exact_values() {
         // World position of voxel (1, 2, 3)'s centre through OpenVDB's transform.
         let want = topo.transform.index_to_world(IVec3::new(1, 2, 3));
         for a in 0..3 {
-            assert!((f(&g["world_of_1_2_3"][a]) - want[a]).abs() < 1e-5, "{:?} vs {want}", g["world_of_1_2_3"]);
+            assert!(
+                (f(&g["world_of_1_2_3"][a]) - want[a]).abs() < 1e-5,
+                "{:?} vs {want}",
+                g["world_of_1_2_3"]
+            );
         }
         assert_eq!(g["active"].as_u64(), Some(topo.active_voxels()));
     }
@@ -224,7 +303,11 @@ fn pyopenvdb_reads_names_class_transform_metadata_and_exact_values() {
             assert_eq!(f(&got_v[k][a]).to_bits(), w[a].to_bits(), "vel at {k}");
         }
     }
-    eprintln!("pyopenvdb full floats: {} + {} active voxels bit-exact", want_d.len(), want_v.len());
+    eprintln!(
+        "pyopenvdb full floats: {} + {} active voxels bit-exact",
+        want_d.len(),
+        want_v.len()
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -243,7 +326,11 @@ fn half_floats_agree_with_pyopenvdb_and_stay_within_half_precision() {
     for (k, want) in active_values(&topo, &density) {
         let ijk: Vec<i32> = k.split(',').map(|c| c.parse().unwrap()).collect();
         let ours = d.get(&t, IVec3::from_slice(&ijk));
-        assert_eq!(ours.to_bits(), f(&py_d[&k]).to_bits(), "readers disagree at {k}");
+        assert_eq!(
+            ours.to_bits(),
+            f(&py_d[&k]).to_bits(),
+            "readers disagree at {k}"
+        );
         worst = worst.max(rel_err(ours, want));
     }
     let py_v = py["grids"]["vel"]["voxels"].as_object().unwrap();
@@ -251,7 +338,11 @@ fn half_floats_agree_with_pyopenvdb_and_stay_within_half_precision() {
         let ijk: Vec<i32> = k.split(',').map(|c| c.parse().unwrap()).collect();
         let ours = v.get(&tv, IVec3::from_slice(&ijk));
         for a in 0..3 {
-            assert_eq!(ours[a].to_bits(), f(&py_v[&k][a]).to_bits(), "readers disagree at {k}");
+            assert_eq!(
+                ours[a].to_bits(),
+                f(&py_v[&k][a]).to_bits(),
+                "readers disagree at {k}"
+            );
             worst = worst.max(rel_err(ours[a], want[a]));
         }
     }
@@ -272,13 +363,29 @@ fn firehair_reader_returns_the_written_grids_bit_exact() {
         assert_eq!(names, ["density", "vel"]);
         assert_eq!(file.meta("frame"), Some(&MetaValue::Int(17)));
         assert_eq!(file.meta("fps"), Some(&MetaValue::Float(24.0)));
-        assert_eq!(file.meta("shot"), Some(&MetaValue::Str("sq010_sh020".into())));
+        assert_eq!(
+            file.meta("shot"),
+            Some(&MetaValue::Str("sq010_sh020".into()))
+        );
         let gd = file.grid("density").unwrap();
         let gv = file.grid("vel").unwrap();
-        assert_eq!((gd.value_type.clone(), gd.class, gd.half), (ValueType::Float, GridClass::FogVolume, false));
-        assert_eq!((gv.value_type.clone(), gv.class, gv.vector_type), (ValueType::Vec3, GridClass::Unknown, VectorType::ContravariantRelative));
+        assert_eq!(
+            (gd.value_type.clone(), gd.class, gd.half),
+            (ValueType::Float, GridClass::FogVolume, false)
+        );
+        assert_eq!(
+            (gv.value_type.clone(), gv.class, gv.vector_type),
+            (
+                ValueType::Vec3,
+                GridClass::Unknown,
+                VectorType::ContravariantRelative
+            )
+        );
         assert_eq!(gd.meta("substeps"), Some(&MetaValue::Int(3)));
-        assert_eq!(gd.meta("dissipation"), Some(&MetaValue::Float(0.4f32 as f64)));
+        assert_eq!(
+            gd.meta("dissipation"),
+            Some(&MetaValue::Float(0.4f32 as f64))
+        );
         assert_eq!(gd.transform().unwrap(), topo.transform);
         let (t, d) = gd.to_scalar_field().unwrap();
         let (tv, v) = gv.to_vector_field().unwrap();
@@ -287,10 +394,20 @@ fn firehair_reader_returns_the_written_grids_bit_exact() {
         assert_eq!((tv.coords(), tv.masks()), (topo.coords(), topo.masks()));
         let bits = |x: &[[f32; 512]]| x.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(d.tiles()), bits(density.tiles()));
-        let vbits = |x: &[[Vec3; 512]]| x.iter().flatten().flat_map(|v| v.to_array()).map(f32::to_bits).collect::<Vec<_>>();
+        let vbits = |x: &[[Vec3; 512]]| {
+            x.iter()
+                .flatten()
+                .flat_map(|v| v.to_array())
+                .map(f32::to_bits)
+                .collect::<Vec<_>>()
+        };
         assert_eq!(vbits(v.tiles()), vbits(vel.tiles()));
         let bytes = std::fs::metadata(&path).unwrap().len();
-        eprintln!("{}: {bytes} bytes, {:.2} bytes per active voxel (2 grids, full floats)", compression.as_str(), bytes as f64 / topo.active_voxels() as f64);
+        eprintln!(
+            "{}: {bytes} bytes, {:.2} bytes per active voxel (2 grids, full floats)",
+            compression.as_str(),
+            bytes as f64 / topo.active_voxels() as f64
+        );
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -305,14 +422,27 @@ fn inspect_reports_counts_ranges_bounds_and_compression() {
     assert_eq!(r.metadata.get("units"), Some(&MetaValue::Str("m".into())));
     let d = r.grids.iter().find(|g| g.name == "density").unwrap();
     let v = r.grids.iter().find(|g| g.name == "vel").unwrap();
-    assert_eq!((d.active_voxels, d.leaf_count), (topo.active_voxels(), topo.len() as u64));
-    assert!(d.half_float && d.vector_type.is_none() && v.vector_type == Some(VectorType::ContravariantRelative));
+    assert_eq!(
+        (d.active_voxels, d.leaf_count),
+        (topo.active_voxels(), topo.len() as u64)
+    );
+    assert!(
+        d.half_float
+            && d.vector_type.is_none()
+            && v.vector_type == Some(VectorType::ContravariantRelative)
+    );
     let act = active_values(&topo, &density);
     let lo = act.values().cloned().fold(f32::MAX, f32::min);
     let hi = act.values().cloned().fold(f32::MIN, f32::max);
     let [rlo, rhi] = d.value_range.unwrap();
-    assert!(rel_err(rlo, lo) < 1e-3 && rel_err(rhi, hi) < 1e-3, "{rlo}..{rhi} vs {lo}..{hi}");
-    let vmax = active_values(&topo, &vel).values().map(|v| v.length()).fold(0.0, f32::max);
+    assert!(
+        rel_err(rlo, lo) < 1e-3 && rel_err(rhi, hi) < 1e-3,
+        "{rlo}..{rhi} vs {lo}..{hi}"
+    );
+    let vmax = active_values(&topo, &vel)
+        .values()
+        .map(|v| v.length())
+        .fold(0.0, f32::max);
     assert!(rel_err(v.value_range.unwrap()[1], vmax) < 1e-3);
     // Active voxels span tiles (-4,-4,-4)..(3,-2,5)/(2,2,2): check against the topology's own voxel box.
     let (ilo, ihi) = {
@@ -335,6 +465,10 @@ fn inspect_reports_counts_ranges_bounds_and_compression() {
     let json = serde_json::to_value(&r).unwrap();
     assert_eq!(json["grids"][0]["class"], "fog volume");
     assert_eq!(json["metadata"]["frame"], 17);
-    eprintln!("inspect: {} bytes, {:.2} bytes per active voxel (2 grids, half, zip)", r.file_bytes, r.file_bytes as f64 / d.active_voxels as f64);
+    eprintln!(
+        "inspect: {} bytes, {:.2} bytes per active voxel (2 grids, half, zip)",
+        r.file_bytes,
+        r.file_bytes as f64 / d.active_voxels as f64
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

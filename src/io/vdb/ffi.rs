@@ -92,12 +92,27 @@ impl Drop for Grid {
 }
 
 impl Grid {
-    pub fn new(vector: bool, voxel_size: f64, translation: [f64; 3], background: [f32; 3]) -> Result<Self, String> {
-        let ty = if vector { sys::FH_VDB_TYPE_VEC3F } else { sys::FH_VDB_TYPE_FLOAT };
+    pub fn new(
+        vector: bool,
+        voxel_size: f64,
+        translation: [f64; 3],
+        background: [f32; 3],
+    ) -> Result<Self, String> {
+        let ty = if vector {
+            sys::FH_VDB_TYPE_VEC3F
+        } else {
+            sys::FH_VDB_TYPE_FLOAT
+        };
         let mut g = std::ptr::null_mut();
         // SAFETY: arrays outlive the call; the shim writes the handle on success.
         check(unsafe {
-            sys::fh_vdb_grid_new(ty as i32, voxel_size, translation.as_ptr(), background.as_ptr(), &mut g)
+            sys::fh_vdb_grid_new(
+                ty as i32,
+                voxel_size,
+                translation.as_ptr(),
+                background.as_ptr(),
+                &mut g,
+            )
         })?;
         Ok(Grid(g))
     }
@@ -123,7 +138,15 @@ impl Grid {
     pub fn add_leaf(&mut self, origin: IVec3, values: &[f32], mask: &Mask) -> Result<(), String> {
         let o = origin.to_array();
         // SAFETY: the shim reads exactly `values.len()` floats (it checks the count) and 8 words.
-        check(unsafe { sys::fh_vdb_grid_add_leaf(self.0, o.as_ptr(), values.as_ptr(), values.len(), mask.0.as_ptr()) })
+        check(unsafe {
+            sys::fh_vdb_grid_add_leaf(
+                self.0,
+                o.as_ptr(),
+                values.as_ptr(),
+                values.len(),
+                mask.0.as_ptr(),
+            )
+        })
     }
 
     /// Describes the grid (splitting active tiles into leaves first).
@@ -140,7 +163,14 @@ impl Grid {
         let mut mask = Mask::EMPTY;
         // SAFETY: the shim writes exactly `values.len()` floats (it checks the count) and 8 words.
         check(unsafe {
-            sys::fh_vdb_grid_read_leaf(self.0, index, origin.as_mut_ptr(), values.as_mut_ptr(), values.len(), mask.0.as_mut_ptr())
+            sys::fh_vdb_grid_read_leaf(
+                self.0,
+                index,
+                origin.as_mut_ptr(),
+                values.as_mut_ptr(),
+                values.len(),
+                mask.0.as_mut_ptr(),
+            )
         })?;
         Ok((IVec3::from_array(origin), mask))
     }
@@ -220,7 +250,11 @@ impl File {
 
 /// Name of a fixed-size C string field.
 pub(super) fn fixed_text(chars: &[std::os::raw::c_char]) -> String {
-    let bytes: Vec<u8> = chars.iter().take_while(|&&c| c != 0).map(|&c| c as u8).collect();
+    let bytes: Vec<u8> = chars
+        .iter()
+        .take_while(|&&c| c != 0)
+        .map(|&c| c as u8)
+        .collect();
     String::from_utf8_lossy(&bytes).into_owned()
 }
 

@@ -65,7 +65,10 @@ pub struct FileReport {
 pub fn inspect(path: &Path) -> Result<FileReport, VdbError> {
     let file = read(path)?;
     let file_bytes = std::fs::metadata(path)
-        .map_err(|e| VdbError::Read { path: path.to_path_buf(), reason: e.to_string() })?
+        .map_err(|e| VdbError::Read {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?
         .len();
     Ok(FileReport {
         path: path.display().to_string(),
@@ -135,7 +138,11 @@ mod tests {
         let mut mask = Mask::EMPTY;
         mask.set((1 << 6) | (2 << 3) | 3, true);
         mask.set(511, true);
-        let leaf = Leaf { origin: IVec3::new(8, -8, 0), mask, values };
+        let leaf = Leaf {
+            origin: IVec3::new(8, -8, 0),
+            mask,
+            values,
+        };
         let (n, range, bbox) = stats(&[leaf], |v| *v);
         assert_eq!(n, 1);
         assert_eq!(range, Some([-1.0, 2.5]));

@@ -52,7 +52,7 @@ use serde::Serialize;
 
 pub use inspect::{inspect, FileReport, GridReport};
 pub use read::{read, Leaf, Leaves, VdbFile, VdbGrid};
-pub use write::{write, write_with, FileOptions, GridData, GridToWrite};
+pub use write::{write, write_with, FileOptions, GridData, GridToWrite, RESERVED_FILE_KEYS};
 
 #[cfg(doc)]
 use crate::grid::{Field, Topology};

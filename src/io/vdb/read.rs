@@ -131,7 +131,10 @@ impl VdbGrid {
             )));
         }
         let t = self.translation;
-        Ok(Transform::new(x as f32, Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32)))
+        Ok(Transform::new(
+            x as f32,
+            Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32),
+        ))
     }
 
     /// The grid as a scalar field on its own topology.
@@ -151,7 +154,10 @@ impl VdbGrid {
     }
 
     fn err(&self, reason: String) -> VdbError {
-        VdbError::Grid { grid: self.name.clone(), reason }
+        VdbError::Grid {
+            grid: self.name.clone(),
+            reason,
+        }
     }
 }
 
@@ -173,7 +179,10 @@ fn to_field<T: GridValue>(
 
 /// Reads every grid (fully) and the metadata of a `.vdb` file.
 pub fn read(path: &Path) -> Result<VdbFile, VdbError> {
-    let fail = |reason: String| VdbError::Read { path: path.to_path_buf(), reason };
+    let fail = |reason: String| VdbError::Read {
+        path: path.to_path_buf(),
+        reason,
+    };
     if !path.is_file() {
         return Err(fail("no such file".into()));
     }
@@ -186,18 +195,31 @@ pub fn read(path: &Path) -> Result<VdbFile, VdbError> {
         .into_iter()
         .map(|g| read_grid(g).map_err(fail))
         .collect::<Result<_, _>>()?;
-    Ok(VdbFile { path: path.to_path_buf(), grids, metadata, compression_flags })
+    Ok(VdbFile {
+        path: path.to_path_buf(),
+        grids,
+        metadata,
+        compression_flags,
+    })
 }
 
 fn read_grid(mut g: Grid) -> Result<VdbGrid, String> {
     let info = g.info()?;
     let n = info.leaf_count;
     let leaves = match info.value_type as u32 {
-        sys::FH_VDB_TYPE_FLOAT => Leaves::Scalar(read_leaves(&mut g, n, |v: &mut [f32; TILE_VOXELS]| &mut v[..])?),
-        sys::FH_VDB_TYPE_VEC3F => Leaves::Vector(read_leaves(&mut g, n, |v: &mut [Vec3; TILE_VOXELS]| {
-            // SAFETY: Vec3 is #[repr(C)] { x, y, z: f32 } (size checked in ffi.rs).
-            unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<f32>(), 3 * TILE_VOXELS) }
-        })?),
+        sys::FH_VDB_TYPE_FLOAT => {
+            Leaves::Scalar(read_leaves(&mut g, n, |v: &mut [f32; TILE_VOXELS]| {
+                &mut v[..]
+            })?)
+        }
+        sys::FH_VDB_TYPE_VEC3F => {
+            Leaves::Vector(read_leaves(&mut g, n, |v: &mut [Vec3; TILE_VOXELS]| {
+                // SAFETY: Vec3 is #[repr(C)] { x, y, z: f32 } (size checked in ffi.rs).
+                unsafe {
+                    std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<f32>(), 3 * TILE_VOXELS)
+                }
+            })?)
+        }
         _ => Leaves::Unsupported,
     };
     let type_name = ffi::fixed_text(&info.value_type_name);
@@ -230,7 +252,11 @@ fn read_leaves<T: GridValue>(
         .map(|i| {
             let mut values = Box::new([T::default(); TILE_VOXELS]);
             let (origin, mask) = g.read_leaf(i, floats(&mut values))?;
-            Ok(Leaf { origin, mask, values })
+            Ok(Leaf {
+                origin,
+                mask,
+                values,
+            })
         })
         .collect()
 }

@@ -31,8 +31,15 @@ use crate::scene::output::Compression;
 const HALF_MAX: f32 = 65504.0;
 
 /// Keys of the file metadata that firehair writes itself.
-pub const RESERVED_FILE_KEYS: [&str; 7] =
-    ["creator", "firehair_version", "frame", "fps", "scene_hash", "units", "openvdb_version"];
+pub const RESERVED_FILE_KEYS: [&str; 7] = [
+    "creator",
+    "firehair_version",
+    "openvdb_version",
+    "frame",
+    "fps",
+    "scene_hash",
+    "units",
+];
 
 /// Values of one grid to write.
 #[derive(Debug, Clone, Copy)]
@@ -150,7 +157,10 @@ impl FileOptions {
                 "firehair_version".into(),
                 MetaValue::Str(format!("{b} ({})", crate::build_info::GIT_COMMIT)),
             ),
-            ("openvdb_version".into(), MetaValue::Str(super::openvdb_version())),
+            (
+                "openvdb_version".into(),
+                MetaValue::Str(super::openvdb_version()),
+            ),
             ("frame".into(), MetaValue::Int(self.frame as i64)),
             ("fps".into(), MetaValue::Float(self.fps as f64)),
             ("scene_hash".into(), MetaValue::Str(self.scene_hash.clone())),
@@ -185,13 +195,21 @@ pub fn write_with(
     options: &FileOptions,
     before_rename: impl FnOnce() -> Result<(), String>,
 ) -> Result<(), VdbError> {
-    let fail = |reason: String| VdbError::Write(WriteError { path: path.to_path_buf(), reason });
+    let fail = |reason: String| {
+        VdbError::Write(WriteError {
+            path: path.to_path_buf(),
+            reason,
+        })
+    };
     validate(path, grids, options)?;
     let mut writer = Writer::new().map_err(fail)?;
     // The C side shares the grids; keep our handles alive until written.
     let mut built = Vec::with_capacity(grids.len());
     for g in grids {
-        let grid = build(g).map_err(|reason| VdbError::Grid { grid: g.name.clone(), reason })?;
+        let grid = build(g).map_err(|reason| VdbError::Grid {
+            grid: g.name.clone(),
+            reason,
+        })?;
         writer.add(&grid).map_err(fail)?;
         built.push(grid);
     }
@@ -205,10 +223,16 @@ pub fn write_with(
 
 /// Refuses, before anything is written, what OpenVDB would store wrongly.
 fn validate(path: &Path, grids: &[GridToWrite], options: &FileOptions) -> Result<(), VdbError> {
-    let grid_err = |g: &str, reason: String| VdbError::Grid { grid: g.into(), reason };
+    let grid_err = |g: &str, reason: String| VdbError::Grid {
+        grid: g.into(),
+        reason,
+    };
     for (i, g) in grids.iter().enumerate() {
         if g.name.is_empty() || g.name.len() > 255 {
-            return Err(grid_err(&g.name, "a grid name must have 1 to 255 bytes".into()));
+            return Err(grid_err(
+                &g.name,
+                "a grid name must have 1 to 255 bytes".into(),
+            ));
         }
         if grids[..i].iter().any(|o| o.name == g.name) {
             return Err(grid_err(&g.name, "two grids have this name".into()));
@@ -224,7 +248,10 @@ fn validate(path: &Path, grids: &[GridToWrite], options: &FileOptions) -> Result
         if len != g.topology.len() {
             return Err(grid_err(
                 &g.name,
-                format!("field has {len} tiles, topology {} (missing resize?)", g.topology.len()),
+                format!(
+                    "field has {len} tiles, topology {} (missing resize?)",
+                    g.topology.len()
+                ),
             ));
         }
         match g.data {
@@ -232,7 +259,11 @@ fn validate(path: &Path, grids: &[GridToWrite], options: &FileOptions) -> Result
             GridData::Vector(f) => check_values(path, g, f)?,
         }
     }
-    if let Some((k, _)) = options.metadata.iter().find(|(k, _)| RESERVED_FILE_KEYS.contains(&k.as_str())) {
+    if let Some((k, _)) = options
+        .metadata
+        .iter()
+        .find(|(k, _)| RESERVED_FILE_KEYS.contains(&k.as_str()))
+    {
         return Err(VdbError::Write(WriteError {
             path: path.to_path_buf(),
             reason: format!("file metadata key `{k}` is written by firehair itself"),
@@ -252,29 +283,33 @@ fn check_values<T: GridValue>(path: &Path, g: &GridToWrite, f: &Field<T>) -> Res
             "not finite".to_string()
         }
     };
-    let background_voxel = None;
-    let found = if bad(&f.background) {
-        Some((background_voxel, f.background))
-    } else {
-        f.tiles()
-            .par_iter()
-            .enumerate()
-            .filter_map(|(s, t)| t.iter().position(&bad).map(|o| (s, o)))
-            .min()
-            .map(|(s, o)| (Some((s, o)), f.tiles()[s][o]))
-    };
-    let Some((at, v)) = found else { return Ok(()) };
-    let voxel = match at {
-        Some((s, o)) => tile_origin(g.topology.coords()[s]) + offset_to_local(o),
-        None => glam::IVec3::splat(i32::MIN), // the background, everywhere outside the tiles
-    };
+    if bad(&f.background) {
+        return Err(VdbError::Grid {
+            grid: g.name.clone(),
+            reason: format!(
+                "background {:?} is {}; nothing written to {}",
+                f.background,
+                reason(&f.background),
+                path.display()
+            ),
+        });
+    }
+    let found = f
+        .tiles()
+        .par_iter()
+        .enumerate()
+        .filter_map(|(s, t)| t.iter().position(&bad).map(|o| (s, o)))
+        .min();
+    let Some((s, o)) = found else { return Ok(()) };
+    let v = f.tiles()[s][o];
+    let voxel = tile_origin(g.topology.coords()[s]) + offset_to_local(o);
     Err(VdbError::BadValue {
         path: path.to_path_buf(),
         grid: g.name.clone(),
         voxel,
         world: g.topology.transform.index_to_world(voxel).to_array(),
         value: format!("{v:?}"),
-        reason: if at.is_none() { format!("background {}", reason(&v)) } else { reason(&v) },
+        reason: reason(&v),
     })
 }
 
@@ -303,7 +338,9 @@ fn build(g: &GridToWrite) -> Result<Grid, String> {
         }
         match g.data {
             GridData::Scalar(f) => grid.add_leaf(tile_origin(c), &f.tiles()[slot], mask)?,
-            GridData::Vector(f) => grid.add_leaf(tile_origin(c), vec3_floats(&f.tiles()[slot]), mask)?,
+            GridData::Vector(f) => {
+                grid.add_leaf(tile_origin(c), vec3_floats(&f.tiles()[slot]), mask)?
+            }
         }
     }
     Ok(grid)
@@ -313,4 +350,30 @@ fn build(g: &GridToWrite) -> Result<Grid, String> {
 fn vec3_floats(tile: &[Vec3; TILE_VOXELS]) -> &[f32] {
     // SAFETY: glam's Vec3 is #[repr(C)] { x, y, z: f32 } (size checked in ffi.rs).
     unsafe { std::slice::from_raw_parts(tile.as_ptr().cast::<f32>(), 3 * TILE_VOXELS) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::vdb::read::compression_of;
+
+    #[test]
+    fn compression_flags_round_trip_and_keep_active_mask() {
+        for c in [Compression::Blosc, Compression::Zip, Compression::None] {
+            let flags = compression_flags(c);
+            assert_eq!(compression_of(flags), c);
+            assert_ne!(flags & sys::FH_VDB_COMPRESS_ACTIVE_MASK, 0);
+        }
+        assert_eq!(compression_flags(Compression::Zip), 0b011);
+    }
+
+    #[test]
+    fn file_metadata_has_the_required_keys_in_order() {
+        let keys: Vec<String> = FileOptions::new(2, 30.0, "x")
+            .entries()
+            .into_iter()
+            .map(|(k, _)| k)
+            .collect();
+        assert_eq!(keys, RESERVED_FILE_KEYS.map(String::from));
+    }
 }
