@@ -110,8 +110,21 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 "the simulation stages are not in this build yet",
             ))
         }
-        Command::Inspect { files: _, json: _ } => {
-            Err(Failure::run("inspect is not in this build yet"))
+        Command::Inspect { files, json } => {
+            let mut reports = Vec::new();
+            for f in &files {
+                reports.push(firehair::io::vdb::inspect(f).map_err(Failure::input)?);
+            }
+            if json {
+                let text = serde_json::to_string_pretty(&reports)
+                    .map_err(|e| Failure::run(format!("cannot format JSON: {e}")))?;
+                println!("{text}");
+            } else {
+                for r in &reports {
+                    print!("{}", cli::inspect::text(r));
+                }
+            }
+            Ok(())
         }
         Command::Render { .. } => Err(Failure::run("render is not in this build yet")),
     }

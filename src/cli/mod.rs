@@ -2,5 +2,6 @@
 //! arguments here and calls into the library; only `main` exits.
 
 pub mod args;
+pub mod inspect;
 
 pub use args::{Cli, Command};

@@ -44,6 +44,9 @@ pub struct GridReport {
     pub half_float: bool,
     /// Every metadata entry (OpenVDB's own included).
     pub metadata: BTreeMap<String, MetaValue>,
+    /// Bytes firehair's sparse grid needs in memory to hold this grid (tile
+    /// values plus topology) per active voxel.
+    pub memory_bytes_per_active_voxel: Option<f64>,
 }
 
 /// What a file holds.
@@ -92,6 +95,17 @@ fn grid_report(g: &VdbGrid) -> GridReport {
         }
         p
     };
+    let memory = match &g.leaves {
+        Leaves::Scalar(_) => g
+            .to_scalar_field()
+            .ok()
+            .map(|(t, f)| (t.bytes() + f.bytes(), t.active_voxels())),
+        Leaves::Vector(_) => g
+            .to_vector_field()
+            .ok()
+            .map(|(t, f)| (t.bytes() + f.bytes(), t.active_voxels())),
+        Leaves::Unsupported => None,
+    };
     GridReport {
         name: g.name.clone(),
         class: g.class,
@@ -104,6 +118,9 @@ fn grid_report(g: &VdbGrid) -> GridReport {
         voxel_size: g.voxel_size,
         half_float: g.half,
         metadata: g.metadata.iter().cloned().collect(),
+        memory_bytes_per_active_voxel: memory
+            .filter(|&(_, active)| active > 0)
+            .map(|(bytes, active)| bytes as f64 / active as f64),
     }
 }
 
