@@ -45,13 +45,21 @@ fn bench(c: &mut Criterion) {
     let frame = head(40);
     let lattice = Transform::new(0.01, Vec3::ZERO);
     let mut builder = ControlFieldBuilder::new();
-    for (name, point_distance) in [("one_point_per_sample", 1.0), ("default_density", 0.005)] {
+    let cases = [
+        ("one_point_per_sample", 1.0, 0.06),
+        ("default_density", 0.005, 0.06),
+        ("default_density_no_noise", 0.005, 0.0),
+    ];
+    for (name, point_distance, noise_amplitude) in cases {
         let mut g = c.benchmark_group(format!("control_field/{name}"));
         g.sample_size(10);
+        g.warm_up_time(std::time::Duration::from_millis(500));
+        g.measurement_time(std::time::Duration::from_secs(3));
         for samples in [250u32, 500, 1000, 2000] {
             let p = ControlParameters {
                 samples,
                 point_distance,
+                noise_amplitude,
                 ..Default::default()
             };
             builder.build(&frame, &p, lattice, 0.0);

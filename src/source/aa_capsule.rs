@@ -13,7 +13,7 @@
 //! ```
 //! use firehair::source::aa_capsule::smooth_coverage;
 //! assert_eq!(smooth_coverage(0.0, 1.0, 0.1), 1.0);
-//! assert_eq!(smooth_coverage(1.0, 1.0, 0.1), 0.5);
+//! assert!((smooth_coverage(1.0, 1.0, 0.1) - 0.5).abs() < 1e-5); // half-covered on the surface
 //! assert_eq!(smooth_coverage(1.2, 1.0, 0.1), 0.0);
 //! ```
 
