@@ -47,8 +47,8 @@ fn bench(c: &mut Criterion) {
     let mut builder = ControlFieldBuilder::new();
     let cases = [
         ("one_point_per_sample", 1.0, 0.06),
-        ("default_density", 0.005, 0.06),
-        ("default_density_no_noise", 0.005, 0.0),
+        ("default_density", 0.007, 0.06),
+        ("default_density_no_noise", 0.007, 0.0),
     ];
     for (name, point_distance, noise_amplitude) in cases {
         let mut g = c.benchmark_group(format!("control_field/{name}"));

@@ -97,6 +97,22 @@ fn straight_strand_points_along_its_tangent_inside_the_tube_only() {
         outside_max <= 1e-4,
         "field reaches {outside_max} m beyond r + h"
     );
+    // No holes: every voxel centre inside the tube got points.
+    let (mut holes, mut total) = (0, 0);
+    for i in 0..=35 {
+        for j in -3..=3 {
+            for k in -3..=3 {
+                let ijk = IVec3::new(i, j, k);
+                let x = lattice().index_to_world(ijk);
+                if x.y.hypot(x.z) <= radius(x.x.min(length)) {
+                    total += 1;
+                    holes += (field.weight.get(&field.topo, ijk) == 0.0) as usize;
+                }
+            }
+        }
+    }
+    println!("straight strand: {holes} of {total} voxels inside the tube without points");
+    assert_eq!(holes, 0);
     // And a voxel just outside the tube at mid-length is exactly zero.
     let out = IVec3::new(17, ((radius(0.17) + h) / DX).ceil() as i32 + 1, 0);
     assert_eq!(field.vel.get(&field.topo, out), Vec3::ZERO);

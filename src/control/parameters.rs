@@ -12,8 +12,10 @@ parameters! {
         samples: u32 = 1000, "", 2 => 1_000_000;
         /// Target spacing of the scattered point cloud (thesis "Point Distance"). Each sample
         /// gets on average π·r²·Δs / point_distance³ scattered copies (r the local tube radius,
-        /// Δs the sample spacing), at least one, so smaller values give a denser cloud.
-        point_distance: f32 = 0.005, "m", 0.0001 => 10.0;
+        /// Δs the sample spacing), at least one, so smaller values give a denser cloud. The
+        /// default 0.7 voxel puts about 12 points in each one-voxel kernel, so no voxel inside
+        /// the tube is missed; larger values fall back to the thesis' one point per sample.
+        point_distance: f32 = 0.007, "m", 0.0001 => 10.0;
         /// Tube radius multiplier (thesis "Tube thickness"): radius = tube_thickness × tube_shape(u).
         tube_thickness: f32 = 0.025, "m", 0.0 => 10.0;
         /// Tube radius profile from root (u = 0) to tip (u = 1) (thesis "Tube shape").
