@@ -12,7 +12,14 @@
 //! the curl noise (18 gradient-noise evaluations per point, skipped when
 //! `noise_amplitude = 0`) and the splat (about 27 voxels per point at the
 //! default one-voxel `sample_distance`). `benches/control_field.rs`
-//! measures it; see the report of that bench for figures.
+//! measures it on 40 helical strands, 0.35 m, 0.01 m voxels (figures
+//! taken on 2 shared cores under load ≈ 8, so upper bounds): about
+//! 1.2–1.8 µs per point with the curl noise, of which the noise is ≈ 80 %,
+//! and ≈ 0.25 µs per point without it. The thesis' one point per sample
+//! costs 12 / 30 / 68 / 147 ms at 250 / 500 / 1000 / 2000 samples
+//! (linear); the default `point_distance` (≈ 70 k points) about 125–150 ms
+//! with noise, 17–28 ms without. Per frame is cheap; per substep, turn
+//! the noise off or let the pyro solver add its own turbulence.
 //!
 //! ```
 //! use firehair::control::{ControlFieldBuilder, ControlParameters};
