@@ -260,3 +260,45 @@ fn same_seed_same_bits_on_one_and_two_threads_other_seed_differs() {
     );
     assert!(differ > va.len() / 2);
 }
+
+#[test]
+fn helix_field_follows_the_curving_tangent_and_the_hair_motion() {
+    // A gentle hanging helix (radius 4 cm, 1.5 turns over 0.35 m) swinging sideways.
+    let swing = Vec3::new(0.4, 0.0, 0.0);
+    let points: Vec<Vec3> = (0..200)
+        .map(|i| {
+            let s = i as f32 / 199.0;
+            let a = s * 1.5 * std::f32::consts::TAU;
+            Vec3::new(0.04 * a.cos(), -0.35 * s, 0.04 * a.sin())
+        })
+        .collect();
+    let strand = Strand {
+        velocities: vec![swing; points.len()],
+        points: points.clone(),
+        radius: 0.001,
+    };
+    let p = ControlParameters {
+        tube_thickness: 0.012,
+        noise_amplitude: 0.0,
+        follow_motion: 0.5,
+        ..Default::default()
+    };
+    let field = ControlFieldBuilder::new().build(&frame(vec![strand]), &p, lattice(), 0.0);
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for (x, v, _) in voxels(&field) {
+        // Nearest polyline vertex and its tangent.
+        let k = (0..points.len())
+            .min_by(|&a, &b| points[a].distance(x).total_cmp(&points[b].distance(x)))
+            .unwrap();
+        if points[k].distance(x) > 0.01 || k == 0 || k + 1 == points.len() {
+            continue;
+        }
+        let t = (points[k + 1] - points[k - 1]).normalize();
+        let along = v - swing * p.follow_motion; // remove the hair's own motion
+        sum += along.angle_between(t).to_degrees() as f64;
+        n += 1;
+    }
+    let mean = sum / n as f64;
+    println!("helix: mean angle between field − 0.5·hair velocity and the local tangent {mean:.2}° over {n} voxels");
+    assert!(n > 100 && mean < 5.0, "{mean}° over {n}");
+}
