@@ -1,0 +1,111 @@
+//! Pinhole camera from the `[render]` section: position, look-at point, up
+//! direction and vertical field of view; pixel (0, 0) is the top-left.
+//!
+//! ```
+//! use firehair::render::{camera::Camera, RenderParameters};
+//! use glam::Vec3;
+//! let p = RenderParameters { camera_position: Vec3::Z, camera_look_at: Vec3::ZERO, ..Default::default() };
+//! let cam = Camera::new(&p).unwrap();
+//! let d = cam.direction(p.width as f32 / 2.0, p.height as f32 / 2.0);
+//! assert!((d - Vec3::NEG_Z).length() < 1e-6);
+//! ```
+
+use glam::Vec3;
+
+use super::{RenderError, RenderParameters};
+
+/// A perspective camera.
+#[derive(Debug, Clone, Copy)]
+pub struct Camera {
+    /// Eye position (m).
+    pub position: Vec3,
+    forward: Vec3,
+    right: Vec3,
+    up: Vec3,
+    tan_half: f32,
+    aspect: f32,
+    width: f32,
+    height: f32,
+}
+
+impl Camera {
+    /// The camera of `p`, or an error when the view is degenerate.
+    pub fn new(p: &RenderParameters) -> Result<Self, RenderError> {
+        let forward = (p.camera_look_at - p.camera_position).normalize_or_zero();
+        let right = forward.cross(p.camera_up).normalize_or_zero();
+        if forward == Vec3::ZERO || right == Vec3::ZERO || !right.is_finite() {
+            return Err(RenderError::Camera(format!(
+                "look-at {} must differ from the position {} and not lie along up {}",
+                p.camera_look_at, p.camera_position, p.camera_up
+            )));
+        }
+        if p.width == 0 || p.height == 0 || !(p.fov > 0.0 && p.fov < 180.0) {
+            return Err(RenderError::Camera(format!(
+                "resolution {}x{} and field of view {}° must be positive (fov < 180)",
+                p.width, p.height, p.fov
+            )));
+        }
+        Ok(Self {
+            position: p.camera_position,
+            forward,
+            right,
+            up: right.cross(forward),
+            tan_half: (p.fov.to_radians() * 0.5).tan(),
+            aspect: p.width as f32 / p.height as f32,
+            width: p.width as f32,
+            height: p.height as f32,
+        })
+    }
+
+    /// Unit direction through image position (`x`, `y`) in pixels.
+    pub fn direction(&self, x: f32, y: f32) -> Vec3 {
+        let sx = (2.0 * x / self.width - 1.0) * self.tan_half * self.aspect;
+        let sy = (1.0 - 2.0 * y / self.height) * self.tan_half;
+        (self.forward + self.right * sx + self.up * sy).normalize()
+    }
+
+    /// Image position (pixels) of a world point, or `None` behind the camera.
+    pub fn project(&self, p: Vec3) -> Option<(f32, f32, f32)> {
+        let d = p - self.position;
+        let z = d.dot(self.forward);
+        if z <= 1e-6 {
+            return None;
+        }
+        let sx = d.dot(self.right) / (z * self.tan_half * self.aspect);
+        let sy = d.dot(self.up) / (z * self.tan_half);
+        Some((
+            (sx + 1.0) * 0.5 * self.width,
+            (1.0 - sy) * 0.5 * self.height,
+            z,
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn corners_span_the_field_of_view() {
+        let p = RenderParameters {
+            camera_position: Vec3::ZERO,
+            camera_look_at: Vec3::NEG_Z,
+            fov: 90.0,
+            width: 200,
+            height: 100,
+            ..Default::default()
+        };
+        let cam = Camera::new(&p).unwrap();
+        let top = cam.direction(100.0, 0.0);
+        assert!((top.y / -top.z - 1.0).abs() < 1e-5); // tan(45°)
+        let right = cam.direction(200.0, 50.0);
+        assert!((right.x / -right.z - 2.0).abs() < 1e-5); // aspect 2
+        let (x, y, _) = cam.project(Vec3::new(1.0, -0.5, -2.0)).unwrap();
+        assert!((x - 125.0).abs() < 1e-3 && (y - 62.5).abs() < 1e-3);
+        let bad = RenderParameters {
+            camera_up: Vec3::NEG_Z,
+            ..p
+        };
+        assert!(Camera::new(&bad).is_err());
+    }
+}

@@ -1,0 +1,284 @@
+//! A rendered frame's layers and how they leave the program: a multi-layer
+//! half-float EXR that Nuke reads (`R,G,B,A` beauty, `emission.R/G/B`,
+//! `smoke.R/G/B`, `strands.R/G/B/A` when drawn), an sRGB PNG of the beauty
+//! over black, and a contact sheet of downscaled frames. Files are written
+//! atomically.
+//!
+//! Layers are linear and premultiplied; beauty = emission + smoke, with the
+//! strand layer seen through the volume (`strands · (1 − alpha)`).
+//!
+//! ```
+//! use firehair::render::{contact_sheet, Image};
+//! use glam::Vec3;
+//! let mut a = Image::new(4, 2);
+//! a.emission[0] = Vec3::ONE;
+//! let sheet = contact_sheet(&[a.clone(), a.clone(), a], 2).unwrap();
+//! assert_eq!((sheet.width, sheet.height), (4, 2)); // 2×2 cells of 2×1
+//! assert_eq!(sheet.emission[0], Vec3::splat(0.5)); // box filter of 2×2 pixels
+//! ```
+
+use std::path::Path;
+
+use exr::prelude::{
+    AnyChannel, AnyChannels, Encoding, FlatSamples, LayerAttributes, SmallVec, WritableImage,
+};
+use glam::{Vec3, Vec4};
+
+use super::RenderError;
+use crate::io::atomic::write_atomic;
+
+/// One rendered frame, row-major from the top-left pixel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Light emitted by the flame (linear RGB).
+    pub emission: Vec<Vec3>,
+    /// Light scattered by the smoke (linear RGB).
+    pub smoke: Vec<Vec3>,
+    /// Coverage of the volume, 1 − mean transmittance.
+    pub alpha: Vec<f32>,
+    /// Strand layer, premultiplied RGBA (empty when strands are not drawn).
+    pub strands: Vec<Vec4>,
+}
+
+impl Image {
+    /// A black, transparent image.
+    pub fn new(width: u32, height: u32) -> Self {
+        let n = width as usize * height as usize;
+        Self {
+            width,
+            height,
+            emission: vec![Vec3::ZERO; n],
+            smoke: vec![Vec3::ZERO; n],
+            alpha: vec![0.0; n],
+            strands: Vec::new(),
+        }
+    }
+
+    /// Beauty RGBA of pixel `i` (premultiplied).
+    pub fn beauty(&self, i: usize) -> Vec4 {
+        let v = (self.emission[i] + self.smoke[i]).extend(self.alpha[i]);
+        match self.strands.get(i) {
+            Some(s) => v + *s * (1.0 - self.alpha[i]),
+            None => v,
+        }
+    }
+
+    /// Writes the multi-layer half-float EXR (ZIP compressed).
+    pub fn write_exr(&self, path: &Path) -> Result<(), RenderError> {
+        let n = self.alpha.len();
+        let beauty: Vec<Vec4> = (0..n).map(|i| self.beauty(i)).collect();
+        let half = |f: &dyn Fn(usize) -> f32| {
+            FlatSamples::F16((0..n).map(|i| exr::prelude::f16::from_f32(f(i))).collect())
+        };
+        let mut list: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::new();
+        for (c, name) in ["R", "G", "B", "A"].iter().enumerate() {
+            list.push(AnyChannel::new(*name, half(&|i| beauty[i][c])));
+        }
+        for (c, name) in ["R", "G", "B"].iter().enumerate() {
+            list.push(AnyChannel::new(
+                format!("emission.{name}").as_str(),
+                half(&|i| self.emission[i][c]),
+            ));
+            list.push(AnyChannel::new(
+                format!("smoke.{name}").as_str(),
+                half(&|i| self.smoke[i][c]),
+            ));
+        }
+        if self.strands.len() == n {
+            for (c, name) in ["R", "G", "B", "A"].iter().enumerate() {
+                list.push(AnyChannel::new(
+                    format!("strands.{name}").as_str(),
+                    half(&|i| self.strands[i][c]),
+                ));
+            }
+        }
+        let layer = exr::prelude::Layer::new(
+            (self.width as usize, self.height as usize),
+            LayerAttributes::default(),
+            Encoding::SMALL_LOSSLESS,
+            AnyChannels::sort(list),
+        );
+        let image = exr::prelude::Image::from_layer(layer);
+        write_atomic(path, |tmp| {
+            image.write().to_file(tmp).map_err(|e| e.to_string())
+        })?;
+        Ok(())
+    }
+
+    /// The beauty over black as 8-bit sRGB bytes (RGB, row-major).
+    pub fn srgb8(&self) -> Vec<u8> {
+        (0..self.alpha.len())
+            .flat_map(|i| {
+                let b = self.beauty(i);
+                [b.x, b.y, b.z].map(linear_to_srgb8)
+            })
+            .collect()
+    }
+
+    /// Writes the beauty over black as an 8-bit sRGB PNG.
+    pub fn write_png(&self, path: &Path) -> Result<(), RenderError> {
+        let data = self.srgb8();
+        write_atomic(path, |tmp| {
+            write_png_rgb(tmp, self.width, self.height, &data)
+        })?;
+        Ok(())
+    }
+
+    /// The image shrunk by an integer `factor` with a box filter (edges
+    /// that do not fill a whole box are dropped).
+    pub fn downscale(&self, factor: u32) -> Image {
+        let f = factor.max(1);
+        let (w, h) = ((self.width / f).max(1), (self.height / f).max(1));
+        let mut out = Image::new(w, h);
+        let has_strands = self.strands.len() == self.alpha.len();
+        if has_strands {
+            out.strands = vec![Vec4::ZERO; (w * h) as usize];
+        }
+        for y in 0..h {
+            for x in 0..w {
+                let o = (y * w + x) as usize;
+                let mut count = 0.0;
+                for sy in (y * f)..((y + 1) * f).min(self.height) {
+                    for sx in (x * f)..((x + 1) * f).min(self.width) {
+                        let i = (sy * self.width + sx) as usize;
+                        out.emission[o] += self.emission[i];
+                        out.smoke[o] += self.smoke[i];
+                        out.alpha[o] += self.alpha[i];
+                        if has_strands {
+                            out.strands[o] += self.strands[i];
+                        }
+                        count += 1.0;
+                    }
+                }
+                let inv = 1.0 / f32::max(count, 1.0);
+                out.emission[o] *= inv;
+                out.smoke[o] *= inv;
+                out.alpha[o] *= inv;
+                if has_strands {
+                    out.strands[o] *= inv;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// A grid of frames, `cols` to a row, each shrunk by `cols` so the sheet is
+/// about as wide as one frame; frames in reading order.
+pub fn contact_sheet(frames: &[Image], cols: u32) -> Result<Image, RenderError> {
+    let first = frames
+        .first()
+        .ok_or_else(|| RenderError::Image("no frames for the contact sheet".into()))?;
+    if cols == 0 {
+        return Err(RenderError::Image(
+            "a contact sheet needs at least one column".into(),
+        ));
+    }
+    if frames
+        .iter()
+        .any(|f| (f.width, f.height) != (first.width, first.height))
+    {
+        return Err(RenderError::Image(
+            "contact sheet frames differ in size".into(),
+        ));
+    }
+    let thumbs: Vec<Image> = frames.iter().map(|f| f.downscale(cols)).collect();
+    let (tw, th) = (thumbs[0].width, thumbs[0].height);
+    let rows = (frames.len() as u32).div_ceil(cols);
+    let mut sheet = Image::new(tw * cols, th * rows);
+    let strands = thumbs.iter().any(|t| !t.strands.is_empty());
+    if strands {
+        sheet.strands = vec![Vec4::ZERO; sheet.alpha.len()];
+    }
+    for (n, t) in thumbs.iter().enumerate() {
+        let (cx, cy) = (n as u32 % cols * tw, n as u32 / cols * th);
+        for y in 0..th {
+            for x in 0..tw {
+                let (i, o) = (
+                    (y * tw + x) as usize,
+                    ((cy + y) * sheet.width + cx + x) as usize,
+                );
+                sheet.emission[o] = t.emission[i];
+                sheet.smoke[o] = t.smoke[i];
+                sheet.alpha[o] = t.alpha[i];
+                if let (true, Some(s)) = (strands, t.strands.get(i)) {
+                    sheet.strands[o] = *s;
+                }
+            }
+        }
+    }
+    Ok(sheet)
+}
+
+/// Linear → 8-bit sRGB transfer (IEC 61966-2-1), clamped.
+pub fn linear_to_srgb8(v: f32) -> u8 {
+    let v = v.clamp(0.0, 1.0);
+    let s = if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    };
+    (s * 255.0 + 0.5) as u8
+}
+
+/// Writes 8-bit RGB pixels as a PNG file at `path` (not atomic; callers wrap it).
+pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut w = enc.write_header().map_err(|e| e.to_string())?;
+    w.write_image_data(rgb).map_err(|e| e.to_string())?;
+    w.finish().map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_transfer_endpoints() {
+        assert_eq!(linear_to_srgb8(0.0), 0);
+        assert_eq!(linear_to_srgb8(1.0), 255);
+        assert_eq!(linear_to_srgb8(0.2159), 128); // sRGB 128 is linear 0.2159
+        assert_eq!(linear_to_srgb8(-1.0), 0);
+    }
+
+    #[test]
+    fn exr_and_png_round_trip() {
+        let dir = std::env::temp_dir().join(format!("fh-img-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut img = Image::new(3, 2);
+        img.emission[1] = Vec3::new(0.5, 0.25, 2.0);
+        img.smoke[1] = Vec3::splat(0.25);
+        img.alpha[1] = 0.75;
+        img.write_exr(&dir.join("a.exr")).unwrap();
+        let back = exr::prelude::read_all_flat_layers_from_file(dir.join("a.exr")).unwrap();
+        let ch = &back.layer_data[0].channel_data.list;
+        let names: Vec<String> = ch.iter().map(|c| c.name.to_string()).collect();
+        for n in [
+            "A",
+            "B",
+            "G",
+            "R",
+            "emission.B",
+            "emission.G",
+            "emission.R",
+            "smoke.B",
+            "smoke.G",
+            "smoke.R",
+        ] {
+            assert!(names.contains(&n.to_string()), "{names:?}");
+        }
+        let r = ch.iter().find(|c| c.name.to_string() == "R").unwrap();
+        assert_eq!(r.sample_data.value_by_flat_index(1).to_f32(), 0.75);
+        img.write_png(&dir.join("a.png")).unwrap();
+        let bytes = std::fs::read(dir.join("a.png")).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,278 @@
+//! What the renderer draws: the fields of one frame on one topology
+//! (thesis §8.4: density is smoke, temperature the density of flame, heat
+//! picks the flame colour), plus a sampler that reads all of them with one
+//! tile lookup per sample.
+//!
+//! [`Volume::from_grids`] takes grids that each have their own topology, as
+//! an OpenVDB cache gives them, and moves them onto the union topology.
+//!
+//! ```
+//! use firehair::grid::{Field, Topology, Transform};
+//! use firehair::render::Volume;
+//! use glam::{IVec3, Vec3};
+//! let mut topo = Topology::new(Transform::new(0.1, Vec3::ZERO));
+//! topo.insert_tiles([IVec3::ZERO]);
+//! let mut d = Field::new(&topo, 0.0f32);
+//! d.set(&topo, IVec3::new(1, 1, 1), 1.0);
+//! let mut t2 = Topology::new(Transform::new(0.1, Vec3::ZERO));
+//! t2.insert_tiles([IVec3::X]);
+//! let temp = Field::new(&t2, 0.0f32);
+//! let v = Volume::from_grids(vec![("density".into(), topo, d), ("temperature".into(), t2, temp)]).unwrap();
+//! assert_eq!(v.topo.len(), 2);
+//! assert_eq!(v.density.as_ref().unwrap().get(&v.topo, IVec3::new(1, 1, 1)), 1.0);
+//! ```
+
+use glam::{IVec3, Vec3};
+
+use super::RenderError;
+use crate::grid::{tile_of, voxel_offset, Field, Topology};
+
+/// The fields of one frame, all on `topo`.
+#[derive(Debug, Clone)]
+pub struct Volume {
+    /// Tiles and transform shared by every field.
+    pub topo: Topology,
+    /// Smoke density.
+    pub density: Option<Field<f32>>,
+    /// Temperature (flame density and, in physical shading, its colour).
+    pub temperature: Option<Field<f32>>,
+    /// Flame (burning fuel).
+    pub flame: Option<Field<f32>>,
+    /// Heat: picks the ramp colour (falls back to temperature).
+    pub heat: Option<Field<f32>>,
+}
+
+impl Volume {
+    /// A volume with no fields yet.
+    pub fn new(topo: Topology) -> Self {
+        Self {
+            topo,
+            density: None,
+            temperature: None,
+            flame: None,
+            heat: None,
+        }
+    }
+
+    /// Builds a volume from named grids (`density`, `temperature`, `flame`,
+    /// `heat`; other names are ignored) with their own topologies, which must
+    /// share one voxel size and origin.
+    pub fn from_grids(grids: Vec<(String, Topology, Field<f32>)>) -> Result<Self, RenderError> {
+        let Some(first) = grids.first() else {
+            return Err(RenderError::Volume("no grids given".into()));
+        };
+        let mut topo = Topology::new(first.1.transform);
+        for (name, t, f) in &grids {
+            if t.transform != topo.transform {
+                return Err(RenderError::Volume(format!(
+                    "grid {name} has transform {:?}, the first grid {:?}",
+                    t.transform, topo.transform
+                )));
+            }
+            if f.len() != t.len() {
+                return Err(RenderError::Volume(format!(
+                    "grid {name}: field and topology differ"
+                )));
+            }
+            topo.union(t);
+        }
+        let mut v = Volume::new(topo);
+        for (name, t, f) in grids {
+            let mut out = Field::new(&v.topo, f.background);
+            for (slot, &c) in t.coords().iter().enumerate() {
+                // Every tile of `t` is in the union.
+                if let Some(s) = v.topo.slot(c) {
+                    out.tiles_mut()[s] = f.tiles()[slot];
+                }
+            }
+            match name.as_str() {
+                "density" => v.density = Some(out),
+                "temperature" => v.temperature = Some(out),
+                "flame" => v.flame = Some(out),
+                "heat" => v.heat = Some(out),
+                _ => {}
+            }
+        }
+        Ok(v)
+    }
+
+    /// Checks that every field is aligned with the topology.
+    pub fn validate(&self) -> Result<(), RenderError> {
+        let fields = [
+            ("density", &self.density),
+            ("temperature", &self.temperature),
+            ("flame", &self.flame),
+            ("heat", &self.heat),
+        ];
+        for (name, f) in fields {
+            if let Some(f) = f {
+                if f.len() != self.topo.len() {
+                    return Err(RenderError::Volume(format!(
+                        "field {name} has {} tiles, the topology {} (resize it after inserting tiles)",
+                        f.len(),
+                        self.topo.len()
+                    )));
+                }
+            }
+        }
+        if !(self.topo.transform.voxel_size > 0.0) {
+            return Err(RenderError::Volume("voxel size must be positive".into()));
+        }
+        Ok(())
+    }
+}
+
+/// Trilinear samples of the volume's fields at one point.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Sample {
+    /// Smoke density.
+    pub density: f32,
+    /// Temperature.
+    pub temperature: f32,
+    /// Flame.
+    pub flame: f32,
+    /// Heat.
+    pub heat: f32,
+    /// Light transmittance (RGB) when a shadow field is given.
+    pub light: Vec3,
+}
+
+/// Reads every field trilinearly at an index-space point, with one slot lookup
+/// when the 2×2×2 stencil stays inside one tile (most samples).
+pub struct Sampler<'a> {
+    topo: &'a Topology,
+    fields: [Option<&'a Field<f32>>; 4],
+    light: Option<&'a Field<Vec3>>,
+    last: (IVec3, Option<usize>),
+}
+
+impl<'a> Sampler<'a> {
+    /// A sampler over `v`, with the light transmittance field if any.
+    pub fn new(v: &'a Volume, light: Option<&'a Field<Vec3>>) -> Self {
+        Self {
+            topo: &v.topo,
+            fields: [
+                v.density.as_ref(),
+                v.temperature.as_ref(),
+                v.flame.as_ref(),
+                v.heat.as_ref(),
+            ],
+            light,
+            last: (IVec3::splat(i32::MIN), None),
+        }
+    }
+
+    #[inline]
+    fn slot(&mut self, tile: IVec3) -> Option<usize> {
+        if tile != self.last.0 {
+            self.last = (tile, self.topo.slot(tile));
+        }
+        self.last.1
+    }
+
+    /// Samples at index position `p`.
+    #[inline]
+    pub fn sample(&mut self, p: Vec3) -> Sample {
+        let base = p.floor();
+        let f = p - base;
+        let b = base.as_ivec3();
+        let w = [
+            (1.0 - f.x) * (1.0 - f.y) * (1.0 - f.z),
+            (1.0 - f.x) * (1.0 - f.y) * f.z,
+            (1.0 - f.x) * f.y * (1.0 - f.z),
+            (1.0 - f.x) * f.y * f.z,
+            f.x * (1.0 - f.y) * (1.0 - f.z),
+            f.x * (1.0 - f.y) * f.z,
+            f.x * f.y * (1.0 - f.z),
+            f.x * f.y * f.z,
+        ];
+        let mut s = [0.0f32; 4];
+        let mut light = Vec3::ZERO;
+        let local = b & 7;
+        if local.max_element() < 7 {
+            // Whole stencil in one tile: offsets are base + {0, 1, 8, 9, 64, …}.
+            let Some(slot) = self.slot(tile_of(b)) else {
+                return self.background();
+            };
+            let o = voxel_offset(b);
+            const D: [usize; 8] = [0, 1, 8, 9, 64, 65, 72, 73];
+            for (k, f) in self.fields.iter().enumerate() {
+                if let Some(f) = f {
+                    let t = &f.tiles()[slot];
+                    s[k] = (0..8).map(|n| t[o + D[n]] * w[n]).sum();
+                }
+            }
+            if let Some(l) = self.light {
+                let t = &l.tiles()[slot];
+                light = (0..8).map(|n| t[o + D[n]] * w[n]).sum();
+            }
+        } else {
+            for (n, wn) in w.iter().enumerate() {
+                let ijk = b + IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1);
+                let slot = self.slot(tile_of(ijk));
+                let o = voxel_offset(ijk);
+                for (k, f) in self.fields.iter().enumerate() {
+                    if let Some(f) = f {
+                        s[k] += wn * slot.map_or(f.background, |sl| f.tiles()[sl][o]);
+                    }
+                }
+                if let Some(l) = self.light {
+                    light += *wn * slot.map_or(l.background, |sl| l.tiles()[sl][o]);
+                }
+            }
+        }
+        Sample {
+            density: s[0],
+            temperature: s[1],
+            flame: s[2],
+            heat: s[3],
+            light,
+        }
+    }
+
+    fn background(&self) -> Sample {
+        let bg = |f: Option<&Field<f32>>| f.map_or(0.0, |f| f.background);
+        Sample {
+            density: bg(self.fields[0]),
+            temperature: bg(self.fields[1]),
+            flame: bg(self.fields[2]),
+            heat: bg(self.fields[3]),
+            light: self.light.map_or(Vec3::ZERO, |l| l.background),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::{Accessor, Transform};
+    use crate::tools::sample::trilinear;
+
+    #[test]
+    fn fast_and_slow_paths_match_trilinear() {
+        let mut topo = Topology::new(Transform::new(1.0, Vec3::ZERO));
+        topo.insert_tiles([IVec3::ZERO, IVec3::X]);
+        let mut d = Field::new(&topo, 0.0f32);
+        for x in 0..16 {
+            for y in 0..8 {
+                for z in 0..8 {
+                    d.set(&topo, IVec3::new(x, y, z), (x * 3 + y * 5 + z) as f32 * 0.1);
+                }
+            }
+        }
+        let mut v = Volume::new(topo);
+        v.density = Some(d);
+        let mut s = Sampler::new(&v, None);
+        let mut acc = Accessor::new(&v.topo, v.density.as_ref().unwrap());
+        for p in [
+            Vec3::new(2.3, 3.6, 1.2),
+            Vec3::new(7.5, 3.5, 3.5),
+            Vec3::new(6.2, 7.4, 7.9),
+            Vec3::new(15.5, 1.0, 1.0),
+        ] {
+            let a = s.sample(p).density;
+            let b = trilinear(&mut acc, p);
+            assert!((a - b).abs() < 1e-5, "{p}: {a} vs {b}");
+        }
+    }
+}
