@@ -14,7 +14,7 @@
 //! a.emission[0] = Vec3::ONE;
 //! let sheet = contact_sheet(&[a.clone(), a.clone(), a], 2).unwrap();
 //! assert_eq!((sheet.width, sheet.height), (4, 2)); // 2×2 cells of 2×1
-//! assert_eq!(sheet.emission[0], Vec3::splat(0.5)); // box filter of 2×2 pixels
+//! assert_eq!(sheet.emission[0], Vec3::splat(0.25)); // mean of 2×2 pixels
 //! ```
 
 use std::path::Path;
