@@ -367,3 +367,70 @@ fn blender_cycles_emission_matches() {
     let (iou, corr) = compare("blender_emission", &mine, &theirs, &luminance_mask(&mine), &luminance_mask(&theirs));
     assert!(iou >= 0.9 && corr >= 0.9, "Blender emission: IoU {iou:.3}, correlation {corr:.3} (need ≥ 0.9)");
 }
+
+/// POV-Ray 3.7 scene of the df3 density as scattering media with the same
+/// camera and a parallel light. POV-Ray is left-handed: `right −x` keeps
+/// firehair's right-handed image unmirrored; `angle` is horizontal.
+fn povray_scene(p: &RenderParameters, df3: &str, d: &firehair::render::df3::Df3) -> String {
+    let v = |a: Vec3| format!("<{}, {}, {}>", a.x, a.y, a.z);
+    let hfov = 2.0 * ((p.fov.to_radians() * 0.5).tan() * W as f32 / H as f32).atan();
+    let centre = (d.min + d.max) * 0.5;
+    let light = centre + p.light_direction.normalize() * 100.0;
+    format!(
+        r#"#version 3.7;
+global_settings {{ assumed_gamma 1.0 }}
+background {{ rgbt <0, 0, 0, 1> }}
+camera {{ perspective location {cam} sky {up} up y right -x*{aspect} angle {hfov} look_at {look} }}
+light_source {{ {light} color rgb 1 parallel point_at {centre} media_interaction on media_attenuation on }}
+box {{ <0, 0, 0>, <1, 1, 1>
+  pigment {{ rgbt 1 }}
+  hollow
+  interior {{ media {{
+    method 3 intervals 1 samples 30
+    absorption {a} scattering {{ 1, {s} extinction 1 }}
+    density {{ density_file df3 "{df3}" interpolate 1
+      color_map {{ [0 rgb 0] [1 rgb {scale}] }} }}
+  }} }}
+  scale {size} translate {min}
+}}
+"#,
+        cam = v(p.camera_position),
+        up = v(p.camera_up),
+        aspect = W as f32 / H as f32,
+        hfov = hfov.to_degrees(),
+        look = v(p.camera_look_at),
+        light = v(light),
+        centre = v(centre),
+        a = v(p.absorption),
+        s = v(p.scattering),
+        scale = d.scale,
+        size = v(d.max - d.min),
+        min = v(d.min),
+    )
+}
+
+#[test]
+fn povray_smoke_matches() {
+    require("povray", "povray");
+    let f = fixture();
+    let p = smoke_params();
+    let d = write_df3(&f.dir.join("density.df3"), &f.volume.topo, f.volume.density.as_ref().unwrap()).unwrap();
+    let pov = f.dir.join("smoke.pov");
+    std::fs::write(&pov, povray_scene(&p, "density.df3", &d)).unwrap();
+    let out = f.dir.join("povray.exr");
+    run(
+        Command::new("povray")
+            .current_dir(&f.dir)
+            .arg(format!("+I{}", pov.display()))
+            .arg(format!("+O{}", out.display()))
+            .args(["-D", "+FE", "+UA", "-A", "+WT2", &format!("+W{W}"), &format!("+H{H}"), "-GA"]),
+        "povray",
+    );
+    let theirs = read_exr(&out);
+    let mine = ours(true, false, &p);
+    let (iou, corr) = compare("povray_smoke", &mine, &theirs, &alpha_mask(&mine), &alpha_mask(&theirs));
+    // POV-Ray quantises density to 16 bits, marches media with its own
+    // adaptive sampler and a different df3 cell convention: half a voxel of
+    // offset changes the silhouette edge, hence lower thresholds.
+    assert!(iou >= 0.85 && corr >= 0.85, "POV-Ray smoke: IoU {iou:.3}, correlation {corr:.3} (need ≥ 0.85)");
+}
