@@ -145,7 +145,9 @@ fn vdb_path() -> &'static Path {
 }
 
 fn script(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/validation").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/validation")
+        .join(name)
 }
 
 fn out_dir() -> PathBuf {
@@ -160,7 +162,10 @@ fn require(tool: &str, package: &str) {
         .output()
         .map(|o| o.status.success())
         .unwrap_or(false);
-    assert!(found, "{tool} not found: install the Debian package {package} (apt-get install {package})");
+    assert!(
+        found,
+        "{tool} not found: install the Debian package {package} (apt-get install {package})"
+    );
 }
 
 /// Linear RGB + alpha, row-major from the top-left.
@@ -173,7 +178,10 @@ struct Img {
 
 impl Img {
     fn luminance(&self) -> Vec<f32> {
-        self.rgb.iter().map(|c| c.dot(Vec3::new(0.2126, 0.7152, 0.0722))).collect()
+        self.rgb
+            .iter()
+            .map(|c| c.dot(Vec3::new(0.2126, 0.7152, 0.0722)))
+            .collect()
     }
 }
 
@@ -183,7 +191,12 @@ fn read_exr(path: &Path) -> Img {
         path,
         |res, _| {
             let (w, h) = (res.width(), res.height());
-            Img { w, h, rgb: vec![glam::Vec3::ZERO; w * h], a: vec![0.0; w * h] }
+            Img {
+                w,
+                h,
+                rgb: vec![glam::Vec3::ZERO; w * h],
+                a: vec![0.0; w * h],
+            }
         },
         |img: &mut Img, pos, (r, g, b, a): (f32, f32, f32, f32)| {
             let i = pos.y() * img.w + pos.x();
@@ -211,25 +224,51 @@ fn ours(smoke: bool, emission: bool, p: &RenderParameters) -> Img {
             c
         })
         .collect();
-    Img { w: img.width as usize, h: img.height as usize, rgb, a: img.alpha }
+    Img {
+        w: img.width as usize,
+        h: img.height as usize,
+        rgb,
+        a: img.alpha,
+    }
 }
 
 /// Prints and returns (IoU, correlation); writes the images and the difference.
 fn compare(name: &str, a: &Img, b: &Img, mask_a: &[bool], mask_b: &[bool]) -> (f64, f64) {
     assert_eq!((a.w, a.h), (b.w, b.h), "{name}: image sizes differ");
-    let inter = mask_a.iter().zip(mask_b).filter(|(x, y)| **x && **y).count() as f64;
+    let inter = mask_a
+        .iter()
+        .zip(mask_b)
+        .filter(|(x, y)| **x && **y)
+        .count() as f64;
     let union: Vec<bool> = mask_a.iter().zip(mask_b).map(|(x, y)| *x || *y).collect();
     let nu = union.iter().filter(|u| **u).count() as f64;
     let iou = if nu > 0.0 { inter / nu } else { 0.0 };
     let (la, lb) = (a.luminance(), b.luminance());
     let norm = |l: &[f32]| {
-        let m = l.iter().zip(&union).filter(|(_, u)| **u).map(|(v, _)| *v as f64).sum::<f64>() / nu.max(1.0);
-        l.iter().map(|v| *v as f64 / m.max(1e-12)).collect::<Vec<f64>>()
+        let m = l
+            .iter()
+            .zip(&union)
+            .filter(|(_, u)| **u)
+            .map(|(v, _)| *v as f64)
+            .sum::<f64>()
+            / nu.max(1.0);
+        l.iter()
+            .map(|v| *v as f64 / m.max(1e-12))
+            .collect::<Vec<f64>>()
     };
     let (na, nb) = (norm(&la), norm(&lb));
-    let pairs: Vec<(f64, f64)> = na.iter().zip(&nb).zip(&union).filter(|(_, u)| **u).map(|((x, y), _)| (*x, *y)).collect();
+    let pairs: Vec<(f64, f64)> = na
+        .iter()
+        .zip(&nb)
+        .zip(&union)
+        .filter(|(_, u)| **u)
+        .map(|((x, y), _)| (*x, *y))
+        .collect();
     let n = pairs.len() as f64;
-    let (mx, my) = (pairs.iter().map(|p| p.0).sum::<f64>() / n, pairs.iter().map(|p| p.1).sum::<f64>() / n);
+    let (mx, my) = (
+        pairs.iter().map(|p| p.0).sum::<f64>() / n,
+        pairs.iter().map(|p| p.1).sum::<f64>() / n,
+    );
     let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
     for (x, y) in &pairs {
         sxy += (x - mx) * (y - my);
@@ -245,7 +284,9 @@ fn compare(name: &str, a: &Img, b: &Img, mask_a: &[bool], mask_b: &[bool]) -> (f
     // Images at exposure mean = 0.25 so both read alike; difference ×2 on the same scale.
     let dir = out_dir();
     let save = |file: &str, v: &dyn Fn(usize) -> Vec3| {
-        let rgb: Vec<u8> = (0..a.w * a.h).flat_map(|i| v(i).to_array().map(linear_to_srgb8)).collect();
+        let rgb: Vec<u8> = (0..a.w * a.h)
+            .flat_map(|i| v(i).to_array().map(linear_to_srgb8))
+            .collect();
         write_png_rgb(&dir.join(file), a.w as u32, a.h as u32, &rgb).unwrap();
     };
     let (ea, eb) = (mean_over(&la, &union), mean_over(&lb, &union));
@@ -259,7 +300,11 @@ fn compare(name: &str, a: &Img, b: &Img, mask_a: &[bool], mask_b: &[bool]) -> (f
 }
 
 fn mean_over(l: &[f32], m: &[bool]) -> f32 {
-    let (s, n) = l.iter().zip(m).filter(|(_, u)| **u).fold((0.0, 0.0), |(s, n), (v, _)| (s + v, n + 1.0));
+    let (s, n) = l
+        .iter()
+        .zip(m)
+        .filter(|(_, u)| **u)
+        .fold((0.0, 0.0), |(s, n), (v, _)| (s + v, n + 1.0));
     (s / f32::max(n, 1.0)).max(1e-12)
 }
 
@@ -274,7 +319,9 @@ fn luminance_mask(img: &Img) -> Vec<bool> {
 }
 
 fn run(cmd: &mut Command, what: &str) {
-    let out = cmd.output().unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
     assert!(
         out.status.success(),
         "{what} failed ({}):\n{}\n{}",
@@ -285,7 +332,11 @@ fn run(cmd: &mut Command, what: &str) {
 }
 
 fn smoke_params() -> RenderParameters {
-    RenderParameters { temperature_weight: 0.0, flame_weight: 0.0, ..params() }
+    RenderParameters {
+        temperature_weight: 0.0,
+        flame_weight: 0.0,
+        ..params()
+    }
 }
 
 #[test]
@@ -300,28 +351,52 @@ fn vdb_render_smoke_matches() {
     let light = p.light_direction.normalize();
     run(
         Command::new("vdb_render").arg(vdb_path()).arg(&out).args([
-            "-name", "density",
-            "-res", &format!("{W}x{H}"),
-            "-translate", &format!("{},{},{}", c.x, c.y, c.z),
-            "-lookat", &format!("{},{},{}", l.x, l.y, l.z),
-            "-up", "0,1,0",
-            "-fov", &format!("{}", hfov.to_degrees()),
-            "-absorb", &format!("{0},{0},{0}", ABSORB * VOXEL),
-            "-scatter", &format!("{0},{0},{0}", SCATTER * VOXEL),
-            "-light", &format!("{},{},{},1,1,1", light.x, light.y, light.z),
-            "-gain", "0",
-            "-step", "0.5",
-            "-shadowstep", "1",
-            "-cutoff", "0.0001",
-            "-cpus", "2",
-            "-compression", "none",
+            "-name",
+            "density",
+            "-res",
+            &format!("{W}x{H}"),
+            "-translate",
+            &format!("{},{},{}", c.x, c.y, c.z),
+            "-lookat",
+            &format!("{},{},{}", l.x, l.y, l.z),
+            "-up",
+            "0,1,0",
+            "-fov",
+            &format!("{}", hfov.to_degrees()),
+            "-absorb",
+            &format!("{0},{0},{0}", ABSORB * VOXEL),
+            "-scatter",
+            &format!("{0},{0},{0}", SCATTER * VOXEL),
+            "-light",
+            &format!("{},{},{},1,1,1", light.x, light.y, light.z),
+            "-gain",
+            "0",
+            "-step",
+            "0.5",
+            "-shadowstep",
+            "1",
+            "-cutoff",
+            "0.0001",
+            "-cpus",
+            "2",
+            "-compression",
+            "none",
         ]),
         "vdb_render",
     );
     let theirs = read_exr(&out);
     let mine = ours(true, false, &p);
-    let (iou, corr) = compare("vdb_render_smoke", &mine, &theirs, &alpha_mask(&mine), &alpha_mask(&theirs));
-    assert!(iou >= 0.9 && corr >= 0.9, "vdb_render smoke: IoU {iou:.3}, correlation {corr:.3} (need ≥ 0.9)");
+    let (iou, corr) = compare(
+        "vdb_render_smoke",
+        &mine,
+        &theirs,
+        &alpha_mask(&mine),
+        &alpha_mask(&theirs),
+    );
+    assert!(
+        iou >= 0.9 && corr >= 0.9,
+        "vdb_render smoke: IoU {iou:.3}, correlation {corr:.3} (need ≥ 0.9)"
+    );
 }
 
 fn blender(mode: &str, p: &RenderParameters, samples: u32) -> Img {
@@ -354,18 +429,40 @@ fn blender_cycles_smoke_matches() {
     let p = smoke_params();
     let theirs = blender("smoke", &p, 32);
     let mine = ours(true, false, &p);
-    let (iou, corr) = compare("blender_smoke", &mine, &theirs, &alpha_mask(&mine), &alpha_mask(&theirs));
-    assert!(iou >= 0.9 && corr >= 0.9, "Blender smoke: IoU {iou:.3}, correlation {corr:.3} (need ≥ 0.9)");
+    let (iou, corr) = compare(
+        "blender_smoke",
+        &mine,
+        &theirs,
+        &alpha_mask(&mine),
+        &alpha_mask(&theirs),
+    );
+    assert!(
+        iou >= 0.9 && corr >= 0.9,
+        "Blender smoke: IoU {iou:.3}, correlation {corr:.3} (need ≥ 0.9)"
+    );
 }
 
 #[test]
 fn blender_cycles_emission_matches() {
     // Emission only: no extinction, flame density = temperature (thesis §8.4).
-    let p = RenderParameters { absorption: Vec3::ZERO, scattering: Vec3::ZERO, ..params() };
+    let p = RenderParameters {
+        absorption: Vec3::ZERO,
+        scattering: Vec3::ZERO,
+        ..params()
+    };
     let theirs = blender("emission", &p, 16);
     let mine = ours(false, true, &p);
-    let (iou, corr) = compare("blender_emission", &mine, &theirs, &luminance_mask(&mine), &luminance_mask(&theirs));
-    assert!(iou >= 0.9 && corr >= 0.9, "Blender emission: IoU {iou:.3}, correlation {corr:.3} (need ≥ 0.9)");
+    let (iou, corr) = compare(
+        "blender_emission",
+        &mine,
+        &theirs,
+        &luminance_mask(&mine),
+        &luminance_mask(&theirs),
+    );
+    assert!(
+        iou >= 0.9 && corr >= 0.9,
+        "Blender emission: IoU {iou:.3}, correlation {corr:.3} (need ≥ 0.9)"
+    );
 }
 
 /// POV-Ray 3.7 scene of the df3 density as scattering media with the same
@@ -414,7 +511,12 @@ fn povray_smoke_matches() {
     require("povray", "povray");
     let f = fixture();
     let p = smoke_params();
-    let d = write_df3(&f.dir.join("density.df3"), &f.volume.topo, f.volume.density.as_ref().unwrap()).unwrap();
+    let d = write_df3(
+        &f.dir.join("density.df3"),
+        &f.volume.topo,
+        f.volume.density.as_ref().unwrap(),
+    )
+    .unwrap();
     let pov = f.dir.join("smoke.pov");
     std::fs::write(&pov, povray_scene(&p, "density.df3", &d)).unwrap();
     let out = f.dir.join("povray.exr");
@@ -423,14 +525,32 @@ fn povray_smoke_matches() {
             .current_dir(&f.dir)
             .arg(format!("+I{}", pov.display()))
             .arg(format!("+O{}", out.display()))
-            .args(["-D", "+FE", "+UA", "-A", "+WT2", &format!("+W{W}"), &format!("+H{H}"), "-GA"]),
+            .args([
+                "-D",
+                "+FE",
+                "+UA",
+                "-A",
+                "+WT2",
+                &format!("+W{W}"),
+                &format!("+H{H}"),
+                "-GA",
+            ]),
         "povray",
     );
     let theirs = read_exr(&out);
     let mine = ours(true, false, &p);
-    let (iou, corr) = compare("povray_smoke", &mine, &theirs, &alpha_mask(&mine), &alpha_mask(&theirs));
+    let (iou, corr) = compare(
+        "povray_smoke",
+        &mine,
+        &theirs,
+        &alpha_mask(&mine),
+        &alpha_mask(&theirs),
+    );
     // POV-Ray quantises density to 16 bits, marches media with its own
     // adaptive sampler and a different df3 cell convention: half a voxel of
     // offset changes the silhouette edge, hence lower thresholds.
-    assert!(iou >= 0.85 && corr >= 0.85, "POV-Ray smoke: IoU {iou:.3}, correlation {corr:.3} (need ≥ 0.85)");
+    assert!(
+        iou >= 0.85 && corr >= 0.85,
+        "POV-Ray smoke: IoU {iou:.3}, correlation {corr:.3} (need ≥ 0.85)"
+    );
 }
