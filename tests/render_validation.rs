@@ -409,7 +409,7 @@ fn blender(mode: &str, p: &RenderParameters, samples: u32) -> Img {
         "camera_up": p.camera_up.to_array(), "fov": p.fov,
         "light_direction": p.light_direction.to_array(), "light_strength": 1.0, "mode": mode,
         "sigma_t": ABSORB + SCATTER, "albedo": SCATTER / (ABSORB + SCATTER),
-        "emission_intensity": p.emission_intensity, "samples": samples,
+        "emission_intensity": p.emission_intensity, "samples": samples, "voxel_size": VOXEL,
     });
     let json = f.dir.join(format!("blender_{mode}.json"));
     std::fs::write(&json, args.to_string()).unwrap();
@@ -450,7 +450,7 @@ fn blender_cycles_emission_matches() {
         scattering: Vec3::ZERO,
         ..params()
     };
-    let theirs = blender("emission", &p, 16);
+    let theirs = blender("emission", &p, 32);
     let mine = ours(false, true, &p);
     let (iou, corr) = compare(
         "blender_emission",

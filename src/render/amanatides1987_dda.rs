@@ -75,7 +75,7 @@ impl Occupancy {
         let tb = (hi - o) * inv;
         let t_enter = ta.min(tb).max_element().max(0.0);
         let t_exit = ta.max(tb).min_element().min(t_max);
-        if !(t_enter < t_exit) {
+        if t_enter.partial_cmp(&t_exit) != Some(std::cmp::Ordering::Less) {
             return out;
         }
         let size = TILE_DIM as f32;

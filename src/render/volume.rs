@@ -115,7 +115,8 @@ impl Volume {
                 }
             }
         }
-        if !(self.topo.transform.voxel_size > 0.0) {
+        let vs = self.topo.transform.voxel_size;
+        if vs.is_nan() || vs <= 0.0 {
             return Err(RenderError::Volume("voxel size must be positive".into()));
         }
         Ok(())

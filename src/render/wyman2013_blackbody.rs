@@ -52,7 +52,7 @@ pub fn xyz_to_srgb(c: DVec3) -> DVec3 {
 /// Linear-sRGB blackbody colour at `kelvin` with luminance 1 (negative
 /// components, outside the sRGB gamut, clipped to 0). Below 400 K → black.
 pub fn blackbody_rgb(kelvin: f32) -> Vec3 {
-    if !(kelvin >= 400.0) {
+    if kelvin.is_nan() || kelvin < 400.0 {
         return Vec3::ZERO;
     }
     let t = kelvin as f64;

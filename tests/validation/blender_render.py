@@ -5,7 +5,7 @@ usage: blender -b --python-exit-code 1 -P blender_render.py -- ARGS.json
 ARGS.json keys: vdb, out (EXR path), width, height, camera_position,
 camera_look_at, camera_up, fov (vertical, degrees), light_direction (toward
 the light), light_strength, mode ("smoke" or "emission"), sigma_t (per metre
-per unit density), albedo, emission_intensity, samples.
+per unit density), albedo, emission_intensity, samples, voxel_size.
 
 smoke: Principled Volume reading `density`, scattering colour = albedo,
 absorption colour black, so σs = albedo·σt and σa = (1 − albedo)·σt.
@@ -82,6 +82,10 @@ def main():
     vol = bpy.data.volumes.new("fire")
     vol.filepath = args["vdb"]
     obj = bpy.data.objects.new("fire", vol)
+    # Cycles samples voxel i at the cell centre i + 1/2 (index space), OpenVDB
+    # and firehair at i: shift the object back by half a voxel.
+    shift = -0.5 * args["voxel_size"]
+    obj.location = (shift, shift, shift)
     scene.collection.objects.link(obj)
 
     mat = bpy.data.materials.new("fire")
