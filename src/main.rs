@@ -7,6 +7,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use clap::Parser;
+use firehair::progress::ProgressMode;
 use firehair::scene::{reference, Scene};
 
 use cli::args::parse_frames;
@@ -73,6 +74,14 @@ fn thread_pool(threads: Option<usize>) -> Result<(), Failure> {
     Ok(())
 }
 
+fn progress_mode(quiet: bool) -> ProgressMode {
+    if quiet {
+        ProgressMode::Quiet
+    } else {
+        ProgressMode::Auto
+    }
+}
+
 fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::Scene { markdown, from } => {
@@ -126,6 +135,24 @@ fn run(cli: Cli) -> Result<(), Failure> {
             }
             Ok(())
         }
-        Command::Render { .. } => Err(Failure::run("render is not in this build yet")),
+        Command::Render {
+            input,
+            scene,
+            frames,
+            out,
+            set,
+            threads,
+        } => {
+            let scene = load_scene(scene.as_deref(), &set)?;
+            let range = frames
+                .as_deref()
+                .map(parse_frames)
+                .transpose()
+                .map_err(Failure::input)?;
+            thread_pool(threads)?;
+            let files = cli::render::cache_files(&input, range).map_err(Failure::input)?;
+            cli::render::render_files(&files, &scene.render, &out, progress_mode(cli.quiet))
+                .map_err(Failure::run)
+        }
     }
 }

@@ -26,13 +26,19 @@ fn fails(args: &[&str]) -> (i32, String) {
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(!out.status.success(), "expected failure for {args:?}");
     assert!(!err.contains("panicked"), "panic for {args:?}: {err}");
-    assert!(!err.contains("RUST_BACKTRACE"), "backtrace hint for {args:?}: {err}");
+    assert!(
+        !err.contains("RUST_BACKTRACE"),
+        "backtrace hint for {args:?}: {err}"
+    );
     (out.status.code().unwrap_or(-1), err)
 }
 
 #[test]
 fn unknown_key_names_file_line_column_and_known_keys() {
-    let p = scene_file("unknown.toml", "[pyro]\ndissipation = 0.3\nshreding = 0.1\n");
+    let p = scene_file(
+        "unknown.toml",
+        "[pyro]\ndissipation = 0.3\nshreding = 0.1\n",
+    );
     let (code, err) = fails(&["simulate", p.to_str().unwrap()]);
     assert_eq!(code, 2);
     let expected = format!("error: {}:3:1: pyro.shreding: unknown key", p.display());
@@ -42,26 +48,42 @@ fn unknown_key_names_file_line_column_and_known_keys() {
 
 #[test]
 fn wrong_type_and_out_of_range_name_the_allowed_range() {
-    let p = scene_file("range.toml", "[pyro]\ndissipation = 4.0\nratio = \"high\"\n");
+    let p = scene_file(
+        "range.toml",
+        "[pyro]\ndissipation = 4.0\nratio = \"high\"\n",
+    );
     let (_, err) = fails(&["simulate", p.to_str().unwrap()]);
     let lines: Vec<_> = err.lines().collect();
     assert_eq!(lines.len(), 2, "{err}");
-    assert!(lines[0].contains(":2:15: pyro.dissipation: 4 is out of range (allowed: number from 0 to 1)"), "{err}");
-    assert!(lines[1].contains(":3:9: pyro.ratio: expected a number, found string"), "{err}");
+    assert!(
+        lines[0]
+            .contains(":2:15: pyro.dissipation: 4 is out of range (allowed: number from 0 to 1)"),
+        "{err}"
+    );
+    assert!(
+        lines[1].contains(":3:9: pyro.ratio: expected a number, found string"),
+        "{err}"
+    );
 }
 
 #[test]
 fn not_toml_is_located() {
     let p = scene_file("broken.toml", "[pyro\ndissipation = 0.3\n");
     let (_, err) = fails(&["simulate", p.to_str().unwrap()]);
-    assert!(err.contains("broken.toml:1:") && err.contains("not valid TOML"), "{err}");
+    assert!(
+        err.contains("broken.toml:1:") && err.contains("not valid TOML"),
+        "{err}"
+    );
 }
 
 #[test]
 fn bad_set_overrides_are_explained() {
     let (code, err) = fails(&["simulate", "--set", "pyro.dissipation=-1"]);
     assert_eq!(code, 2);
-    assert!(err.contains("--set pyro.dissipation=-1: pyro.dissipation: -1 is out of range"), "{err}");
+    assert!(
+        err.contains("--set pyro.dissipation=-1: pyro.dissipation: -1 is out of range"),
+        "{err}"
+    );
     let (_, err) = fails(&["simulate", "--set", "dissipation=0.1"]);
     assert!(err.contains("is not section.key"), "{err}");
     let (_, err) = fails(&["simulate", "--set", "pyro.dissipation"]);
@@ -71,7 +93,10 @@ fn bad_set_overrides_are_explained() {
 #[test]
 fn missing_scene_file_and_bad_frames() {
     let (_, err) = fails(&["simulate", "/nonexistent/shot.toml"]);
-    assert!(err.contains("/nonexistent/shot.toml: cannot read the scene"), "{err}");
+    assert!(
+        err.contains("/nonexistent/shot.toml: cannot read the scene"),
+        "{err}"
+    );
     let (_, err) = fails(&["simulate", "--frames", "9-3"]);
     assert!(err.contains("comes before the first"), "{err}");
     let (_, err) = fails(&["simulate", "--threads", "0"]);
@@ -86,6 +111,10 @@ fn printed_scene_is_a_valid_scene() {
     assert!(text.contains("dissipation = 0.4"), "thesis default");
     let p = scene_file("printed.toml", &text);
     let out = firehair(&["scene", "--from", p.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert_eq!(String::from_utf8(out.stdout).unwrap(), text);
 }

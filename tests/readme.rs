@@ -30,8 +30,12 @@ fn readme_parameter_reference_matches_the_code() {
 #[test]
 fn ci_runs_the_readme_test_command() {
     let ci = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/.ci/run")).unwrap();
-    assert!(ci.contains("test-command"), ".ci/run reads the README's test command");
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    assert!(
+        ci.contains("test-command"),
+        ".ci/run reads the README's test command"
+    );
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
     for marker in ["<!-- run-command -->", "<!-- test-command -->"] {
         assert!(readme.contains(marker), "README lacks {marker}");
     }

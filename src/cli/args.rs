@@ -110,7 +110,9 @@ pub fn parse_frames(text: &str) -> Result<(u32, u32), String> {
     let a: u32 = a.parse().map_err(|_| bad())?;
     let b: u32 = b.parse().map_err(|_| bad())?;
     if b < a {
-        return Err(format!("--frames {text}: the last frame comes before the first"));
+        return Err(format!(
+            "--frames {text}: the last frame comes before the first"
+        ));
     }
     Ok((a, b))
 }

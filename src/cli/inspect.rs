@@ -34,7 +34,9 @@ pub fn text(r: &FileReport) -> String {
             g.name,
             g.class,
             g.value_type,
-            g.vector_type.map(|v| format!(" ({v:?})")).unwrap_or_default(),
+            g.vector_type
+                .map(|v| format!(" ({v:?})"))
+                .unwrap_or_default(),
             g.active_voxels,
             g.leaf_count,
             if g.half_float { "half" } else { "full" }
@@ -51,12 +53,17 @@ pub fn text(r: &FileReport) -> String {
                 .unwrap_or_else(|| "empty".into()),
         );
         if let Some(b) = g.memory_bytes_per_active_voxel {
-            let _ = writeln!(out, "    in memory: {b:.2} bytes per active voxel (sparse tiles + topology)");
+            let _ = writeln!(
+                out,
+                "    in memory: {b:.2} bytes per active voxel (sparse tiles + topology)"
+            );
         }
         let ours: Vec<_> = g
             .metadata
             .iter()
-            .filter(|(k, _)| !k.starts_with("file_") && k.as_str() != "class" && k.as_str() != "name")
+            .filter(|(k, _)| {
+                !k.starts_with("file_") && k.as_str() != "class" && k.as_str() != "name"
+            })
             .map(|(k, v)| format!("{k} = {}", meta_text(v)))
             .collect();
         if !ours.is_empty() {

@@ -3,5 +3,6 @@
 
 pub mod args;
 pub mod inspect;
+pub mod render;
 
 pub use args::{Cli, Command};

@@ -21,6 +21,7 @@
 //! ```
 
 pub mod amanatides1987_dda;
+pub mod cache;
 pub mod camera;
 pub mod df3;
 pub mod image;
