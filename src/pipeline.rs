@@ -1,0 +1,368 @@
+//! The whole shot, frame by frame: hair → control field and fuel source →
+//! pyro → cache (and optionally preview renders). This is what
+//! `firehair simulate` runs; data flows one way through the stages.
+//!
+//! Per frame it writes, atomically, `<out>/<name>.<frame:04>.vdb` (the grids
+//! `output.grids` names), `<out>/<name>_hair.<frame:04>.obj` with its
+//! velocity sidecar, and one JSON line in `<out>/<name>.log.jsonl` (time per
+//! stage, active voxels, bytes per active voxel, resident memory, pressure
+//! iterations and residual, max speed, substeps).
+//!
+//! ```no_run
+//! use firehair::pipeline::{simulate, SimulateOptions};
+//! use firehair::scene::Scene;
+//! let mut scene = Scene::builtin();
+//! scene.output.frame_end = 3;
+//! let summary = simulate(&scene, &SimulateOptions::new("out")).unwrap();
+//! println!("{} frames", summary.frames);
+//! ```
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use glam::Vec3;
+use serde::Serialize;
+
+use crate::control::{ControlField, ControlFieldBuilder};
+use crate::grid::{Field, GridValue, Topology, Transform};
+use crate::hair::character::Collider as CharacterCollider;
+use crate::hair::{HairError, HairSimulation};
+use crate::io::vdb::{self, FileOptions, GridToWrite, VdbError};
+use crate::progress::{Progress, ProgressMode};
+use crate::pyro::{self, FrameReport, PyroError, PyroSolver, PyroState, Sources};
+use crate::render::{self, RenderError, Volume};
+use crate::scene::output::CacheGrid;
+use crate::scene::Scene;
+use crate::source::mode::SourceMode as StageMode;
+use crate::source::{FuelSource, FuelSourceBuilder};
+
+/// How `simulate` runs.
+#[derive(Debug, Clone)]
+pub struct SimulateOptions {
+    /// Output folder (created if missing).
+    pub out: PathBuf,
+    /// Simulate and write only the hair.
+    pub hair_only: bool,
+    /// Render a preview EXR and PNG of every frame into `<out>/render`.
+    pub render: bool,
+    /// Progress display.
+    pub progress: ProgressMode,
+}
+
+impl SimulateOptions {
+    /// Full simulation into `out`, progress shown automatically.
+    pub fn new(out: impl Into<PathBuf>) -> Self {
+        Self {
+            out: out.into(),
+            hair_only: false,
+            render: false,
+            progress: ProgressMode::Auto,
+        }
+    }
+}
+
+/// Why a run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum PipelineError {
+    /// The output folder or log could not be made.
+    #[error("{path}: {reason}")]
+    Output {
+        /// The path.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// The hair stage failed.
+    #[error(transparent)]
+    Hair(#[from] HairError),
+    /// The fire simulation failed (non-finite values, budget).
+    #[error(transparent)]
+    Pyro(#[from] PyroError),
+    /// A cache file could not be written.
+    #[error(transparent)]
+    Cache(#[from] VdbError),
+    /// A preview render failed.
+    #[error(transparent)]
+    Render(#[from] RenderError),
+}
+
+/// What a whole run did.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct RunSummary {
+    /// Frames simulated.
+    pub frames: u32,
+    /// Wall time, s.
+    pub seconds: f64,
+    /// Largest resident memory seen, bytes.
+    pub peak_rss_bytes: u64,
+    /// Bytes of `.vdb` written.
+    pub cache_bytes: u64,
+    /// Largest active voxel count of a frame.
+    pub max_active_voxels: u64,
+}
+
+/// One line of the run log.
+#[derive(Debug, Clone, Serialize)]
+struct LogLine<'a> {
+    frame: u32,
+    /// Wall time of the whole frame, s.
+    seconds: f64,
+    hair_seconds: f64,
+    control_seconds: f64,
+    fuel_seconds: f64,
+    cache_seconds: f64,
+    render_seconds: f64,
+    control_voxels: u64,
+    fuel_voxels: u64,
+    rss_bytes: u64,
+    cache_bytes: u64,
+    bytes_per_active_voxel: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pyro: Option<&'a FrameReport>,
+}
+
+/// The resident and peak resident memory of this process, bytes (Linux; 0 elsewhere).
+pub fn memory_usage() -> (u64, u64) {
+    let Ok(status) = std::fs::read_to_string("/proc/self/status") else {
+        return (0, 0);
+    };
+    let field = |name: &str| {
+        status
+            .lines()
+            .find_map(|l| l.strip_prefix(name))
+            .and_then(|r| r.split_whitespace().next())
+            .and_then(|kb| kb.parse::<u64>().ok())
+            .map_or(0, |kb| kb * 1024)
+    };
+    (field("VmRSS:"), field("VmHWM:"))
+}
+
+impl pyro::Collider for CharacterCollider {
+    fn signed_distance(&self, p: Vec3) -> f32 {
+        CharacterCollider::signed_distance(self, p)
+    }
+    fn velocity(&self, p: Vec3) -> Vec3 {
+        self.velocity_at(p)
+    }
+}
+
+fn pyro_mode(m: StageMode) -> pyro::SourceMode {
+    match m {
+        StageMode::Add => pyro::SourceMode::Add,
+        StageMode::Set => pyro::SourceMode::Set,
+        StageMode::Max => pyro::SourceMode::Max,
+        StageMode::None => pyro::SourceMode::None,
+    }
+}
+
+/// Copies a field onto a larger topology that holds every tile of its own.
+fn onto<T: GridValue>(topo: &Topology, from_topo: &Topology, from: &Field<T>) -> Field<T> {
+    let mut out = Field::new(topo, from.background);
+    for (slot, &c) in from_topo.coords().iter().enumerate() {
+        if let Some(s) = topo.slot(c) {
+            out.tiles_mut()[s] = from.tiles()[slot];
+        }
+    }
+    out
+}
+
+/// The pyro solver's inputs from the fuel source and the control field,
+/// each combined by the mode the scene sets (thesis Fig 8.24).
+pub fn pyro_sources(scene: &Scene, control: &ControlField, fuel: &FuelSource) -> Sources {
+    let mut topo = Topology::new(fuel.topo.transform);
+    topo.union(&fuel.topo);
+    topo.union(&control.topo);
+    let f = &scene.fuel;
+    let mut s = Sources::empty(fuel.topo.transform);
+    s.fuel = Some(onto(&topo, &fuel.topo, &fuel.fuel));
+    s.temperature = Some(onto(&topo, &fuel.topo, &fuel.temperature));
+    s.density = Some(onto(&topo, &fuel.topo, &fuel.density));
+    s.vel = Some(onto(&topo, &fuel.topo, &fuel.vel));
+    s.fuel_mode = pyro_mode(f.fuel_mode);
+    s.temperature_mode = pyro_mode(f.temperature_mode);
+    s.density_mode = pyro_mode(f.density_mode);
+    s.vel_mode = pyro_mode(f.velocity_mode);
+    if scene.control.velocity_mode != StageMode::None {
+        s.control_vel = Some(onto(&topo, &control.topo, &control.vel));
+        // The weight is a kernel sum (1–3 inside a tube); the solver wants 0..1.
+        let mut w = onto(&topo, &control.topo, &control.weight);
+        for t in w.tiles_mut() {
+            for v in t.iter_mut() {
+                *v = v.clamp(0.0, 1.0);
+            }
+        }
+        s.control_weight = Some(w);
+    }
+    s.topo = topo;
+    s
+}
+
+fn io_err(path: &Path, e: impl ToString) -> PipelineError {
+    PipelineError::Output {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    }
+}
+
+/// The cache grids of one frame, in the order the scene lists them.
+fn cache_grids<'a>(
+    scene: &Scene,
+    state: &'a PyroState,
+    vel: &'a Field<Vec3>,
+    control: &'a ControlField,
+    fuel: &'a FuelSource,
+) -> Vec<GridToWrite<'a>> {
+    let half = scene.output.half_float;
+    let t = &state.topo;
+    scene
+        .output
+        .grids
+        .iter()
+        .map(|g| {
+            let grid = match g {
+                CacheGrid::Density => GridToWrite::scalar("density", t, &state.density),
+                CacheGrid::Temperature => GridToWrite::scalar("temperature", t, &state.temperature),
+                CacheGrid::Flame => GridToWrite::scalar("flame", t, &state.flame),
+                CacheGrid::Heat => GridToWrite::scalar("heat", t, &state.heat),
+                CacheGrid::Fuel => GridToWrite::scalar("fuel", t, &state.fuel),
+                CacheGrid::Vel => GridToWrite::vector("vel", t, vel),
+                CacheGrid::ControlVel => {
+                    GridToWrite::vector("control_vel", &control.topo, &control.vel)
+                }
+                CacheGrid::FuelSource => {
+                    GridToWrite::scalar("fuel_source", &fuel.topo, &fuel.emission)
+                }
+            };
+            grid.half(half)
+        })
+        .collect()
+}
+
+/// The preview volume of the current fire state.
+fn preview_volume(state: &PyroState) -> Volume {
+    let mut v = Volume::new(state.topo.clone());
+    v.density = Some(state.density.clone());
+    v.temperature = Some(state.temperature.clone());
+    v.flame = Some(state.flame.clone());
+    v.heat = Some(state.heat.clone());
+    v
+}
+
+/// Runs the shot. Memory follows the active region, not the frame count:
+/// each frame's sources and cache buffers are dropped before the next.
+pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, PipelineError> {
+    let start = Instant::now();
+    let out = &opts.out;
+    std::fs::create_dir_all(out).map_err(|e| io_err(out, format!("cannot create the output folder: {e}")))?;
+    let render_dir = out.join("render");
+    if opts.render {
+        std::fs::create_dir_all(&render_dir).map_err(|e| io_err(&render_dir, e))?;
+    }
+    let name = &scene.output.name;
+    let log_path = out.join(format!("{name}.log.jsonl"));
+    let mut log = std::fs::File::create(&log_path).map_err(|e| io_err(&log_path, e))?;
+
+    let o = &scene.output;
+    let frames = o.frame_end - o.frame_start + 1;
+    let mut progress = Progress::new(opts.progress, frames as u64);
+    let hash = format!("{:016x}", scene.hash());
+    let transform = Transform::new(scene.pyro.voxel_size, Vec3::ZERO);
+    let frame_dt = 1.0 / o.fps;
+
+    let mut hair = HairSimulation::new(scene)?;
+    let mut control_builder = ControlFieldBuilder::new();
+    let mut fuel_builder = FuelSourceBuilder::new();
+    let mut solver = PyroSolver::new(&scene.pyro);
+    let mut state = PyroState::new(transform);
+    let mut summary = RunSummary::default();
+
+    for frame in o.frame_start..=o.frame_end {
+        let frame_start = Instant::now();
+        let t = hair.frame_time(frame) + frame_dt;
+        let clock = Instant::now();
+        let hair_frame = hair.advance_to(t)?.clone();
+        hair.write_frame(out, frame)?;
+        let hair_seconds = clock.elapsed().as_secs_f64();
+
+        let mut line = LogLine {
+            frame,
+            seconds: 0.0,
+            hair_seconds,
+            control_seconds: 0.0,
+            fuel_seconds: 0.0,
+            cache_seconds: 0.0,
+            render_seconds: 0.0,
+            control_voxels: 0,
+            fuel_voxels: 0,
+            rss_bytes: 0,
+            cache_bytes: 0,
+            bytes_per_active_voxel: 0.0,
+            pyro: None,
+        };
+        let report;
+        if !opts.hair_only {
+            let clock = Instant::now();
+            let control = control_builder.build(&hair_frame, &scene.control, transform, t);
+            line.control_seconds = clock.elapsed().as_secs_f64();
+            let clock = Instant::now();
+            let fuel = fuel_builder.build(&hair_frame, &scene.fuel, transform, t);
+            line.fuel_seconds = clock.elapsed().as_secs_f64();
+            line.control_voxels = control.topo.active_voxels();
+            line.fuel_voxels = fuel.topo.active_voxels();
+
+            let sources = pyro_sources(scene, &control, &fuel);
+            let colliders = hair.character().colliders(t);
+            let refs: Vec<&dyn pyro::Collider> =
+                colliders.iter().map(|c| c as &dyn pyro::Collider).collect();
+            report = solver.advance_frame(&mut state, &sources, &refs, frame, frame_dt)?;
+            drop(sources);
+
+            let clock = Instant::now();
+            let vel = state.cell_centred_vel();
+            let grids = cache_grids(scene, &state, &vel, &control, &fuel);
+            let path = out.join(o.frame_file(frame));
+            let mut options = FileOptions::new(frame, o.fps, &hash);
+            options.compression = o.compression;
+            vdb::write(&path, &grids, &options)?;
+            line.cache_bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
+            summary.cache_bytes += line.cache_bytes;
+            line.cache_seconds = clock.elapsed().as_secs_f64();
+
+            if opts.render {
+                let clock = Instant::now();
+                let img = render::render(&preview_volume(&state), &scene.render)?;
+                let stem = format!("{name}.{frame:04}");
+                render::cache::write_images(&img, &render_dir, &stem)?;
+                line.render_seconds = clock.elapsed().as_secs_f64();
+            }
+            line.bytes_per_active_voxel = report.bytes_per_active_voxel;
+            summary.max_active_voxels = summary.max_active_voxels.max(report.active_voxels);
+            line.pyro = Some(&report);
+        }
+        let (rss, peak) = memory_usage();
+        line.rss_bytes = rss;
+        summary.peak_rss_bytes = summary.peak_rss_bytes.max(peak);
+        line.seconds = frame_start.elapsed().as_secs_f64();
+        let json = serde_json::to_string(&line).unwrap_or_default();
+        writeln!(log, "{json}").map_err(|e| io_err(&log_path, e))?;
+        let status = match line.pyro {
+            Some(r) => format!(
+                "{} substeps, {} voxels, {:.1} B/voxel, {:.2} s",
+                r.substeps, r.active_voxels, r.bytes_per_active_voxel, line.seconds
+            ),
+            None => format!("hair {:.2} s", line.seconds),
+        };
+        progress.frame_done(frame, &status);
+        summary.frames += 1;
+    }
+    summary.seconds = start.elapsed().as_secs_f64();
+    progress.finish(&format!(
+        "simulated {} frame(s) in {:.1} s into {}; peak memory {:.0} MiB",
+        summary.frames,
+        summary.seconds,
+        out.display(),
+        summary.peak_rss_bytes as f64 / (1 << 20) as f64
+    ));
+    Ok(summary)
+}
