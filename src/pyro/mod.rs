@@ -2,8 +2,47 @@
 //! steered by the control field.
 //!
 //! Stage 3: sources → combustion → advection → forces → control field →
-//! projection → shaping, per substep.
+//! projection → shaping, per substep (see [`PyroSolver::step`]).
+//!
+//! Velocity is staggered (MAC): each component sits on the faces it flows
+//! through, so divergence and pressure gradient are exact two-point
+//! differences and the projection has no checkerboard null space (a
+//! collocated grid needs a wide stencil or a filter). The cache and the
+//! renderer get cell centres from [`PyroState::cell_centred_vel`].
+//!
+//! Memory per active voxel (counted by [`FrameReport::bytes_per_active_voxel`]):
+//! state = vel 12 + density, temperature, fuel, flame, heat, divergence,
+//! pressure 7×4 = 40 bytes; the solver's scratch is four f32 fields (16
+//! bytes) reused by every stage (advection's forward pass and results, the
+//! CG residual/direction/product, the force buffers), plus per-tile masks
+//! and neighbour slots (<0.5 byte/voxel): ≈ 56 bytes, under the 64 target.
+//!
+//! ```
+//! use firehair::grid::Transform;
+//! use firehair::pyro::{PyroParameters, PyroSolver, PyroState, Sources};
+//! use glam::Vec3;
+//! let params = PyroParameters { voxel_size: 0.1, ..Default::default() };
+//! let mut solver = PyroSolver::new(&params);
+//! let mut state = PyroState::new(Transform::new(0.1, Vec3::ZERO));
+//! let sources = Sources::empty(state.topo.transform);
+//! let report = solver.advance_frame(&mut state, &sources, &[], 0, 1.0 / 24.0).unwrap();
+//! assert_eq!(report.active_voxels, 0); // nothing burns, nothing is allocated
+//! ```
 
+pub mod combustion;
+pub mod container;
+pub mod fedkiw2001_vorticity;
+pub mod forces;
 pub mod parameters;
+pub mod pcg_projection;
+pub mod selle2008_maccormack;
+pub mod shaping;
+pub mod solver;
+pub mod sources;
+pub mod state;
+pub mod voxels;
 
-pub use parameters::PyroParameters;
+pub use parameters::{BudgetMode, GuideMode, PyroParameters};
+pub use solver::{FrameReport, PyroError, PyroSolver, StageTimes, StepReport};
+pub use sources::{CapsuleCollider, Collider, SourceMode, Sources, SphereCollider};
+pub use state::PyroState;

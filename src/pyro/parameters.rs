@@ -1,6 +1,36 @@
-//! The `[pyro]` section.
+//! The `[pyro]` section: every control of the fire solver, its default, unit
+//! and range (thesis §8.3; names follow Houdini's Pyro and Blender's fire).
+//!
+//! ```
+//! use firehair::pyro::{GuideMode, PyroParameters};
+//! let p = PyroParameters::default();
+//! assert_eq!((p.dissipation, p.shredding, p.ratio), (0.4, 0.02, 1.0));
+//! assert_eq!(p.guide_mode, GuideMode::Add);
+//! ```
 
-use crate::parameters;
+use glam::Vec3;
+
+use crate::{param_enum, parameters};
+
+param_enum! {
+    /// How the control field's velocity steers the fire (stage 5).
+    pub enum GuideMode {
+        /// Add `ratio × weight × control velocity` (thesis §7.2, 1:1).
+        Add = "add",
+        /// Turn the fire's velocity toward the control direction, keeping its speed (thesis §9.1).
+        Direction = "direction",
+    }
+}
+
+param_enum! {
+    /// What happens when the container would exceed `max_active_voxels`.
+    pub enum BudgetMode {
+        /// Stop the run with an error.
+        Error = "error",
+        /// Drop the padding, then the weakest tiles, to stay within the budget.
+        Clamp = "clamp",
+    }
+}
 
 parameters! {
     /// The fire simulation (thesis §8.3).
@@ -8,11 +38,81 @@ parameters! {
     pub struct PyroParameters {
         /// Edge length of one voxel.
         voxel_size: f32 = 0.01, "m", 0.0005 => 1.0;
-        /// Fraction of smoke density removed per second (thesis §8.3.1 default 0.4).
+        /// Fraction of smoke density removed per second: d ← d·(1 − dissipation)^dt (thesis §8.3.1 default 0.4).
         dissipation: f32 = 0.4, "1/s", 0.0 => 1.0;
-        /// Shredding strength along the temperature gradient (thesis §8.3.2 default 0.02).
-        shredding: f32 = 0.02, "", 0.0 => 10.0;
+        /// Shredding strength along the temperature gradient, per second (thesis §8.3.2 default 0.02).
+        shredding: f32 = 0.02, "1/s", 0.0 => 10.0;
         /// Weight of the control field's velocity against the fire's own (thesis 1:1).
         ratio: f32 = 1.0, "", 0.0 => 100.0;
+        /// How the control field steers the fire: add (thesis) or direction (turn without speeding up).
+        guide_mode: GuideMode = GuideMode::Add, "";
+        /// Time over which the control velocity is added in full (one frame at 24 fps: Houdini's per-frame add).
+        control_time: f32 = 1.0 / 24.0, "s", 0.001 => 10.0;
+        /// CFL number: the largest distance in voxels a value travels per substep.
+        cfl: f32 = 2.0, "voxels", 0.05 => 20.0;
+        /// Fewest substeps per frame.
+        min_substeps: u32 = 1, "", 1 => 100;
+        /// Most substeps per frame.
+        max_substeps: u32 = 6, "", 1 => 100;
+        /// Temperature above which fuel burns.
+        ignition_temperature: f32 = 0.1, "", 0.0 => 1000.0;
+        /// Fraction of the fuel that burns per second where it is hot enough: fuel ← fuel·e^(−burn_rate·dt).
+        burn_rate: f32 = 0.9, "1/s", 0.0 => 1000.0;
+        /// Fraction of the burned fuel left in the fuel field (unburned).
+        fuel_inefficiency: f32 = 0.0, "", 0.0 => 1.0;
+        /// Temperature added per unit of burned fuel.
+        temperature_output: f32 = 0.3, "", 0.0 => 1000.0;
+        /// Expansion (divergence target, 1/s) per unit of fuel burned per second.
+        gas_release: f32 = 1.0, "", 0.0 => 1000.0;
+        /// Smoke density added per unit of burned fuel.
+        soot: f32 = 0.1, "", 0.0 => 1000.0;
+        /// Time for the flame (and heat) to fall to 1/e once burning stops.
+        flame_lifespan: f32 = 0.25, "s", 0.001 => 100.0;
+        /// Upward acceleration per unit of temperature above ambient.
+        buoyancy_lift: f32 = 2.0, "m/s²", -1000.0 => 1000.0;
+        /// Downward acceleration per unit of smoke density.
+        smoke_weight: f32 = 0.0, "m/s²", -1000.0 => 1000.0;
+        /// Temperature of the surrounding air.
+        ambient_temperature: f32 = 0.0, "", -1000.0 => 1000.0;
+        /// Direction of buoyancy (up).
+        up: Vec3 = Vec3::Y, "", -1.0 => 1.0;
+        /// Vorticity confinement strength ε (Fedkiw et al. 2001).
+        vorticity: f32 = 0.2, "", 0.0 => 100.0;
+        /// Curl-noise turbulence acceleration, scaled by temperature (capped at 1).
+        turbulence: f32 = 0.0, "m/s²", 0.0 => 1000.0;
+        /// Spatial frequency of the turbulence.
+        turbulence_frequency: f32 = 4.0, "1/m", 0.0 => 10000.0;
+        /// Seed of the turbulence and disturbance noise.
+        seed: u32 = 0, "";
+        /// Disturbance: random per-block acceleration that averages to zero over time, scaled by temperature.
+        disturbance: f32 = 0.0, "m/s²", 0.0 => 1000.0;
+        /// Edge of one disturbance block.
+        disturbance_block: u32 = 4, "voxels", 1 => 256;
+        /// Temperature below which shredding stretches the velocity along the gradient (squashes above).
+        shred_threshold: f32 = 0.5, "", -1000.0 => 1000.0;
+        /// Fraction of the velocity removed per second: v ← v·e^(−drag·dt).
+        drag: f32 = 0.1, "1/s", 0.0 => 1000.0;
+        /// Kinematic viscosity (explicit diffusion of velocity).
+        viscosity: f32 = 0.0, "m²/s", 0.0 => 10.0;
+        /// Relative residual at which the pressure solve stops.
+        pressure_tolerance: f32 = 1e-4, "", 1e-9 => 0.1;
+        /// Most conjugate-gradient iterations per pressure solve.
+        pressure_max_iterations: u32 = 400, "", 1 => 100000;
+        /// Fraction of temperature lost per second: T ← T·e^(−cooling·dt).
+        cooling: f32 = 0.6, "1/s", 0.0 => 1000.0;
+        /// Local-contrast sharpening of density and flame (total kept), per substep.
+        sharpening: f32 = 0.0, "", 0.0 => 1.0;
+        /// Value of density, flame, fuel or temperature that keeps a tile alive.
+        activation_threshold: f32 = 1e-3, "", 0.0 => 1000.0;
+        /// Tiles of padding around live tiles and sources (plus how far the flow travels).
+        padding_tiles: u32 = 1, "tiles", 0 => 8;
+        /// Lower corner of the world box the container may grow in.
+        bbox_min: Vec3 = Vec3::splat(-10.0), "m";
+        /// Upper corner of the world box the container may grow in.
+        bbox_max: Vec3 = Vec3::splat(10.0), "m";
+        /// Most active voxels the container may hold.
+        max_active_voxels: u64 = 32_000_000, "voxels", 512 => 1e12;
+        /// At the budget: stop with an error, or clamp the container.
+        budget_mode: BudgetMode = BudgetMode::Error, "";
     }
 }

@@ -1,0 +1,149 @@
+//! Body forces on the MAC velocity, computed at voxel centres and averaged
+//! onto the faces:
+//!
+//! - buoyancy `buoyancy_lift·(T − ambient)·up − smoke_weight·density·up`;
+//! - turbulence: curl noise ([`crate::tools::noise::curl`]) × `turbulence`,
+//!   scaled by min(T, 1) so it lives in the fire;
+//! - disturbance (Houdini's sense): a random acceleration, constant over
+//!   blocks of `disturbance_block` voxels and drawn afresh every substep, so
+//!   it breaks up the flow locally but averages to zero over time and adds
+//!   no net motion; scaled by min(T, 1);
+//! - shredding (thesis §8.3.2): with N = ∇T/|∇T| and u_n = (u·N)N, adds
+//!   `+shredding·u_n` per second below `shred_threshold` (stretch) and
+//!   `−shredding·u_n` above it (squash), tearing the flame into licks;
+//! - drag `u ← u·e^(−drag·dt)` and explicit viscosity ν∇²u.
+//!
+//! ```
+//! use firehair::pyro::forces::disturbance_at;
+//! use glam::IVec3;
+//! // Same block, same substep: same vector; it changes between substeps.
+//! let a = disturbance_at(IVec3::new(1, 2, 3), 4, 7, 0);
+//! assert_eq!(a, disturbance_at(IVec3::new(2, 3, 0), 4, 7, 0));
+//! assert_ne!(a, disturbance_at(IVec3::new(1, 2, 3), 4, 8, 0));
+//! ```
+
+use glam::{IVec3, Vec3};
+
+use crate::grid::{offset_to_local, Accessor, Field, Topology};
+use crate::pyro::state::centre_velocity;
+use crate::pyro::voxels::par_tiles;
+use crate::pyro::{PyroParameters, PyroState};
+use crate::tools::noise::{curl, random01};
+
+/// Random vector in [−1, 1]³ of the block holding voxel `ijk` at substep `step`.
+#[inline]
+pub fn disturbance_at(ijk: IVec3, block: u32, step: u64, seed: u32) -> Vec3 {
+    let b = ijk.div_euclid(IVec3::splat(block.max(1) as i32));
+    let key = (b.x as u32 as u64)
+        .wrapping_mul(0x9E37_79B9)
+        .wrapping_add((b.y as u32 as u64).wrapping_mul(0x85EB_CA6B) << 1)
+        .wrapping_add((b.z as u32 as u64).wrapping_mul(0xC2B2_AE35) << 2)
+        .wrapping_add(step.wrapping_mul(0x27D4_EB2F) << 3);
+    let s = (seed as u64) << 32;
+    Vec3::new(
+        random01(s, key.wrapping_mul(3)),
+        random01(s, key.wrapping_mul(3) + 1),
+        random01(s, key.wrapping_mul(3) + 2),
+    ) * 2.0
+        - Vec3::ONE
+}
+
+/// Adds buoyancy, turbulence, disturbance and shredding (dt-scaled) to the
+/// velocity, then drag and viscosity. `scratch` holds the centre forces.
+pub fn apply(p: &PyroParameters, state: &mut PyroState, scratch: &mut [Field<f32>; 4], dt: f32) {
+    let topo = &state.topo;
+    let t = topo.transform;
+    let dx = t.voxel_size;
+    let up = p.up.normalize_or_zero();
+    let step = state.step_index;
+    let time = state.time;
+    {
+        let [fx, fy, fz, _] = scratch;
+        let (vel, temp, dens) = (&state.vel, &state.temperature, &state.density);
+        for (axis, out) in [fx, fy, fz].into_iter().enumerate() {
+            par_tiles(topo, out, |slot, origin, tile| {
+                let mut va = Accessor::new(topo, vel);
+                let mut ta = Accessor::new(topo, temp);
+                for (n, o) in tile.iter_mut().enumerate() {
+                    let ijk = origin + offset_to_local(n);
+                    let tv = temp.tiles()[slot][n];
+                    let mut f = up
+                        * (p.buoyancy_lift * (tv - p.ambient_temperature)
+                            - p.smoke_weight * dens.tiles()[slot][n]);
+                    let fire = tv.clamp(0.0, 1.0);
+                    if p.turbulence > 0.0 && fire > 0.0 {
+                        let w = t.index_to_world(ijk);
+                        f += p.turbulence * fire * curl(w, time, p.turbulence_frequency, p.seed);
+                    }
+                    if p.disturbance > 0.0 && fire > 0.0 {
+                        f += p.disturbance
+                            * fire
+                            * disturbance_at(ijk, p.disturbance_block, step, p.seed);
+                    }
+                    if p.shredding > 0.0 {
+                        let g = Vec3::new(
+                            ta.get(ijk + IVec3::X) - ta.get(ijk - IVec3::X),
+                            ta.get(ijk + IVec3::Y) - ta.get(ijk - IVec3::Y),
+                            ta.get(ijk + IVec3::Z) - ta.get(ijk - IVec3::Z),
+                        );
+                        if let Some(nrm) = g.try_normalize() {
+                            let u = centre_velocity(&mut va, ijk);
+                            let sign = if tv < p.shred_threshold { 1.0 } else { -1.0 };
+                            f += sign * p.shredding * u.dot(nrm) * nrm;
+                        }
+                    }
+                    *o = f[axis];
+                }
+            });
+        }
+    }
+    let [fx, fy, fz, _] = &*scratch;
+    let drag = (-p.drag * dt).exp();
+    par_tiles(topo, &mut state.vel, |_, origin, tile| {
+        let accs = &mut [
+            Accessor::new(topo, fx),
+            Accessor::new(topo, fy),
+            Accessor::new(topo, fz),
+        ];
+        for (n, v) in tile.iter_mut().enumerate() {
+            let ijk = origin + offset_to_local(n);
+            for a in 0..3 {
+                let f = 0.5 * (accs[a].get(ijk) + accs[a].get(ijk - IVec3::AXES[a]));
+                v[a] = (v[a] + dt * f) * drag;
+            }
+        }
+    });
+    if p.viscosity > 0.0 {
+        diffuse(topo, &mut state.vel, scratch, p.viscosity * dt / (dx * dx));
+    }
+}
+
+/// Explicit diffusion u += k∇²u (k = ν·dt/dx²), in enough sub-iterations to be stable.
+fn diffuse(topo: &Topology, vel: &mut Field<Vec3>, scratch: &mut [Field<f32>; 4], k: f32) {
+    let iterations = (k / 0.15).ceil().max(1.0) as u32;
+    let k = k / iterations as f32;
+    for _ in 0..iterations {
+        let [sx, sy, sz, _] = scratch;
+        for (a, out) in [sx, sy, sz].into_iter().enumerate() {
+            let v = &*vel;
+            par_tiles(topo, out, |_, origin, tile| {
+                let mut acc = Accessor::new(topo, v);
+                for (n, o) in tile.iter_mut().enumerate() {
+                    let ijk = origin + offset_to_local(n);
+                    let c = acc.get(ijk)[a];
+                    let sum: f32 = crate::pyro::voxels::FACES
+                        .iter()
+                        .map(|&d| acc.get(ijk + d)[a])
+                        .sum();
+                    *o = c + k * (sum - 6.0 * c);
+                }
+            });
+        }
+        let [sx, sy, sz, _] = &*scratch;
+        par_tiles(topo, vel, |s, _, tile| {
+            for (n, v) in tile.iter_mut().enumerate() {
+                *v = Vec3::new(sx.tiles()[s][n], sy.tiles()[s][n], sz.tiles()[s][n]);
+            }
+        });
+    }
+}

@@ -1,0 +1,223 @@
+//! Advection by the MacCormack scheme of Selle, Fedkiw, Kim, Liu & Rossignac
+//! (2008), "An Unconditionally Stable MacCormack Method", J. Sci. Comput.
+//!
+//! A semi-Lagrangian step backward (RK2 backtrace, trilinear sampling) gives
+//! φ̂; a step forward from φ̂ gives φ̂̂; the corrected value φ̂ + ½(φ − φ̂̂)
+//! cancels the leading error. Where the correction leaves the range of the
+//! eight values the backtrace sampled, it is rejected and the semi-Lagrangian
+//! φ̂ is kept (Selle's clamp), so the scheme stays unconditionally stable.
+//!
+//! Velocity is staggered: component `a` of voxel `ijk` lives at the face
+//! `ijk − ½eₐ`, so each component is advected on its own shifted lattice.
+//!
+//! ```
+//! use firehair::grid::{Field, Topology, Transform};
+//! use firehair::pyro::selle2008_maccormack::{advect_scalar, Scheme};
+//! use glam::{IVec3, Vec3};
+//! let mut topo = Topology::new(Transform::new(1.0, Vec3::ZERO));
+//! topo.insert_tiles([IVec3::ZERO]);
+//! let mut vel = Field::new(&topo, Vec3::ZERO);
+//! vel.fill(Vec3::X); // 1 voxel per second along +x
+//! let mut d = Field::new(&topo, 0.0f32);
+//! d.set(&topo, IVec3::new(3, 4, 4), 1.0);
+//! let (mut out, mut tmp) = (d.clone(), d.clone());
+//! advect_scalar(&topo, &vel, &d, &mut out, &mut tmp, 1.0, Scheme::MacCormack);
+//! assert!((out.get(&topo, IVec3::new(4, 4, 4)) - 1.0).abs() < 1e-6);
+//! ```
+
+use glam::{IVec3, Vec3};
+
+use crate::grid::{offset_to_local, Accessor, Field, Topology};
+use crate::pyro::voxels::par_tiles;
+use crate::tools::sample::staggered;
+
+/// Advection scheme.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scheme {
+    /// First-order semi-Lagrangian (RK2 backtrace).
+    SemiLagrangian,
+    /// Selle et al. 2008 MacCormack with clamping.
+    MacCormack,
+}
+
+/// Reads a scalar lattice: a scalar field or one component of a vector field.
+enum Reader<'a> {
+    Scalar(Accessor<'a, f32>),
+    Component(Accessor<'a, Vec3>, usize),
+}
+
+impl Reader<'_> {
+    #[inline]
+    fn get(&mut self, ijk: IVec3) -> f32 {
+        match self {
+            Reader::Scalar(a) => a.get(ijk),
+            Reader::Component(a, c) => a.get(ijk)[*c],
+        }
+    }
+}
+
+/// Trilinear value at lattice position `q`, with the min and max of the eight corners.
+#[inline]
+fn sample(r: &mut Reader<'_>, q: Vec3) -> (f32, f32, f32) {
+    let b = q.floor();
+    let f = q - b;
+    let b = b.as_ivec3();
+    let mut c = [0.0f32; 8];
+    for (n, v) in c.iter_mut().enumerate() {
+        *v = r.get(b + IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1));
+    }
+    let lo = c.iter().copied().fold(f32::INFINITY, f32::min);
+    let hi = c.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let l = |a: f32, b: f32, t: f32| a + (b - a) * t;
+    let x0 = l(l(c[0], c[1], f.z), l(c[2], c[3], f.z), f.y);
+    let x1 = l(l(c[4], c[5], f.z), l(c[6], c[7], f.z), f.y);
+    (l(x0, x1, f.x), lo, hi)
+}
+
+/// Where the flow carries index position `p` in time `k` (dt/dx, negative backward): RK2.
+#[inline]
+fn trace(vel: &mut Accessor<'_, Vec3>, p: Vec3, k: f32) -> Vec3 {
+    let mid = p + 0.5 * k * staggered(vel, p);
+    p + k * staggered(vel, mid)
+}
+
+/// Offset of a lattice's sample points from the voxel index.
+fn half(axis: Option<usize>) -> Vec3 {
+    match axis {
+        Some(a) => Vec3::AXES[a] * 0.5,
+        None => Vec3::ZERO,
+    }
+}
+
+fn reader<'a>(topo: &'a Topology, s: Src<'a>) -> Reader<'a> {
+    match s {
+        Src::Scalar(f) => Reader::Scalar(Accessor::new(topo, f)),
+        Src::Component(f, c) => Reader::Component(Accessor::new(topo, f), c),
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Src<'a> {
+    Scalar(&'a Field<f32>),
+    Component(&'a Field<Vec3>, usize),
+}
+
+/// One lattice: forward pass into `fwd`, then (MacCormack) the corrected
+/// value into `out`; semi-Lagrangian writes `out` directly.
+#[allow(clippy::too_many_arguments)]
+fn advect_lattice(
+    topo: &Topology,
+    vel: &Field<Vec3>,
+    src: Src<'_>,
+    axis: Option<usize>,
+    out: &mut Field<f32>,
+    fwd: &mut Field<f32>,
+    k: f32,
+    scheme: Scheme,
+) {
+    let h = half(axis);
+    let first = if scheme == Scheme::SemiLagrangian {
+        &mut *out
+    } else {
+        &mut *fwd
+    };
+    par_tiles(topo, first, |_, origin, tile| {
+        let mut va = Accessor::new(topo, vel);
+        let mut r = reader(topo, src);
+        for (n, o) in tile.iter_mut().enumerate() {
+            let p = (origin + offset_to_local(n)).as_vec3() - h;
+            *o = sample(&mut r, trace(&mut va, p, -k) + h).0;
+        }
+    });
+    if scheme == Scheme::SemiLagrangian {
+        return;
+    }
+    let fwd = &*fwd;
+    par_tiles(topo, out, |slot, origin, tile| {
+        let mut va = Accessor::new(topo, vel);
+        let mut r = reader(topo, src);
+        let mut rf = Reader::Scalar(Accessor::new(topo, fwd));
+        for (n, o) in tile.iter_mut().enumerate() {
+            let ijk = origin + offset_to_local(n);
+            let p = ijk.as_vec3() - h;
+            let hat = fwd.tiles()[slot][n];
+            let (_, lo, hi) = sample(&mut r, trace(&mut va, p, -k) + h);
+            let back = sample(&mut rf, trace(&mut va, p, k) + h).0;
+            let corrected = hat + 0.5 * (r.get(ijk) - back);
+            *o = if corrected < lo || corrected > hi {
+                hat
+            } else {
+                corrected
+            };
+        }
+    });
+}
+
+/// Advects a cell-centred scalar `src` by the MAC velocity over `k = dt/dx`
+/// (s/m·m/s → voxels per unit velocity) into `out`; `tmp` is scratch.
+pub fn advect_scalar(
+    topo: &Topology,
+    vel: &Field<Vec3>,
+    src: &Field<f32>,
+    out: &mut Field<f32>,
+    tmp: &mut Field<f32>,
+    k: f32,
+    scheme: Scheme,
+) {
+    advect_lattice(topo, vel, Src::Scalar(src), None, out, tmp, k, scheme);
+}
+
+/// Advects the MAC velocity by itself; needs four scratch fields.
+pub fn advect_velocity(
+    topo: &Topology,
+    vel: &mut Field<Vec3>,
+    scratch: &mut [Field<f32>; 4],
+    k: f32,
+    scheme: Scheme,
+) {
+    let [fwd, ox, oy, oz] = scratch;
+    for (a, out) in [ox, oy, oz].into_iter().enumerate() {
+        advect_lattice(
+            topo,
+            vel,
+            Src::Component(vel, a),
+            Some(a),
+            out,
+            fwd,
+            k,
+            scheme,
+        );
+    }
+    let [_, ox, oy, oz] = &*scratch;
+    par_tiles(topo, vel, |slot, _, tile| {
+        for (n, v) in tile.iter_mut().enumerate() {
+            *v = Vec3::new(
+                ox.tiles()[slot][n],
+                oy.tiles()[slot][n],
+                oz.tiles()[slot][n],
+            );
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Transform;
+
+    #[test]
+    fn uniform_velocity_advects_itself_unchanged() {
+        let mut topo = Topology::new(Transform::new(1.0, Vec3::ZERO));
+        topo.insert_tiles((0..27).map(|i| IVec3::new(i % 3, (i / 3) % 3, i / 9)));
+        let mut vel = Field::new(&topo, Vec3::ZERO);
+        vel.fill(Vec3::new(0.3, -0.2, 0.1));
+        let mut s: [Field<f32>; 4] = std::array::from_fn(|_| Field::new(&topo, 0.0));
+        advect_velocity(&topo, &mut vel, &mut s, 1.0, Scheme::MacCormack);
+        // Centre tile is far from the edge (background 0) for one step.
+        let v = vel.get(&topo, IVec3::new(12, 12, 12));
+        assert!(
+            (v - Vec3::new(0.3, -0.2, 0.1)).abs().max_element() < 1e-6,
+            "{v}"
+        );
+    }
+}

@@ -1,0 +1,552 @@
+//! The pyro solver: [`PyroSolver::step`] lists the stages of one substep in
+//! order (Mantaflow style); [`PyroSolver::advance_frame`] picks the substeps
+//! from the CFL number and reports the frame.
+//!
+//! ```
+//! use firehair::grid::{Field, Topology, Transform};
+//! use firehair::pyro::{PyroParameters, PyroSolver, PyroState, Sources};
+//! use firehair::tools::activate::activate_box;
+//! use glam::Vec3;
+//! let p = PyroParameters { voxel_size: 0.05, ..Default::default() };
+//! let mut sources = Sources::empty(Transform::new(0.05, Vec3::ZERO));
+//! activate_box(&mut sources.topo, Vec3::splat(-0.1), Vec3::splat(0.1));
+//! let mut t = Field::new(&sources.topo, 0.0f32);
+//! t.fill(1.0);
+//! sources.temperature = Some(t);
+//! let mut state = PyroState::new(sources.topo.transform);
+//! let mut solver = PyroSolver::new(&p);
+//! let r = solver.advance_frame(&mut state, &sources, &[], 0, 1.0 / 24.0).unwrap();
+//! assert!(r.active_voxels > 0 && r.max_speed > 0.0); // hot air starts to rise
+//! ```
+
+use std::time::Instant;
+
+use glam::{IVec3, Vec3};
+use serde::Serialize;
+
+use crate::grid::{offset_to_local, Accessor, Field, Topology};
+use crate::pyro::pcg_projection::{self, Cells, ProjectionReport};
+use crate::pyro::selle2008_maccormack::{advect_scalar, advect_velocity, Scheme};
+use crate::pyro::sources::Collider;
+use crate::pyro::state::fit;
+use crate::pyro::voxels::{par_tiles, tile_max, Neighbours};
+use crate::pyro::{
+    combustion, container, fedkiw2001_vorticity, forces, shaping, GuideMode, PyroParameters,
+    PyroState, SourceMode, Sources,
+};
+use crate::tools::sample::trilinear;
+
+/// Why the pyro run stopped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PyroError {
+    /// A field holds NaN or infinity.
+    #[error("pyro: field `{field}` holds a non-finite value at voxel {voxel:?} (frame {frame}, substep {substep}); lower the time step (cfl) or the force strengths")]
+    NonFinite {
+        /// Field name.
+        field: &'static str,
+        /// Index-space voxel.
+        voxel: [i32; 3],
+        /// Frame index.
+        frame: u32,
+        /// Substep within the frame.
+        substep: u32,
+    },
+    /// The container outgrew `max_active_voxels`.
+    #[error("pyro: the container needs {needed} active voxels, over max_active_voxels = {budget} (frame {frame}, substep {substep}); raise it, coarsen voxel_size, shrink bbox_min/bbox_max or set budget_mode = \"clamp\"")]
+    Budget {
+        /// Voxels the container wanted.
+        needed: u64,
+        /// The budget.
+        budget: u64,
+        /// Frame index.
+        frame: u32,
+        /// Substep within the frame.
+        substep: u32,
+    },
+}
+
+/// Wall time of each stage, seconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageTimes {
+    /// Container resize.
+    pub container: f64,
+    /// Sources.
+    pub sources: f64,
+    /// Combustion.
+    pub combustion: f64,
+    /// Advection.
+    pub advection: f64,
+    /// Forces (buoyancy, vorticity, turbulence, disturbance, shredding, drag, viscosity).
+    pub forces: f64,
+    /// Control field guidance.
+    pub control: f64,
+    /// Pressure projection.
+    pub projection: f64,
+    /// Dissipation, cooling, sharpening.
+    pub shaping: f64,
+}
+
+impl StageTimes {
+    fn add(&mut self, o: &StageTimes) {
+        self.container += o.container;
+        self.sources += o.sources;
+        self.combustion += o.combustion;
+        self.advection += o.advection;
+        self.forces += o.forces;
+        self.control += o.control;
+        self.projection += o.projection;
+        self.shaping += o.shaping;
+    }
+}
+
+/// What one substep did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StepReport {
+    /// Time step, s.
+    pub dt: f32,
+    /// Tiles after the container resize.
+    pub active_tiles: usize,
+    /// Active voxels after the resize.
+    pub active_voxels: u64,
+    /// Pressure solve.
+    pub pressure: ProjectionReport,
+    /// Largest speed after the step, m/s.
+    pub max_speed: f32,
+    /// Fuel burned (sum over voxels).
+    pub fuel_burned: f64,
+    /// Stage times.
+    pub times: StageTimes,
+}
+
+/// What one frame did (serialised into the run log).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct FrameReport {
+    /// Frame index.
+    pub frame: u32,
+    /// Substeps taken.
+    pub substeps: u32,
+    /// Substep length, s.
+    pub dt: f32,
+    /// Tiles at the end of the frame.
+    pub active_tiles: usize,
+    /// Active voxels at the end of the frame.
+    pub active_voxels: u64,
+    /// Bytes of the state (fields + topology) plus the solver's scratch, per active voxel.
+    pub bytes_per_active_voxel: f64,
+    /// Bytes of the state.
+    pub state_bytes: usize,
+    /// Bytes of the solver's scratch.
+    pub scratch_bytes: usize,
+    /// World bounding box (voxel centres) of the container.
+    pub bbox: Option<[[f32; 3]; 2]>,
+    /// Stage times summed over the substeps.
+    pub times: StageTimes,
+    /// CG iterations summed over the substeps.
+    pub pressure_iterations: u32,
+    /// Largest CG iteration count of a substep.
+    pub pressure_iterations_max: u32,
+    /// Largest final relative residual of a substep.
+    pub pressure_residual: f32,
+    /// Largest speed at the end of the frame, m/s.
+    pub max_speed: f32,
+}
+
+/// The pyro solver. Owns only scratch memory; the state is borrowed.
+#[derive(Debug, Clone)]
+pub struct PyroSolver {
+    params: PyroParameters,
+    /// Advection scheme (MacCormack; semi-Lagrangian for comparison).
+    pub scheme: Scheme,
+    /// Resize the container before each substep (off: the region is fixed).
+    pub resize_container: bool,
+    scratch: [Field<f32>; 4],
+    neighbours: Neighbours,
+    cells: Cells,
+    frame: u32,
+    substep: u32,
+}
+
+impl PyroSolver {
+    /// A solver for these parameters.
+    pub fn new(params: &PyroParameters) -> Self {
+        let empty = Topology::new(crate::grid::Transform::new(params.voxel_size, Vec3::ZERO));
+        Self {
+            params: params.clone(),
+            scheme: Scheme::MacCormack,
+            resize_container: true,
+            scratch: std::array::from_fn(|_| Field::new(&empty, 0.0)),
+            neighbours: Neighbours::default(),
+            cells: Cells::default(),
+            frame: 0,
+            substep: 0,
+        }
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &PyroParameters {
+        &self.params
+    }
+
+    /// Bytes of scratch held.
+    pub fn scratch_bytes(&self) -> usize {
+        self.scratch.iter().map(|f| f.bytes()).sum::<usize>()
+            + self.neighbours.bytes()
+            + self.cells.bytes()
+    }
+
+    /// Largest speed of the state (face vectors), m/s.
+    pub fn max_speed(state: &PyroState) -> f32 {
+        let v = &state.vel;
+        tile_max(&state.topo, |s, _| {
+            v.tiles()[s].iter().fold(0.0f32, |m, u| m.max(u.length()))
+        })
+    }
+
+    /// Advances one frame of `frame_dt` seconds in CFL-chosen substeps.
+    pub fn advance_frame(
+        &mut self,
+        state: &mut PyroState,
+        sources: &Sources,
+        colliders: &[&dyn Collider],
+        frame_index: u32,
+        frame_dt: f32,
+    ) -> Result<FrameReport, PyroError> {
+        let p = &self.params;
+        let dx = state.topo.transform.voxel_size;
+        let control_speed = sources.control_vel.as_ref().map_or(0.0, |c| {
+            c.tile_magnitudes().into_iter().fold(0.0, f32::max) * 3f32.sqrt()
+        });
+        let speed = Self::max_speed(state) + p.ratio * control_speed * frame_dt / p.control_time;
+        let (lo, hi) = (p.min_substeps.min(p.max_substeps), p.max_substeps);
+        let wanted = if speed > 0.0 {
+            (frame_dt * speed / (p.cfl * dx)).ceil() as u32
+        } else {
+            1
+        };
+        let substeps = wanted.clamp(lo, hi);
+        let dt = frame_dt / substeps as f32;
+        let mut report = FrameReport {
+            frame: frame_index,
+            substeps,
+            dt,
+            ..Default::default()
+        };
+        self.frame = frame_index;
+        for k in 0..substeps {
+            self.substep = k;
+            let s = self.step(state, sources, colliders, dt)?;
+            report.times.add(&s.times);
+            report.pressure_iterations += s.pressure.iterations;
+            report.pressure_iterations_max =
+                report.pressure_iterations_max.max(s.pressure.iterations);
+            report.pressure_residual = report.pressure_residual.max(s.pressure.residual);
+            report.max_speed = s.max_speed;
+        }
+        report.active_tiles = state.topo.len();
+        report.active_voxels = state.topo.active_voxels();
+        report.state_bytes = state.bytes();
+        report.scratch_bytes = self.scratch_bytes();
+        report.bytes_per_active_voxel = if report.active_voxels > 0 {
+            (report.state_bytes + report.scratch_bytes) as f64 / report.active_voxels as f64
+        } else {
+            0.0
+        };
+        report.bbox = state
+            .topo
+            .world_bbox()
+            .map(|(a, b)| [a.to_array(), b.to_array()]);
+        Ok(report)
+    }
+
+    /// One substep of `dt` seconds: every stage of the solver, in order.
+    pub fn step(
+        &mut self,
+        state: &mut PyroState,
+        sources: &Sources,
+        colliders: &[&dyn Collider],
+        dt: f32,
+    ) -> Result<StepReport, PyroError> {
+        let mut times = StageTimes::default();
+        let mut clock = Instant::now();
+        let mut lap = |slot: &mut f64| {
+            let now = Instant::now();
+            *slot += (now - clock).as_secs_f64();
+            clock = now;
+        };
+        let p = self.params.clone();
+        let k = dt / state.topo.transform.voxel_size;
+
+        // 0. Container: activate around matter and sources, retire dead tiles.
+        if self.resize_container {
+            let travel = Self::max_speed(state) * dt;
+            let wanted =
+                container::plan(&p, state, sources, travel).map_err(|e| PyroError::Budget {
+                    needed: e.0,
+                    budget: e.1,
+                    frame: self.frame,
+                    substep: self.substep,
+                })?;
+            container::apply(state, &wanted);
+        }
+        self.prepare(&state.topo, colliders);
+        lap(&mut times.container);
+
+        // 1. Sources: fuel, temperature, density, velocity, each by its mode.
+        apply_sources(state, sources, dt);
+        lap(&mut times.sources);
+
+        // 2. Combustion: burn hot fuel into heat, flame, soot and expansion.
+        let fuel_burned = combustion::combust(&p, state, dt);
+        lap(&mut times.combustion);
+
+        // 3. Advection of every field (MacCormack with clamping).
+        let [s0, s1, ..] = &mut self.scratch;
+        for f in [
+            &mut state.density,
+            &mut state.temperature,
+            &mut state.fuel,
+            &mut state.flame,
+            &mut state.heat,
+        ] {
+            advect_scalar(&state.topo, &state.vel, f, s1, s0, k, self.scheme);
+            std::mem::swap(f, s1);
+        }
+        advect_velocity(
+            &state.topo,
+            &mut state.vel,
+            &mut self.scratch,
+            k,
+            self.scheme,
+        );
+        lap(&mut times.advection);
+
+        // 4. Forces: buoyancy, turbulence, disturbance, shredding, drag,
+        //    viscosity; vorticity confinement.
+        forces::apply(&p, state, &mut self.scratch, dt);
+        fedkiw2001_vorticity::confine(
+            &state.topo,
+            &mut state.vel,
+            &mut self.scratch,
+            p.vorticity,
+            dt,
+        );
+        lap(&mut times.forces);
+
+        // 5. Control field: the strands' velocity steers the fire at `ratio`.
+        apply_control(&p, state, sources, &mut self.scratch, dt);
+        lap(&mut times.control);
+
+        // 6. Pressure projection to the gas-release divergence target.
+        let pressure = pcg_projection::project(
+            &state.topo,
+            &self.neighbours,
+            &self.cells,
+            colliders,
+            &mut state.vel,
+            &mut state.pressure,
+            &state.divergence,
+            &mut self.scratch,
+            p.pressure_tolerance,
+            p.pressure_max_iterations,
+        );
+        lap(&mut times.projection);
+
+        // 7. Shaping: dissipation, cooling, sharpening.
+        shaping::shape(&p, state, &mut self.scratch[0], dt);
+        lap(&mut times.shaping);
+
+        state.step_index += 1;
+        state.time += dt;
+        if let Some((field, voxel)) = state.find_non_finite() {
+            return Err(PyroError::NonFinite {
+                field,
+                voxel: voxel.to_array(),
+                frame: self.frame,
+                substep: self.substep,
+            });
+        }
+        Ok(StepReport {
+            dt,
+            active_tiles: state.topo.len(),
+            active_voxels: state.topo.active_voxels(),
+            pressure,
+            max_speed: Self::max_speed(state),
+            fuel_burned,
+            times,
+        })
+    }
+
+    /// Fits the scratch, neighbour table and cell masks to the topology.
+    fn prepare(&mut self, topo: &Topology, colliders: &[&dyn Collider]) {
+        for s in &mut self.scratch {
+            s.resize(topo);
+            fit(s);
+        }
+        self.neighbours = Neighbours::new(topo);
+        self.cells = Cells::classify(topo, &self.neighbours, colliders);
+    }
+}
+
+/// World box of a topology's voxel centres, grown by `pad` metres.
+fn padded_bbox(topo: &Topology, pad: f32) -> Option<(Vec3, Vec3)> {
+    topo.world_bbox()
+        .map(|(a, b)| (a - Vec3::splat(pad), b + Vec3::splat(pad)))
+}
+
+/// Whether the tile at `origin` (index space) of `topo` overlaps a world box.
+fn tile_overlaps(topo: &Topology, origin: IVec3, bbox: (Vec3, Vec3)) -> bool {
+    let t = topo.transform;
+    let lo = t.index_to_world(origin) - Vec3::splat(t.voxel_size);
+    let hi = t.index_to_world(origin + IVec3::splat(7)) + Vec3::splat(t.voxel_size);
+    lo.cmple(bbox.1).all() && hi.cmpge(bbox.0).all()
+}
+
+/// Samples a cell-centred source scalar at each voxel and combines it by `mode`.
+fn source_scalar(
+    topo: &Topology,
+    field: &mut Field<f32>,
+    src: &Sources,
+    s: &Option<Field<f32>>,
+    mode: SourceMode,
+    dt: f32,
+) {
+    let Some(s) = s else { return };
+    let Some(bbox) = padded_bbox(&src.topo, src.topo.transform.voxel_size) else {
+        return;
+    };
+    if mode == SourceMode::None {
+        return;
+    }
+    let (pt, st) = (topo.transform, src.topo.transform);
+    par_tiles(topo, field, |_, origin, tile| {
+        if !tile_overlaps(topo, origin, bbox) {
+            return;
+        }
+        let mut acc = Accessor::new(&src.topo, s);
+        for (n, o) in tile.iter_mut().enumerate() {
+            let q = st.world_to_index(pt.index_to_world(origin + offset_to_local(n)));
+            *o = mode.apply(*o, trilinear(&mut acc, q), dt);
+        }
+    });
+}
+
+/// Stage 1: every source field combined by its mode.
+fn apply_sources(state: &mut PyroState, src: &Sources, dt: f32) {
+    let topo = &state.topo;
+    source_scalar(topo, &mut state.fuel, src, &src.fuel, src.fuel_mode, dt);
+    source_scalar(
+        topo,
+        &mut state.temperature,
+        src,
+        &src.temperature,
+        src.temperature_mode,
+        dt,
+    );
+    source_scalar(
+        topo,
+        &mut state.density,
+        src,
+        &src.density,
+        src.density_mode,
+        dt,
+    );
+    let (Some(sv), Some(bbox)) = (
+        &src.vel,
+        padded_bbox(&src.topo, src.topo.transform.voxel_size),
+    ) else {
+        return;
+    };
+    if src.vel_mode == SourceMode::None {
+        return;
+    }
+    let (pt, st) = (topo.transform, src.topo.transform);
+    par_tiles(topo, &mut state.vel, |_, origin, tile| {
+        if !tile_overlaps(topo, origin, bbox) {
+            return;
+        }
+        let mut acc = Accessor::new(&src.topo, sv);
+        for (n, v) in tile.iter_mut().enumerate() {
+            let ijk = (origin + offset_to_local(n)).as_vec3();
+            for a in 0..3 {
+                let face = pt.index_to_world_f(ijk - Vec3::AXES[a] * 0.5);
+                let s = trilinear(&mut acc, st.world_to_index(face))[a];
+                v[a] = src.vel_mode.apply(v[a], s, dt);
+            }
+        }
+    });
+}
+
+/// Stage 5: the control field's velocity at `ratio` (thesis §7.2), added
+/// (`add`: u += ratio·w·c·dt/control_time, the full control velocity once
+/// per `control_time`) or as a turn toward its direction keeping the
+/// fire's speed (`direction`, thesis §9.1 future work).
+fn apply_control(
+    p: &PyroParameters,
+    state: &mut PyroState,
+    src: &Sources,
+    scratch: &mut [Field<f32>; 4],
+    dt: f32,
+) {
+    let Some(cv) = &src.control_vel else { return };
+    let Some(bbox) = padded_bbox(&src.topo, src.topo.transform.voxel_size) else {
+        return;
+    };
+    if p.ratio == 0.0 {
+        return;
+    }
+    let gain = p.ratio * dt / p.control_time;
+    let topo = &state.topo;
+    let (pt, st) = (topo.transform, src.topo.transform);
+    let weight = src.control_weight.as_ref();
+    match p.guide_mode {
+        GuideMode::Add => par_tiles(topo, &mut state.vel, |_, origin, tile| {
+            if !tile_overlaps(topo, origin, bbox) {
+                return;
+            }
+            let mut ca = Accessor::new(&src.topo, cv);
+            let mut wa = weight.map(|w| Accessor::new(&src.topo, w));
+            for (n, v) in tile.iter_mut().enumerate() {
+                let ijk = (origin + offset_to_local(n)).as_vec3();
+                for a in 0..3 {
+                    let q = st.world_to_index(pt.index_to_world_f(ijk - Vec3::AXES[a] * 0.5));
+                    let w = wa.as_mut().map_or(1.0, |wa| trilinear(wa, q));
+                    v[a] += gain * w * trilinear(&mut ca, q)[a];
+                }
+            }
+        }),
+        GuideMode::Direction => {
+            let [sx, sy, sz, _] = scratch;
+            let vel = &state.vel;
+            for (a, out) in [sx, sy, sz].into_iter().enumerate() {
+                par_tiles(topo, out, |slot, origin, tile| {
+                    let mut va = Accessor::new(topo, vel);
+                    let mut ca = Accessor::new(&src.topo, cv);
+                    let mut wa = weight.map(|w| Accessor::new(&src.topo, w));
+                    let overlaps = tile_overlaps(topo, origin, bbox);
+                    for (n, o) in tile.iter_mut().enumerate() {
+                        *o = vel.tiles()[slot][n][a];
+                        if !overlaps {
+                            continue;
+                        }
+                        let fi = (origin + offset_to_local(n)).as_vec3() - Vec3::AXES[a] * 0.5;
+                        let q = st.world_to_index(pt.index_to_world_f(fi));
+                        let w = wa.as_mut().map_or(1.0, |wa| trilinear(wa, q));
+                        let u = crate::tools::sample::staggered(&mut va, fi);
+                        let c = trilinear(&mut ca, q);
+                        if let (Some(uh), Some(ch)) = (u.try_normalize(), c.try_normalize()) {
+                            let t = (gain * w).clamp(0.0, 1.0);
+                            let dir = uh.lerp(ch, t).try_normalize().unwrap_or(uh);
+                            *o = (u.length() * dir)[a];
+                        }
+                    }
+                });
+            }
+            let [sx, sy, sz, _] = &*scratch;
+            par_tiles(topo, &mut state.vel, |s, _, tile| {
+                for (n, v) in tile.iter_mut().enumerate() {
+                    *v = Vec3::new(sx.tiles()[s][n], sy.tiles()[s][n], sz.tiles()[s][n]);
+                }
+            });
+        }
+    }
+}

@@ -1,0 +1,145 @@
+//! What the pyro solver reads from earlier stages: the fuel source and the
+//! control field on their own topology ([`Sources`]), each combined by a
+//! [`SourceMode`], and the colliders ([`Collider`]).
+//!
+//! Modes: `add` adds the source as a rate per second (φ += s·dt), `set`
+//! replaces φ by s where the source is non-zero, `max` keeps the larger,
+//! `none` ignores the field.
+//!
+//! ```
+//! use firehair::pyro::{Collider, SourceMode, SphereCollider};
+//! use glam::Vec3;
+//! assert_eq!(SourceMode::Add.apply(1.0, 2.0, 0.5), 2.0);
+//! assert_eq!(SourceMode::Max.apply(1.0, 2.0, 0.5), 2.0);
+//! let s = SphereCollider { centre: Vec3::ZERO, radius: 1.0, velocity: Vec3::X };
+//! assert_eq!(s.signed_distance(Vec3::new(2.0, 0.0, 0.0)), 1.0);
+//! ```
+
+use glam::Vec3;
+
+use crate::grid::{Field, Topology};
+use crate::tools::activate::segment_distance;
+
+/// How a source value combines with the field it feeds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum SourceMode {
+    /// φ += s·dt (s is a rate per second).
+    Add,
+    /// φ = s where s ≠ 0.
+    Set,
+    /// φ = max(φ, s).
+    Max,
+    /// The source is ignored.
+    None,
+}
+
+impl SourceMode {
+    /// Combines the current value `v` with the source value `s` over `dt`.
+    #[inline]
+    pub fn apply(self, v: f32, s: f32, dt: f32) -> f32 {
+        match self {
+            SourceMode::Add => v + s * dt,
+            SourceMode::Set if s != 0.0 => s,
+            SourceMode::Max => v.max(s),
+            _ => v,
+        }
+    }
+}
+
+/// Inputs of one substep, on their own topology (any voxel size). Fields
+/// are cell-centred and sampled trilinearly at the pyro voxels.
+#[derive(Debug, Clone)]
+pub struct Sources {
+    /// Topology of every source field.
+    pub topo: Topology,
+    /// Fuel emitted.
+    pub fuel: Option<Field<f32>>,
+    /// Temperature emitted.
+    pub temperature: Option<Field<f32>>,
+    /// Smoke density emitted.
+    pub density: Option<Field<f32>>,
+    /// Source velocity (cell-centred, m/s; `add` makes it an acceleration).
+    pub vel: Option<Field<Vec3>>,
+    /// Control field velocity (thesis §7.2), m/s.
+    pub control_vel: Option<Field<Vec3>>,
+    /// Control field weight (0..1); 1 everywhere when absent.
+    pub control_weight: Option<Field<f32>>,
+    /// Mode of `fuel`.
+    pub fuel_mode: SourceMode,
+    /// Mode of `temperature`.
+    pub temperature_mode: SourceMode,
+    /// Mode of `density`.
+    pub density_mode: SourceMode,
+    /// Mode of `vel`.
+    pub vel_mode: SourceMode,
+}
+
+impl Sources {
+    /// No sources on an empty topology with the given transform.
+    pub fn empty(transform: crate::grid::Transform) -> Self {
+        Self {
+            topo: Topology::new(transform),
+            fuel: None,
+            temperature: None,
+            density: None,
+            vel: None,
+            control_vel: None,
+            control_weight: None,
+            fuel_mode: SourceMode::Add,
+            temperature_mode: SourceMode::Max,
+            density_mode: SourceMode::Add,
+            vel_mode: SourceMode::Add,
+        }
+    }
+}
+
+/// A solid the fire flows around: a signed distance (negative inside) and
+/// the solid's velocity, in world space.
+pub trait Collider: Sync {
+    /// Signed distance to the surface (m), negative inside.
+    fn signed_distance(&self, p: Vec3) -> f32;
+    /// Velocity of the solid at `p` (m/s).
+    fn velocity(&self, p: Vec3) -> Vec3;
+}
+
+/// A moving sphere.
+#[derive(Debug, Clone, Copy)]
+pub struct SphereCollider {
+    /// Centre (m).
+    pub centre: Vec3,
+    /// Radius (m).
+    pub radius: f32,
+    /// Velocity (m/s).
+    pub velocity: Vec3,
+}
+
+impl Collider for SphereCollider {
+    fn signed_distance(&self, p: Vec3) -> f32 {
+        (p - self.centre).length() - self.radius
+    }
+    fn velocity(&self, _: Vec3) -> Vec3 {
+        self.velocity
+    }
+}
+
+/// A moving capsule (segment a–b with a radius).
+#[derive(Debug, Clone, Copy)]
+pub struct CapsuleCollider {
+    /// First end (m).
+    pub a: Vec3,
+    /// Second end (m).
+    pub b: Vec3,
+    /// Radius (m).
+    pub radius: f32,
+    /// Velocity (m/s).
+    pub velocity: Vec3,
+}
+
+impl Collider for CapsuleCollider {
+    fn signed_distance(&self, p: Vec3) -> f32 {
+        segment_distance(p, self.a, self.b) - self.radius
+    }
+    fn velocity(&self, _: Vec3) -> Vec3 {
+        self.velocity
+    }
+}

@@ -1,0 +1,196 @@
+//! The pyro state: one [`Topology`] and every field on it.
+//!
+//! Velocity is staggered (MAC): component `x` of voxel `ijk` is the face
+//! value at `(i − ½, j, k)`; the cache gets cell centres from
+//! [`PyroState::cell_centred_vel`].
+//!
+//! ```
+//! use firehair::grid::Transform;
+//! use firehair::pyro::PyroState;
+//! use glam::{IVec3, Vec3};
+//! let mut s = PyroState::new(Transform::new(0.1, Vec3::ZERO));
+//! s.insert_tiles([IVec3::ZERO]);
+//! s.vel.fill(Vec3::X);
+//! assert_eq!(s.cell_centred_vel().get(&s.topo, IVec3::new(3, 3, 3)), Vec3::X);
+//! assert!(s.bytes() as f64 / s.topo.active_voxels() as f64 <= 41.0);
+//! ```
+
+use glam::{IVec3, Vec3};
+
+use crate::grid::{offset_to_local, Accessor, Field, GridValue, Remap, Topology, Transform};
+
+/// Topology plus every field of the fire.
+#[derive(Debug, Clone)]
+pub struct PyroState {
+    /// Tiles shared by every field.
+    pub topo: Topology,
+    /// Staggered (MAC) velocity, m/s.
+    pub vel: Field<Vec3>,
+    /// Smoke density.
+    pub density: Field<f32>,
+    /// Temperature (dimensionless, ambient 0).
+    pub temperature: Field<f32>,
+    /// Fuel.
+    pub fuel: Field<f32>,
+    /// Emissive burning field (Blender's `flame`): burned fuel, fading over the flame lifespan.
+    pub flame: Field<f32>,
+    /// Houdini's `heat`: 1 where fuel burns, fading over the flame lifespan.
+    pub heat: Field<f32>,
+    /// Divergence target of the projection (gas release), 1/s.
+    pub divergence: Field<f32>,
+    /// Pressure (scaled by dt/ρ, m²/s), kept to warm-start the next solve.
+    pub pressure: Field<f32>,
+    /// Substeps taken so far (seeds the disturbance noise).
+    pub step_index: u64,
+    /// Simulated time, s.
+    pub time: f32,
+}
+
+/// Names of the scalar fields, in [`PyroState::scalars`] order.
+pub const SCALAR_NAMES: [&str; 7] = [
+    "density",
+    "temperature",
+    "fuel",
+    "flame",
+    "heat",
+    "divergence",
+    "pressure",
+];
+
+impl PyroState {
+    /// An empty state (no tiles).
+    pub fn new(transform: Transform) -> Self {
+        let topo = Topology::new(transform);
+        let z = Field::new(&topo, 0.0f32);
+        Self {
+            vel: Field::new(&topo, Vec3::ZERO),
+            density: z.clone(),
+            temperature: z.clone(),
+            fuel: z.clone(),
+            flame: z.clone(),
+            heat: z.clone(),
+            divergence: z.clone(),
+            pressure: z,
+            topo,
+            step_index: 0,
+            time: 0.0,
+        }
+    }
+
+    /// Every scalar field, in [`SCALAR_NAMES`] order.
+    pub fn scalars(&self) -> [&Field<f32>; 7] {
+        [
+            &self.density,
+            &self.temperature,
+            &self.fuel,
+            &self.flame,
+            &self.heat,
+            &self.divergence,
+            &self.pressure,
+        ]
+    }
+
+    fn scalars_mut(&mut self) -> [&mut Field<f32>; 7] {
+        [
+            &mut self.density,
+            &mut self.temperature,
+            &mut self.fuel,
+            &mut self.flame,
+            &mut self.heat,
+            &mut self.divergence,
+            &mut self.pressure,
+        ]
+    }
+
+    /// Allocates tiles (fully active) and grows every field; returns how many were new.
+    pub fn insert_tiles(&mut self, tiles: impl IntoIterator<Item = IVec3>) -> usize {
+        let n = self.topo.insert_tiles(tiles);
+        self.resize_fields();
+        n
+    }
+
+    /// Keeps the tiles for which `keep(slot, coord)` holds; fields follow and
+    /// give back memory when they shrink to less than half their capacity.
+    pub fn retain(&mut self, keep: impl FnMut(usize, IVec3) -> bool) -> Remap {
+        let remap = self.topo.retain(keep);
+        self.vel.remap(&remap);
+        fit(&mut self.vel);
+        for f in self.scalars_mut() {
+            f.remap(&remap);
+            fit(f);
+        }
+        remap
+    }
+
+    fn resize_fields(&mut self) {
+        let topo = &self.topo;
+        self.vel.resize(topo);
+        for f in [
+            &mut self.density,
+            &mut self.temperature,
+            &mut self.fuel,
+            &mut self.flame,
+            &mut self.heat,
+            &mut self.divergence,
+            &mut self.pressure,
+        ] {
+            f.resize(topo);
+        }
+    }
+
+    /// Bytes held by the topology and every field.
+    pub fn bytes(&self) -> usize {
+        self.topo.bytes()
+            + self.vel.bytes()
+            + self.scalars().iter().map(|f| f.bytes()).sum::<usize>()
+    }
+
+    /// Velocity at voxel centres (mean of the two faces on each axis).
+    pub fn cell_centred_vel(&self) -> Field<Vec3> {
+        let mut out = Field::new(&self.topo, Vec3::ZERO);
+        let (topo, vel) = (&self.topo, &self.vel);
+        crate::pyro::voxels::par_tiles(topo, &mut out, |_, origin, tile| {
+            let mut acc = Accessor::new(topo, vel);
+            for (n, o) in tile.iter_mut().enumerate() {
+                *o = centre_velocity(&mut acc, origin + offset_to_local(n));
+            }
+        });
+        out
+    }
+
+    /// First non-finite field, as (name, voxel).
+    pub fn find_non_finite(&self) -> Option<(&'static str, IVec3)> {
+        let at = |(s, o): (usize, usize)| {
+            crate::grid::tile_origin(self.topo.coords()[s]) + offset_to_local(o)
+        };
+        if let Some(p) = self.vel.find_non_finite() {
+            return Some(("vel", at(p)));
+        }
+        for (name, f) in SCALAR_NAMES.iter().zip(self.scalars()) {
+            if let Some(p) = f.find_non_finite() {
+                return Some((name, at(p)));
+            }
+        }
+        None
+    }
+}
+
+/// Cell-centred velocity of voxel `ijk` from a MAC field.
+#[inline]
+pub fn centre_velocity(acc: &mut Accessor<'_, Vec3>, ijk: IVec3) -> Vec3 {
+    let c = acc.get(ijk);
+    Vec3::new(
+        0.5 * (c.x + acc.get(ijk + IVec3::X).x),
+        0.5 * (c.y + acc.get(ijk + IVec3::Y).y),
+        0.5 * (c.z + acc.get(ijk + IVec3::Z).z),
+    )
+}
+
+/// Rebuilds a field whose capacity is more than twice its length, so memory
+/// follows the active region.
+pub(crate) fn fit<T: GridValue>(f: &mut Field<T>) {
+    let cap = f.bytes() / std::mem::size_of::<crate::grid::field::Tile<T>>();
+    if cap > 2 * f.len() + 8 {
+        *f = f.clone(); // a clone's capacity is its length
+    }
+}

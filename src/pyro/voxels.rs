@@ -1,0 +1,102 @@
+//! Parallel per-tile loops shared by the solver stages: each tile is written
+//! by one task, so results never depend on the thread count.
+//!
+//! ```
+//! use firehair::grid::{Field, Topology, Transform};
+//! use firehair::pyro::voxels::{par_tiles, tile_sums};
+//! use glam::{IVec3, Vec3};
+//! let mut topo = Topology::new(Transform::new(1.0, Vec3::ZERO));
+//! topo.insert_tiles([IVec3::ZERO, IVec3::X]);
+//! let mut f = Field::new(&topo, 0.0f32);
+//! par_tiles(&topo, &mut f, |slot, _, t| t.fill(slot as f32));
+//! assert_eq!(tile_sums(&topo, |s, _| f.tiles()[s].iter().map(|&v| v as f64).sum()), 512.0);
+//! ```
+
+use glam::IVec3;
+use rayon::prelude::*;
+
+use crate::grid::field::Tile;
+use crate::grid::{tile_origin, Field, GridValue, Topology};
+
+/// Runs `f(slot, tile origin, tile)` over every tile of `out` in parallel.
+pub fn par_tiles<T: GridValue>(
+    topo: &Topology,
+    out: &mut Field<T>,
+    f: impl Fn(usize, IVec3, &mut Tile<T>) + Sync + Send,
+) {
+    let coords = topo.coords();
+    out.tiles_mut()
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(s, t)| f(s, tile_origin(coords[s]), t));
+}
+
+/// Per-tile partial sums combined serially in slot order (deterministic).
+pub fn tile_sums(topo: &Topology, f: impl Fn(usize, IVec3) -> f64 + Sync + Send) -> f64 {
+    let parts: Vec<f64> = topo
+        .coords()
+        .par_iter()
+        .enumerate()
+        .map(|(s, &c)| f(s, tile_origin(c)))
+        .collect();
+    parts.iter().sum()
+}
+
+/// Largest per-tile value (max is order independent).
+pub fn tile_max(topo: &Topology, f: impl Fn(usize, IVec3) -> f32 + Sync + Send) -> f32 {
+    topo.coords()
+        .par_iter()
+        .enumerate()
+        .map(|(s, &c)| f(s, tile_origin(c)))
+        .reduce(|| 0.0, f32::max)
+}
+
+/// Face directions in [`Neighbours`] order: +x, −x, +y, −y, +z, −z.
+pub const FACES: [IVec3; 6] = [
+    IVec3::X,
+    IVec3::NEG_X,
+    IVec3::Y,
+    IVec3::NEG_Y,
+    IVec3::Z,
+    IVec3::NEG_Z,
+];
+
+/// Slots of each tile's six face-neighbour tiles, so stencils skip the hash map.
+#[derive(Debug, Clone, Default)]
+pub struct Neighbours {
+    slots: Vec<[u32; 6]>,
+}
+
+impl Neighbours {
+    /// Looks up every tile's face neighbours.
+    pub fn new(topo: &Topology) -> Self {
+        let slots = topo
+            .coords()
+            .par_iter()
+            .map(|&c| FACES.map(|d| topo.slot(c + d).map_or(u32::MAX, |s| s as u32)))
+            .collect();
+        Self { slots }
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.slots.capacity() * std::mem::size_of::<[u32; 6]>()
+    }
+
+    /// (slot, leaf offset) of the voxel one step along face `dir` from local
+    /// voxel `local` of tile `slot`, if allocated.
+    #[inline]
+    pub fn step(&self, slot: usize, local: IVec3, dir: usize) -> Option<(usize, usize)> {
+        let q = local + FACES[dir];
+        let s = if q.min_element() < 0 || q.max_element() > 7 {
+            let s = self.slots[slot][dir];
+            if s == u32::MAX {
+                return None;
+            }
+            s as usize
+        } else {
+            slot
+        };
+        Some((s, crate::grid::voxel_offset(q)))
+    }
+}
