@@ -23,6 +23,18 @@ param_enum! {
 }
 
 param_enum! {
+    /// Advection scheme (Selle et al. 2008 MacCormack by default).
+    pub enum Scheme {
+        /// MacCormack, correction clamped to the sampled range.
+        MacCormack = "maccormack",
+        /// MacCormack, semi-Lagrangian where the correction leaves the sampled range.
+        MacCormackRevert = "maccormack_revert",
+        /// First-order semi-Lagrangian (RK2 backtrace).
+        SemiLagrangian = "semi_lagrangian",
+    }
+}
+
+param_enum! {
     /// What happens when the container would exceed `max_active_voxels`.
     pub enum BudgetMode {
         /// Stop the run with an error.
@@ -48,6 +60,8 @@ parameters! {
         guide_mode: GuideMode = GuideMode::Add, "";
         /// Time over which the control velocity is added in full (one frame at 24 fps: Houdini's per-frame add).
         control_time: f32 = 1.0 / 24.0, "s", 0.001 => 10.0;
+        /// Advection scheme of every field.
+        advection: Scheme = Scheme::MacCormack, "";
         /// CFL number: the largest distance in voxels a value travels per substep.
         cfl: f32 = 2.0, "voxels", 0.05 => 20.0;
         /// Fewest substeps per frame.

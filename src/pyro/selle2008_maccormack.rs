@@ -4,8 +4,11 @@
 //! A semi-Lagrangian step backward (RK2 backtrace, trilinear sampling) gives
 //! φ̂; a step forward from φ̂ gives φ̂̂; the corrected value φ̂ + ½(φ − φ̂̂)
 //! cancels the leading error. Where the correction leaves the range of the
-//! eight values the backtrace sampled, it is rejected and the semi-Lagrangian
-//! φ̂ is kept (Selle's clamp), so the scheme stays unconditionally stable.
+//! eight values the backtrace sampled it is limited, so the scheme stays
+//! unconditionally stable: [`Scheme::MacCormack`] clamps it to that range
+//! (keeps peaks best), [`Scheme::MacCormackRevert`] rejects it and keeps the
+//! semi-Lagrangian φ̂ there (Selle's revert; conserves mass a little better,
+//! erodes peaks more). `tests/pyro_advection.rs` prints both.
 //!
 //! Velocity is staggered: component `a` of voxel `ijk` lives at the face
 //! `ijk − ½eₐ`, so each component is advected on its own shifted lattice.
@@ -31,14 +34,7 @@ use crate::grid::{offset_to_local, Accessor, Field, Topology};
 use crate::pyro::voxels::par_tiles;
 use crate::tools::sample::staggered;
 
-/// Advection scheme.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Scheme {
-    /// First-order semi-Lagrangian (RK2 backtrace).
-    SemiLagrangian,
-    /// Selle et al. 2008 MacCormack with clamping.
-    MacCormack,
-}
+pub use crate::pyro::parameters::Scheme;
 
 /// Reads a scalar lattice: a scalar field or one component of a vector field.
 enum Reader<'a> {
@@ -144,10 +140,14 @@ fn advect_lattice(
             let (_, lo, hi) = sample(&mut r, trace(&mut va, p, -k) + h);
             let back = sample(&mut rf, trace(&mut va, p, k) + h).0;
             let corrected = hat + 0.5 * (r.get(ijk) - back);
-            *o = if corrected < lo || corrected > hi {
-                hat
+            *o = if scheme == Scheme::MacCormackRevert {
+                if corrected < lo || corrected > hi {
+                    hat
+                } else {
+                    corrected
+                }
             } else {
-                corrected
+                corrected.clamp(lo, hi)
             };
         }
     });

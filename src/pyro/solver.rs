@@ -26,7 +26,7 @@ use serde::Serialize;
 
 use crate::grid::{offset_to_local, Accessor, Field, Topology};
 use crate::pyro::pcg_projection::{self, Cells, ProjectionReport};
-use crate::pyro::selle2008_maccormack::{advect_scalar, advect_velocity, Scheme};
+use crate::pyro::selle2008_maccormack::{advect_scalar, advect_velocity};
 use crate::pyro::sources::Collider;
 use crate::pyro::state::fit;
 use crate::pyro::voxels::{par_tiles, tile_max, Neighbours};
@@ -155,8 +155,6 @@ pub struct FrameReport {
 #[derive(Debug, Clone)]
 pub struct PyroSolver {
     params: PyroParameters,
-    /// Advection scheme (MacCormack; semi-Lagrangian for comparison).
-    pub scheme: Scheme,
     /// Resize the container before each substep (off: the region is fixed).
     pub resize_container: bool,
     scratch: [Field<f32>; 4],
@@ -172,7 +170,6 @@ impl PyroSolver {
         let empty = Topology::new(crate::grid::Transform::new(params.voxel_size, Vec3::ZERO));
         Self {
             params: params.clone(),
-            scheme: Scheme::MacCormack,
             resize_container: true,
             scratch: std::array::from_fn(|_| Field::new(&empty, 0.0)),
             neighbours: Neighbours::default(),
@@ -308,7 +305,7 @@ impl PyroSolver {
             &mut state.flame,
             &mut state.heat,
         ] {
-            advect_scalar(&state.topo, &state.vel, f, s1, s0, k, self.scheme);
+            advect_scalar(&state.topo, &state.vel, f, s1, s0, k, p.advection);
             std::mem::swap(f, s1);
         }
         advect_velocity(
@@ -316,7 +313,7 @@ impl PyroSolver {
             &mut state.vel,
             &mut self.scratch,
             k,
-            self.scheme,
+            p.advection,
         );
         lap(&mut times.advection);
 

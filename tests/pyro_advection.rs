@@ -1,0 +1,66 @@
+//! A smooth blob carried across the domain by a uniform flow: MacCormack
+//! (Selle et al. 2008) keeps its mass and peak, and beats semi-Lagrangian.
+//! Run `cargo test --test pyro_advection -- --nocapture` for the numbers.
+
+use firehair::grid::{offset_to_local, tile_origin, Field, Topology, Transform};
+use firehair::pyro::selle2008_maccormack::{advect_scalar, Scheme};
+use glam::{IVec3, Vec3};
+
+const SIGMA: f32 = 3.0;
+
+fn run(scheme: Scheme) -> (f64, f32, f64, f32) {
+    let mut topo = Topology::new(Transform::new(1.0, Vec3::ZERO));
+    topo.insert_tiles((0..6 * 8).map(|i| IVec3::new(i % 6, (i / 6) % 4, i / 24)));
+    let mut vel = Field::new(&topo, Vec3::ZERO);
+    let u = Vec3::new(0.6, 0.1, 0.0); // voxels per step, oblique so every axis interpolates
+    vel.fill(u);
+    let mut d = Field::new(&topo, 0.0f32);
+    let coords = topo.coords().to_vec();
+    let centre = Vec3::new(10.0, 14.0, 8.0);
+    for (s, t) in d.tiles_mut().iter_mut().enumerate() {
+        for (n, v) in t.iter_mut().enumerate() {
+            let ijk = tile_origin(coords[s]) + offset_to_local(n);
+            let r2 = (ijk.as_vec3() - centre).length_squared();
+            *v = (-r2 / (2.0 * SIGMA * SIGMA)).exp();
+        }
+    }
+    let (m0, p0) = (d.sum(), d.min_max().unwrap().1);
+    let mut out = d.clone();
+    let mut tmp = d.clone();
+    for _ in 0..40 {
+        advect_scalar(&topo, &vel, &d, &mut out, &mut tmp, 1.0, scheme);
+        std::mem::swap(&mut d, &mut out);
+    }
+    (m0, p0, d.sum(), d.min_max().unwrap().1)
+}
+
+#[test]
+fn maccormack_keeps_mass_and_peak_and_beats_semi_lagrangian() {
+    let (m0, p0, mm, pm) = run(Scheme::MacCormack);
+    let (_, _, ms, ps) = run(Scheme::SemiLagrangian);
+    let (_, _, mr, pr) = run(Scheme::MacCormackRevert);
+    let mass = |m: f64| (m - m0).abs() / m0;
+    let peak = |p: f32| (p0 - p) / p0;
+    println!(
+        "advection over 24 voxels in 40 steps: MacCormack mass error {:.3}%, peak loss {:.2}%; semi-Lagrangian mass error {:.3}%, peak loss {:.2}%; MacCormack-revert mass error {:.3}%, peak loss {:.2}%",
+        100.0 * mass(mm),
+        100.0 * peak(pm),
+        100.0 * mass(ms),
+        100.0 * peak(ps),
+        100.0 * mass(mr),
+        100.0 * peak(pr)
+    );
+    assert!(mass(mm) < 0.02, "MacCormack mass {}", mass(mm));
+    assert!(peak(pm).abs() < 0.10, "MacCormack peak {}", peak(pm));
+    assert!(
+        peak(pm) < peak(ps),
+        "peak: MacCormack {pm} vs semi-Lagrangian {ps}"
+    );
+    // Under a uniform flow trilinear semi-Lagrangian is itself conservative
+    // (each source value's weights sum to one), so on mass MacCormack is
+    // only required to stay within the 2 % bound above.
+    assert!(
+        peak(pr) < peak(ps),
+        "peak: revert {pr} vs semi-Lagrangian {ps}"
+    );
+}
