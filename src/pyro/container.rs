@@ -106,7 +106,7 @@ pub fn plan(
         .collect();
     seeds.extend(source_tiles(sources, topo, p.activation_threshold));
     let travel_tiles = (travel / (TILE_DIM as f32 * topo.transform.voxel_size))
-        .ceil()
+        .round() // the padding already covers travel below half a tile
         .clamp(0.0, 64.0) as u32;
     let build = |pad: u32| {
         let mut t = Topology::new(topo.transform);

@@ -29,7 +29,7 @@ param_enum! {
         MacCormack = "maccormack",
         /// MacCormack, semi-Lagrangian where the correction leaves the sampled range.
         MacCormackRevert = "maccormack_revert",
-        /// First-order semi-Lagrangian (RK2 backtrace).
+        /// First-order semi-Lagrangian.
         SemiLagrangian = "semi_lagrangian",
     }
 }

@@ -1,7 +1,8 @@
 //! Advection by the MacCormack scheme of Selle, Fedkiw, Kim, Liu & Rossignac
 //! (2008), "An Unconditionally Stable MacCormack Method", J. Sci. Comput.
 //!
-//! A semi-Lagrangian step backward (RK2 backtrace, trilinear sampling) gives
+//! A semi-Lagrangian step backward (trilinear sampling at `x − dt·u(x)`,
+//! u read exactly at the lattice point x) gives
 //! φ̂; a step forward from φ̂ gives φ̂̂; the corrected value φ̂ + ½(φ − φ̂̂)
 //! cancels the leading error. Where the correction leaves the range of the
 //! eight values the backtrace sampled it is limited, so the scheme stays
@@ -32,7 +33,6 @@ use glam::{IVec3, Vec3};
 
 use crate::grid::{offset_to_local, Accessor, Field, Topology};
 use crate::pyro::voxels::par_tiles;
-use crate::tools::sample::staggered;
 
 pub use crate::pyro::parameters::Scheme;
 
@@ -70,18 +70,28 @@ fn sample(r: &mut Reader<'_>, q: Vec3) -> (f32, f32, f32) {
     (l(x0, x1, f.x), lo, hi)
 }
 
-/// Where the flow carries index position `p` in time `k` (dt/dx, negative backward): RK2.
+/// Velocity at a lattice point: the voxel centre (`axis` None) or the face
+/// `ijk − ½eₐ`, read directly from the faces around it (no interpolation
+/// search): the own component is the face itself, the others the mean of
+/// the four faces around it.
 #[inline]
-fn trace(vel: &mut Accessor<'_, Vec3>, p: Vec3, k: f32) -> Vec3 {
-    let mid = p + 0.5 * k * staggered(vel, p);
-    p + k * staggered(vel, mid)
-}
-
-/// Offset of a lattice's sample points from the voxel index.
-fn half(axis: Option<usize>) -> Vec3 {
+pub fn lattice_velocity(vel: &mut Accessor<'_, Vec3>, ijk: IVec3, axis: Option<usize>) -> Vec3 {
+    let c = vel.get(ijk);
     match axis {
-        Some(a) => Vec3::AXES[a] * 0.5,
-        None => Vec3::ZERO,
+        None => crate::pyro::state::centre_velocity(vel, ijk),
+        Some(a) => {
+            let back = ijk - IVec3::AXES[a];
+            let mut out = Vec3::ZERO;
+            for b in 0..3 {
+                out[b] = if b == a {
+                    c[a]
+                } else {
+                    let e = IVec3::AXES[b];
+                    0.25 * (c[b] + vel.get(ijk + e)[b] + vel.get(back)[b] + vel.get(back + e)[b])
+                };
+            }
+            out
+        }
     }
 }
 
@@ -111,7 +121,6 @@ fn advect_lattice(
     k: f32,
     scheme: Scheme,
 ) {
-    let h = half(axis);
     let first = if scheme == Scheme::SemiLagrangian {
         &mut *out
     } else {
@@ -121,8 +130,10 @@ fn advect_lattice(
         let mut va = Accessor::new(topo, vel);
         let mut r = reader(topo, src);
         for (n, o) in tile.iter_mut().enumerate() {
-            let p = (origin + offset_to_local(n)).as_vec3() - h;
-            *o = sample(&mut r, trace(&mut va, p, -k) + h).0;
+            let ijk = origin + offset_to_local(n);
+            let v = lattice_velocity(&mut va, ijk, axis);
+            // Lattice coordinates: the sample point minus k·v.
+            *o = sample(&mut r, ijk.as_vec3() - k * v).0;
         }
     });
     if scheme == Scheme::SemiLagrangian {
@@ -135,10 +146,10 @@ fn advect_lattice(
         let mut rf = Reader::Scalar(Accessor::new(topo, fwd));
         for (n, o) in tile.iter_mut().enumerate() {
             let ijk = origin + offset_to_local(n);
-            let p = ijk.as_vec3() - h;
+            let v = k * lattice_velocity(&mut va, ijk, axis);
             let hat = fwd.tiles()[slot][n];
-            let (_, lo, hi) = sample(&mut r, trace(&mut va, p, -k) + h);
-            let back = sample(&mut rf, trace(&mut va, p, k) + h).0;
+            let (_, lo, hi) = sample(&mut r, ijk.as_vec3() - v);
+            let back = sample(&mut rf, ijk.as_vec3() + v).0;
             let corrected = hat + 0.5 * (r.get(ijk) - back);
             *o = if scheme == Scheme::MacCormackRevert {
                 if corrected < lo || corrected > hi {
