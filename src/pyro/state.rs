@@ -110,7 +110,7 @@ impl PyroState {
     }
 
     /// Keeps the tiles for which `keep(slot, coord)` holds; fields follow and
-    /// give back memory when they shrink to less than half their capacity.
+    /// give back memory (capacity stays within 1/8 of the length).
     pub fn retain(&mut self, keep: impl FnMut(usize, IVec3) -> bool) -> Remap {
         let remap = self.topo.retain(keep);
         self.vel.remap(&remap);
@@ -125,6 +125,7 @@ impl PyroState {
     fn resize_fields(&mut self) {
         let topo = &self.topo;
         self.vel.resize(topo);
+        fit(&mut self.vel);
         for f in [
             &mut self.density,
             &mut self.temperature,
@@ -135,6 +136,7 @@ impl PyroState {
             &mut self.pressure,
         ] {
             f.resize(topo);
+            fit(f);
         }
     }
 
@@ -186,11 +188,12 @@ pub fn centre_velocity(acc: &mut Accessor<'_, Vec3>, ijk: IVec3) -> Vec3 {
     )
 }
 
-/// Rebuilds a field whose capacity is more than twice its length, so memory
+/// Rebuilds a field whose capacity exceeds its length by more than 1/8
+/// (growth doubles a `Vec`, retiring tiles keeps its capacity), so memory
 /// follows the active region.
 pub(crate) fn fit<T: GridValue>(f: &mut Field<T>) {
     let cap = f.bytes() / std::mem::size_of::<crate::grid::field::Tile<T>>();
-    if cap > 2 * f.len() + 8 {
+    if cap > f.len() + f.len() / 8 + 1 {
         *f = f.clone(); // a clone's capacity is its length
     }
 }
