@@ -1,0 +1,103 @@
+//! Pyro solver benches, reported per active voxel (criterion throughput in
+//! elements = active voxels): MacCormack advection of one scalar and of the
+//! MAC velocity, the pressure projection, and one full substep.
+//! Run `cargo bench --bench pyro`.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use firehair::grid::{offset_to_local, tile_origin, Field, Transform};
+use firehair::pyro::pcg_projection::{project, Cells};
+use firehair::pyro::selle2008_maccormack::{advect_scalar, advect_velocity};
+use firehair::pyro::voxels::Neighbours;
+use firehair::pyro::{PyroParameters, PyroSolver, PyroState, Scheme, Sources};
+use glam::{IVec3, Vec3};
+
+/// A 4×4×4-tile block (32 768 voxels) with a swirl and a hot, smoky, fuelled blob.
+fn state() -> PyroState {
+    let dx = 0.05;
+    let mut s = PyroState::new(Transform::new(dx, Vec3::ZERO));
+    s.insert_tiles((0..64).map(|i| IVec3::new(i % 4, (i / 4) % 4, i / 16)));
+    let coords = s.topo.coords().to_vec();
+    let c = Vec3::splat(16.0);
+    for slot in 0..coords.len() {
+        for n in 0..512 {
+            let ijk = tile_origin(coords[slot]) + offset_to_local(n);
+            let d = ijk.as_vec3() - c;
+            let blob = (-d.length_squared() / 40.0).exp();
+            s.vel.tiles_mut()[slot][n] = Vec3::new(-d.y, d.x, 0.3 * d.z) * 0.02;
+            s.density.tiles_mut()[slot][n] = blob;
+            s.temperature.tiles_mut()[slot][n] = blob;
+            s.fuel.tiles_mut()[slot][n] = blob;
+        }
+    }
+    s
+}
+
+fn benches(c: &mut Criterion) {
+    let base = state();
+    let voxels = base.topo.active_voxels();
+    let mut g = c.benchmark_group("pyro");
+    g.throughput(Throughput::Elements(voxels));
+    g.sample_size(10);
+
+    g.bench_function("advect_scalar_maccormack", |b| {
+        let s = base.clone();
+        let mut out = s.density.clone();
+        let mut tmp = s.density.clone();
+        b.iter(|| {
+            advect_scalar(
+                &s.topo,
+                &s.vel,
+                &s.density,
+                &mut out,
+                &mut tmp,
+                1.0,
+                Scheme::MacCormack,
+            )
+        })
+    });
+    g.bench_function("advect_velocity_maccormack", |b| {
+        let mut s = base.clone();
+        let mut scratch: [Field<f32>; 4] = std::array::from_fn(|_| s.density.clone());
+        b.iter(|| advect_velocity(&s.topo, &mut s.vel, &mut scratch, 0.5, Scheme::MacCormack))
+    });
+    g.bench_function("projection_jacobi_pcg", |b| {
+        let s = base.clone();
+        let nb = Neighbours::new(&s.topo);
+        let cells = Cells::classify(&s.topo, &nb, &[]);
+        let mut scratch: [Field<f32>; 4] = std::array::from_fn(|_| s.density.clone());
+        b.iter(|| {
+            let mut vel = s.vel.clone();
+            let mut p = Field::new(&s.topo, 0.0f32); // cold start: worst case
+            project(
+                &s.topo,
+                &nb,
+                &cells,
+                &[],
+                &mut vel,
+                &mut p,
+                &s.divergence,
+                &mut scratch,
+                1e-4,
+                1000,
+            )
+        })
+    });
+    g.bench_function("full_step", |b| {
+        let params = PyroParameters {
+            voxel_size: 0.05,
+            ..Default::default()
+        };
+        let mut solver = PyroSolver::new(&params);
+        solver.resize_container = false;
+        let sources = Sources::empty(base.topo.transform);
+        b.iter_batched(
+            || base.clone(),
+            |mut s| solver.step(&mut s, &sources, &[], 1.0 / 48.0).unwrap(),
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    g.finish();
+}
+
+criterion_group!(pyro, benches);
+criterion_main!(pyro);
