@@ -18,9 +18,9 @@ fn state() -> PyroState {
     s.insert_tiles((0..64).map(|i| IVec3::new(i % 4, (i / 4) % 4, i / 16)));
     let coords = s.topo.coords().to_vec();
     let c = Vec3::splat(16.0);
-    for slot in 0..coords.len() {
+    for (slot, &tc) in coords.iter().enumerate() {
         for n in 0..512 {
-            let ijk = tile_origin(coords[slot]) + offset_to_local(n);
+            let ijk = tile_origin(tc) + offset_to_local(n);
             let d = ijk.as_vec3() - c;
             let blob = (-d.length_squared() / 40.0).exp();
             s.vel.tiles_mut()[slot][n] = Vec3::new(-d.y, d.x, 0.3 * d.z) * 0.02;
