@@ -5,7 +5,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use firehair::grid::{offset_to_local, tile_origin, Field, Transform};
-use firehair::pyro::pcg_projection::{project, Cells};
+use firehair::pyro::pcg_projection::{project, Cells, Preconditioner};
 use firehair::pyro::selle2008_maccormack::{advect_scalar, advect_velocity};
 use firehair::pyro::voxels::Neighbours;
 use firehair::pyro::{PyroParameters, PyroSolver, PyroState, Scheme, Sources};
@@ -60,28 +60,36 @@ fn benches(c: &mut Criterion) {
         let mut scratch: [Field<f32>; 4] = std::array::from_fn(|_| s.density.clone());
         b.iter(|| advect_velocity(&s.topo, &mut s.vel, &mut scratch, 0.5, Scheme::MacCormack))
     });
-    g.bench_function("projection_jacobi_pcg", |b| {
-        let s = base.clone();
-        let nb = Neighbours::new(&s.topo);
-        let cells = Cells::classify(&s.topo, &nb, &[]);
-        let mut scratch: [Field<f32>; 4] = std::array::from_fn(|_| s.density.clone());
-        b.iter(|| {
-            let mut vel = s.vel.clone();
-            let mut p = Field::new(&s.topo, 0.0f32); // cold start: worst case
-            project(
-                &s.topo,
-                &nb,
-                &cells,
-                &[],
-                &mut vel,
-                &mut p,
-                &s.divergence,
-                &mut scratch,
-                1e-4,
-                1000,
-            )
-        })
-    });
+    for (name, pre) in [
+        ("projection_pcg_jacobi", Preconditioner::Jacobi),
+        ("projection_pcg_tile_cholesky", Preconditioner::TileCholesky),
+    ] {
+        g.bench_function(name, |b| {
+            let s = base.clone();
+            let nb = Neighbours::new(&s.topo);
+            let cells = Cells::classify(&s.topo, &nb, &[]);
+            let mut scratch: [Field<f32>; 4] = std::array::from_fn(|_| s.density.clone());
+            b.iter(|| {
+                let mut vel = s.vel.clone();
+                let mut p = Field::new(&s.topo, 0.0f32); // cold start: worst case
+                let mut target = s.divergence.clone();
+                target.fill(0.0);
+                project(
+                    &s.topo,
+                    &nb,
+                    &cells,
+                    &[],
+                    &mut vel,
+                    &mut p,
+                    &target,
+                    &mut scratch,
+                    1e-4,
+                    1000,
+                    pre,
+                )
+            })
+        });
+    }
     g.bench_function("full_step", |b| {
         let params = PyroParameters {
             voxel_size: 0.05,

@@ -4,7 +4,7 @@
 //! Run `cargo test --test pyro_projection -- --nocapture` for the numbers.
 
 use firehair::grid::{offset_to_local, tile_origin, Field, Topology, Transform};
-use firehair::pyro::pcg_projection::{divergence, project, Cells};
+use firehair::pyro::pcg_projection::{divergence, project, Cells, Preconditioner};
 use firehair::pyro::voxels::Neighbours;
 use firehair::pyro::{Collider, PyroParameters, PyroSolver, PyroState, Sources, SphereCollider};
 use firehair::tools::noise::random01;
@@ -55,8 +55,40 @@ fn random_velocity_in_an_irregular_region_is_made_divergence_free() {
     let target = p.clone();
     let mut s: [Field<f32>; 4] = std::array::from_fn(|_| p.clone());
     let tol = 1e-4;
+    let mut vel_jacobi = vel.clone();
+    let rj = project(
+        &topo,
+        &nb,
+        &cells,
+        &colliders,
+        &mut vel_jacobi,
+        &mut p.clone(),
+        &target,
+        &mut s,
+        tol,
+        2000,
+        Preconditioner::Jacobi,
+    );
     let r = project(
-        &topo, &nb, &cells, &colliders, &mut vel, &mut p, &target, &mut s, tol, 2000,
+        &topo,
+        &nb,
+        &cells,
+        &colliders,
+        &mut vel,
+        &mut p,
+        &target,
+        &mut s,
+        tol,
+        2000,
+        Preconditioner::TileCholesky,
+    );
+    println!(
+        "CG iterations: Jacobi {}, tile incomplete Cholesky {}",
+        rj.iterations, r.iterations
+    );
+    assert!(
+        rj.residual <= tol && r.iterations <= rj.iterations,
+        "{rj:?} {r:?}"
     );
     divergence(&topo, &nb, &cells, &vel, &mut div);
     let after = norm(&div);

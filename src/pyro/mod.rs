@@ -42,7 +42,7 @@ pub mod sources;
 pub mod state;
 pub mod voxels;
 
-pub use parameters::{BudgetMode, GuideMode, PyroParameters, Scheme};
+pub use parameters::{BudgetMode, GuideMode, Preconditioner, PyroParameters, Scheme};
 pub use solver::{FrameReport, PyroError, PyroSolver, StageTimes, StepReport};
 pub use sources::{CapsuleCollider, Collider, SourceMode, Sources, SphereCollider};
 pub use state::PyroState;

@@ -35,6 +35,16 @@ param_enum! {
 }
 
 param_enum! {
+    /// Preconditioner of the pressure solve's conjugate gradients.
+    pub enum Preconditioner {
+        /// Incomplete Cholesky of each tile's block, tiles independent (block-Jacobi).
+        TileCholesky = "tile_cholesky",
+        /// Diagonal.
+        Jacobi = "jacobi",
+    }
+}
+
+param_enum! {
     /// What happens when the container would exceed `max_active_voxels`.
     pub enum BudgetMode {
         /// Stop the run with an error.
@@ -110,6 +120,8 @@ parameters! {
         viscosity: f32 = 0.0, "m²/s", 0.0 => 10.0;
         /// Relative residual at which the pressure solve stops.
         pressure_tolerance: f32 = 1e-4, "", 1e-9 => 0.1;
+        /// Preconditioner of the pressure solve.
+        pressure_preconditioner: Preconditioner = Preconditioner::TileCholesky, "";
         /// Most conjugate-gradient iterations per pressure solve.
         pressure_max_iterations: u32 = 400, "", 1 => 100000;
         /// Fraction of temperature lost per second: T ← T·e^(−cooling·dt).

@@ -1,5 +1,8 @@
-//! Pressure projection by Jacobi-preconditioned conjugate gradients over the
-//! sparse tiles (the first step toward MGPCG, McAdams, Sifakis & Teran 2010).
+//! Pressure projection by preconditioned conjugate gradients over the sparse
+//! tiles (a first step toward MGPCG, McAdams, Sifakis & Teran 2010). The
+//! preconditioner is block-Jacobi over tiles with an incomplete Cholesky
+//! factor of each 8³ block ([`Preconditioner::TileCholesky`], default) or
+//! plain Jacobi.
 //!
 //! Cells: *fluid* = allocated, outside every collider, with all six
 //! neighbours allocated; *solid* = centre inside a collider; the rest
@@ -14,7 +17,7 @@
 //!
 //! ```
 //! use firehair::grid::{Field, Topology, Transform};
-//! use firehair::pyro::pcg_projection::{divergence, project, Cells};
+//! use firehair::pyro::pcg_projection::{divergence, project, Cells, Preconditioner};
 //! use firehair::pyro::voxels::Neighbours;
 //! use glam::{IVec3, Vec3};
 //! let mut topo = Topology::new(Transform::new(0.1, Vec3::ZERO));
@@ -26,13 +29,14 @@
 //! let mut p = Field::new(&topo, 0.0f32);
 //! let target = p.clone();
 //! let mut s: [Field<f32>; 4] = std::array::from_fn(|_| p.clone());
-//! let r = project(&topo, &nb, &cells, &[], &mut vel, &mut p, &target, &mut s, 1e-6, 200);
+//! let r = project(&topo, &nb, &cells, &[], &mut vel, &mut p, &target, &mut s, 1e-6, 200, Preconditioner::TileCholesky);
 //! assert!(r.residual <= 1e-6 && r.iterations > 0);
 //! ```
 
 use glam::{IVec3, Vec3};
 
 use crate::grid::{offset_to_local, Field, Mask, Topology};
+pub use crate::pyro::parameters::Preconditioner;
 use crate::pyro::sources::Collider;
 use crate::pyro::voxels::{par_tiles, tile_sums, Neighbours};
 
@@ -248,6 +252,7 @@ pub fn project(
     scratch: &mut [Field<f32>; 4],
     tolerance: f32,
     max_iterations: u32,
+    preconditioner: Preconditioner,
 ) -> ProjectionReport {
     let dx = topo.transform.voxel_size;
     let inv_dx = 1.0 / dx;
@@ -282,7 +287,7 @@ pub fn project(
     if b_norm > 0.0 {
         apply(topo, nb, cells, pressure, q);
         sub_scaled(topo, r, q, 1.0);
-        precondition(topo, nb, cells, r, d);
+        precondition(topo, nb, cells, r, d, preconditioner);
         let mut rz = dot(topo, r, d);
         let mut res = dot(topo, r, r).sqrt() / b_norm;
         while res > tolerance as f64 && report.iterations < max_iterations {
@@ -299,7 +304,7 @@ pub fn project(
             if res <= tolerance as f64 {
                 break;
             }
-            precondition(topo, nb, cells, r, q); // z in q
+            precondition(topo, nb, cells, r, q, preconditioner); // z in q
             let rz_new = dot(topo, r, q);
             let beta = (rz_new / rz) as f32;
             rz = rz_new;
@@ -328,14 +333,77 @@ fn sub_scaled(topo: &Topology, x: &mut Field<f32>, d: &Field<f32>, a: f32) {
     add_scaled(topo, x, d, -a);
 }
 
-/// z = r / diag (Jacobi).
+/// z = M⁻¹ r.
 fn precondition(
     topo: &Topology,
     nb: &Neighbours,
     cells: &Cells,
     r: &Field<f32>,
     z: &mut Field<f32>,
+    kind: Preconditioner,
 ) {
+    match kind {
+        Preconditioner::Jacobi => jacobi(topo, nb, cells, r, z),
+        Preconditioner::TileCholesky => tile_cholesky(topo, nb, cells, r, z),
+    }
+}
+
+/// Block-Jacobi with an incomplete Cholesky factor (IC(0)) of each tile's
+/// block: couplings inside a tile are kept, those across tiles dropped, so
+/// every tile is solved independently (parallel, deterministic). The
+/// factor is rebuilt during the forward sweep (no storage).
+fn tile_cholesky(
+    topo: &Topology,
+    nb: &Neighbours,
+    cells: &Cells,
+    r: &Field<f32>,
+    z: &mut Field<f32>,
+) {
+    const LOWER: [usize; 3] = [64, 8, 1]; // −x, −y, −z in leaf order
+    par_tiles(topo, z, |s, _, tile| {
+        let fl = &cells.fluid[s];
+        let rs = &r.tiles()[s];
+        let mut inv = [0.0f32; 512]; // 1 / L_ii
+        let mut q = [0.0f32; 512];
+        for n in 0..512 {
+            if !fl.get(n) {
+                continue;
+            }
+            let l = offset_to_local(n);
+            let a_ii = diag(cells, nb, s, l);
+            let mut e = a_ii;
+            let mut acc = rs[n];
+            for (axis, &step) in LOWER.iter().enumerate() {
+                if l[axis] > 0 && fl.get(n - step) {
+                    let pj = inv[n - step];
+                    e -= pj * pj; // A_ij = −1
+                    acc += pj * q[n - step];
+                }
+            }
+            // Guard against a tiny pivot (not expected for this M-matrix; cheap).
+            let e = if e < 0.25 * a_ii { a_ii } else { e };
+            inv[n] = 1.0 / e.sqrt();
+            q[n] = acc * inv[n];
+        }
+        for n in (0..512).rev() {
+            if !fl.get(n) {
+                tile[n] = 0.0;
+                continue;
+            }
+            let l = offset_to_local(n);
+            let mut acc = q[n];
+            for (axis, &step) in LOWER.iter().enumerate() {
+                if l[axis] < 7 && fl.get(n + step) {
+                    acc += inv[n] * tile[n + step];
+                }
+            }
+            tile[n] = acc * inv[n];
+        }
+    });
+}
+
+/// z = r / diag (Jacobi).
+fn jacobi(topo: &Topology, nb: &Neighbours, cells: &Cells, r: &Field<f32>, z: &mut Field<f32>) {
     par_tiles(topo, z, |s, _, tile| {
         for (n, o) in tile.iter_mut().enumerate() {
             *o = if cells.fluid[s].get(n) {

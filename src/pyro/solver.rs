@@ -345,6 +345,7 @@ impl PyroSolver {
             &mut self.scratch,
             p.pressure_tolerance,
             p.pressure_max_iterations,
+            p.pressure_preconditioner,
         );
         lap(&mut times.projection);
 
