@@ -10,6 +10,10 @@
 //! collocated grid needs a wide stencil or a filter). The cache and the
 //! renderer get cell centres from [`PyroState::cell_centred_vel`].
 //!
+//! Projection: conjugate gradients with a block-Jacobi preconditioner made of
+//! an incomplete Cholesky factor of each tile ([`pcg_projection`]); MGPCG
+//! (McAdams et al. 2010) is the planned next step.
+//!
 //! Memory per active voxel (counted by [`FrameReport::bytes_per_active_voxel`]):
 //! state = vel 12 + density, temperature, fuel, flame, heat, divergence,
 //! pressure 7×4 = 40 bytes; the solver's scratch is four f32 fields (16
