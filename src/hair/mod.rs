@@ -4,6 +4,9 @@
 //! Stage 1 of the pipeline; its output (strand positions and velocities per
 //! frame) feeds the control field and the fuel source.
 
+pub mod character;
+pub mod groom;
+pub mod helix;
 pub mod parameters;
 pub mod strand;
 

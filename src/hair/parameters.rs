@@ -1,32 +1,164 @@
 //! The `[character]`, `[groom]` and `[hair]` sections.
+//!
+//! Character space: metres, y up, the character faces +z, feet at the origin.
+//!
+//! ```
+//! use firehair::hair::{CharacterParameters, HairParameters};
+//! assert_eq!(CharacterParameters::default().head_radius, 0.11);
+//! assert_eq!(HairParameters::default().divisions, 32);
+//! ```
 
-use crate::parameters;
+use glam::Vec3;
 
-parameters! {
-    /// The animated character the hair grows on.
-    section "character";
-    pub struct CharacterParameters {
-        /// Head sphere radius.
-        head_radius: f32 = 0.11, "m", 0.01 => 10.0;
+use crate::scene::ramp::{Interpolation, Ramp};
+use crate::{param_enum, parameters};
+
+param_enum! {
+    /// How the character moves (thesis §8.5: slow catwalk, fast samba).
+    pub enum Motion {
+        /// Stands still.
+        Still = "still",
+        /// Slow walk: forward travel, bob and sway.
+        Walk = "walk",
+        /// Fast dance: turns, bounces and head whips.
+        Dance = "dance",
+        /// The `keyframes` list.
+        Keyframes = "keyframes",
+    }
+}
+
+param_enum! {
+    /// Where strand roots are placed.
+    pub enum Scalp {
+        /// On the head sphere, inside the scalp cap.
+        Sphere = "sphere",
+        /// On an OBJ mesh: the vertices of `mesh_group`, or scattered over faces inside the cap.
+        Mesh = "mesh",
+    }
+}
+
+param_enum! {
+    /// The shape every strand is copied from.
+    pub enum StrandSource {
+        /// The thesis' Helix asset (turns, radius, length, profile).
+        Helix = "helix",
+        /// The first polyline (chain of `l` elements) of the OBJ file `curve_file`.
+        Obj = "obj",
+        /// The `curve_points` list.
+        Points = "points",
     }
 }
 
 parameters! {
-    /// How strands are copied onto the head.
+    /// The animated character the hair grows on: a head sphere and neck and torso capsules
+    /// moving with one rigid transform.
+    section "character";
+    pub struct CharacterParameters {
+        /// Head sphere centre in character space.
+        head_centre: Vec3 = Vec3::new(0.0, 1.62, 0.0), "m", -100.0 => 100.0;
+        /// Head sphere radius.
+        head_radius: f32 = 0.11, "m", 0.01 => 10.0;
+        /// Neck capsule: bottom end, top end (character space).
+        neck: Vec<Vec3> = vec![Vec3::new(0.0, 1.38, 0.0), Vec3::new(0.0, 1.52, 0.0)], "m", -100.0 => 100.0;
+        /// Neck capsule radius.
+        neck_radius: f32 = 0.055, "m", 0.0 => 10.0;
+        /// Torso capsule: bottom end, top end (character space).
+        torso: Vec<Vec3> = vec![Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.0, 1.25, 0.0)], "m", -100.0 => 100.0;
+        /// Torso capsule radius.
+        torso_radius: f32 = 0.16, "m", 0.0 => 10.0;
+        /// The motion.
+        motion: Motion = Motion::Walk, "";
+        /// Walk speed of the `walk` preset.
+        walk_speed: f32 = 0.8, "m/s", 0.0 => 10.0;
+        /// Point the body rotates about (the hips), character space.
+        pivot: Vec3 = Vec3::new(0.0, 1.0, 0.0), "m", -100.0 => 100.0;
+        /// Keyframes `[[time, tx, ty, tz, rx, ry, rz], …]`: time in s, translation in m, rotation
+        /// as Euler angles in degrees applied yaw (y), then pitch (x), then roll (z), about `pivot`.
+        /// Interpolated by Catmull-Rom; held before the first and after the last key.
+        keyframes: Vec<Vec<f32>> = Vec::new(), "s, m, deg";
+    }
+}
+
+parameters! {
+    /// How strands are copied onto the head (thesis §8.1: copy the strand to the head's points).
     section "groom";
     pub struct GroomParameters {
         /// Number of strands (the thesis used 20 to 40).
         strands: u32 = 30, "", 1 => 10000;
-        /// Seed of every per-strand variation.
+        /// Seed of every per-strand variation and of scattered roots.
         seed: u64 = 1, "";
+        /// Root surface.
+        scalp: Scalp = Scalp::Sphere, "";
+        /// OBJ head mesh in character space (for `scalp = "mesh"`).
+        mesh: String = String::new(), "";
+        /// Group (`g` or `o`) whose vertices are the roots; empty scatters roots over faces inside the cap.
+        mesh_group: String = String::new(), "";
+        /// Half-angle of the scalp cap around `cap_direction`.
+        cap_angle: f32 = 75.0, "deg", 0.0 => 180.0;
+        /// Centre direction of the scalp cap (character space).
+        cap_direction: Vec3 = Vec3::new(0.0, 1.0, -0.3), "", -1.0 => 1.0;
+        /// Direction strands are combed toward (up: flames; down: hanging; -z: swept back).
+        comb: Vec3 = Vec3::new(0.0, 1.0, 0.0), "", -1.0 => 1.0;
+        /// How far each strand's leaving direction bends from its root normal toward `comb` (0 normal, 1 comb).
+        comb_strength: f32 = 0.6, "", 0.0 => 1.0;
+        /// Per-strand length variation (± fraction).
+        length_variation: f32 = 0.2, "", 0.0 => 0.9;
+        /// Per-strand turns variation (± fraction).
+        turns_variation: f32 = 0.2, "", 0.0 => 0.9;
+        /// Per-strand helix radius variation (± fraction).
+        radius_variation: f32 = 0.2, "", 0.0 => 0.9;
+        /// Per-strand phase variation (fraction of a full turn).
+        phase_variation: f32 = 1.0, "", 0.0 => 1.0;
     }
 }
 
 parameters! {
-    /// The strand shape (thesis Helix asset) and its rod dynamics.
+    /// The strand shape (thesis Helix asset, §7.1, §8.1) and its rod dynamics (the thesis'
+    /// Wire Solver, here XPBD Cosserat rods). Stiffness is physical: Young's and shear moduli
+    /// with the strand thickness give EA, EI and GJ.
     section "hair";
     pub struct HairParameters {
-        /// Strand length from root to tip.
+        /// Strand shape source.
+        source: StrandSource = StrandSource::Helix, "";
+        /// Strand length from root to tip (helix axis length).
         length: f32 = 0.35, "m", 0.001 => 10.0;
+        /// Helix turns over the strand.
+        turns: f32 = 3.0, "", 0.0 => 100.0;
+        /// Helix radius (scaled by `profile`).
+        radius: f32 = 0.025, "m", 0.0 => 1.0;
+        /// Vertices per strand.
+        divisions: u32 = 32, "", 3 => 4096;
+        /// Helix radius ramp r(u)/radius over root (0) to tip (1): curls grow toward the tip.
+        profile: Ramp = Ramp::new(Interpolation::CatmullRom, vec![(0.0, 0.0), (0.4, 0.35), (1.0, 1.0)]), "", 0.0 => 100.0;
+        /// OBJ file of an artist-drawn strand (`source = "obj"`): root at its first vertex, axis along +z.
+        curve_file: String = String::new(), "";
+        /// Artist strand as points (`source = "points"`), root first, axis along +z.
+        curve_points: Vec<Vec3> = Vec::new(), "m";
+        /// Strand thickness radius at the root.
+        thickness: f32 = 0.0005, "m", 0.000001 => 0.1;
+        /// Thickness ramp (multiplies `thickness`) over root (0) to tip (1).
+        thickness_profile: Ramp = Ramp::new(Interpolation::Linear, vec![(0.0, 1.0), (1.0, 0.6)]), "", 0.01 => 10.0;
+        /// Young's modulus (stretch and bend; keratin ≈ 3.5 GPa).
+        young_modulus: f32 = 3.5e9, "Pa", 0.0 => 1e12;
+        /// Shear modulus (twist).
+        shear_modulus: f32 = 1.3e9, "Pa", 0.0 => 1e12;
+        /// Density (hair keratin ≈ 1300).
+        density: f32 = 1300.0, "kg/m^3", 1.0 => 100000.0;
+        /// Damping rate of motion relative to the head.
+        damping: f32 = 3.0, "1/s", 0.0 => 1000.0;
+        /// Air drag rate toward the wind velocity.
+        drag: f32 = 0.5, "1/s", 0.0 => 1000.0;
+        /// Wind velocity.
+        wind: Vec3 = Vec3::ZERO, "m/s", -1000.0 => 1000.0;
+        /// Friction coefficient against head and body.
+        friction: f32 = 0.3, "", 0.0 => 10.0;
+        /// Gravity.
+        gravity: Vec3 = Vec3::new(0.0, -9.81, 0.0), "m/s^2", -1000.0 => 1000.0;
+        /// Solver substeps per frame.
+        substeps: u32 = 40, "", 1 => 100000;
+        /// Constraint iterations per substep.
+        iterations: u32 = 1, "", 1 => 1000;
+        /// Make the groomed shape the equilibrium under gravity (rest curvature compensates the weight).
+        sag_free: bool = true, "";
     }
 }

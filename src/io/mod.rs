@@ -2,3 +2,4 @@
 //! companions. Every file is written atomically ([`atomic`]).
 
 pub mod atomic;
+pub mod obj;

@@ -1,0 +1,345 @@
+//! The animated character (thesis §8.5: slow catwalk, fast samba): a head
+//! sphere and neck and torso capsules that move with one rigid transform,
+//! from a preset (`walk`, `dance`) or Catmull-Rom keyframes.
+//!
+//! The pyro stage reads [`Character::colliders`]: each [`Collider`] knows its
+//! signed distance and its rigid velocity at any point.
+//!
+//! ```
+//! use firehair::hair::character::Character;
+//! use firehair::hair::CharacterParameters;
+//! let c = Character::new(&CharacterParameters::default()).unwrap();
+//! let cols = c.colliders(0.5);
+//! assert_eq!(cols.len(), 3);
+//! let head = &cols[0];
+//! assert!(head.signed_distance(head.centre()) < 0.0);
+//! assert!(head.velocity_at(head.centre()).length() > 0.1); // walking
+//! ```
+
+use glam::{EulerRot, Quat, Vec3};
+
+use super::parameters::{CharacterParameters, Motion};
+
+/// A rigid transform: `world = translation + rotation · local`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// Rotation.
+    pub rotation: Quat,
+    /// Translation (m).
+    pub translation: Vec3,
+}
+
+impl Pose {
+    /// Maps a character-space point to world.
+    pub fn point(&self, p: Vec3) -> Vec3 {
+        self.translation + self.rotation * p
+    }
+}
+
+/// A collider's shape in world space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    /// Sphere.
+    Sphere {
+        /// Centre (m).
+        centre: Vec3,
+        /// Radius (m).
+        radius: f32,
+    },
+    /// Capsule: the points within `radius` of segment a–b.
+    Capsule {
+        /// One end (m).
+        a: Vec3,
+        /// Other end (m).
+        b: Vec3,
+        /// Radius (m).
+        radius: f32,
+    },
+}
+
+/// A moving rigid collider at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Collider {
+    /// The shape.
+    pub shape: Shape,
+    /// Velocity of the world origin carried by the rigid motion (m/s).
+    pub linear_velocity: Vec3,
+    /// Angular velocity (rad/s).
+    pub angular_velocity: Vec3,
+}
+
+impl Collider {
+    /// Signed distance (m): negative inside.
+    pub fn signed_distance(&self, p: Vec3) -> f32 {
+        match self.shape {
+            Shape::Sphere { centre, radius } => p.distance(centre) - radius,
+            Shape::Capsule { a, b, radius } => {
+                let ab = b - a;
+                let t = ((p - a).dot(ab) / ab.length_squared().max(1e-20)).clamp(0.0, 1.0);
+                p.distance(a + ab * t) - radius
+            }
+        }
+    }
+
+    /// Outward unit normal at `p` (the signed distance's gradient).
+    pub fn normal(&self, p: Vec3) -> Vec3 {
+        let c = match self.shape {
+            Shape::Sphere { centre, .. } => centre,
+            Shape::Capsule { a, b, .. } => {
+                let ab = b - a;
+                let t = ((p - a).dot(ab) / ab.length_squared().max(1e-20)).clamp(0.0, 1.0);
+                a + ab * t
+            }
+        };
+        (p - c).try_normalize().unwrap_or(Vec3::Y)
+    }
+
+    /// The rigid motion's velocity at `p` (m/s).
+    pub fn velocity_at(&self, p: Vec3) -> Vec3 {
+        self.linear_velocity + self.angular_velocity.cross(p)
+    }
+
+    /// Centre of the sphere or of the capsule's segment.
+    pub fn centre(&self) -> Vec3 {
+        match self.shape {
+            Shape::Sphere { centre, .. } => centre,
+            Shape::Capsule { a, b, .. } => (a + b) * 0.5,
+        }
+    }
+}
+
+/// A character with its motion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Character {
+    params: CharacterParameters,
+    keys: Vec<(f32, Vec3, Vec3)>,
+}
+
+impl Character {
+    /// Builds the character, checking the keyframes.
+    pub fn new(params: &CharacterParameters) -> Result<Character, String> {
+        if params.neck.len() != 2 || params.torso.len() != 2 {
+            return Err("character.neck and character.torso need exactly two points".into());
+        }
+        let mut keys = Vec::new();
+        for (i, k) in params.keyframes.iter().enumerate() {
+            if k.len() != 7 {
+                return Err(format!(
+                    "character.keyframes item {}: needs 7 numbers [time, tx, ty, tz, rx, ry, rz], found {}",
+                    i + 1,
+                    k.len()
+                ));
+            }
+            keys.push((k[0], Vec3::new(k[1], k[2], k[3]), Vec3::new(k[4], k[5], k[6])));
+        }
+        if keys.windows(2).any(|w| w[1].0 <= w[0].0) {
+            return Err("character.keyframes times must increase".into());
+        }
+        if params.motion == Motion::Keyframes && keys.is_empty() {
+            return Err("character.motion = \"keyframes\" needs character.keyframes".into());
+        }
+        Ok(Character { params: params.clone(), keys })
+    }
+
+    /// The parameters.
+    pub fn parameters(&self) -> &CharacterParameters {
+        &self.params
+    }
+
+    /// Translation and Euler angles (rad: pitch x, yaw y, roll z) at `t`.
+    fn channels(&self, t: f32) -> (Vec3, Vec3) {
+        use std::f32::consts::TAU;
+        match self.params.motion {
+            Motion::Still => (Vec3::ZERO, Vec3::ZERO),
+            Motion::Walk => {
+                // A catwalk gait cycle of 1.1 s: two steps bob, one cycle sways.
+                let f = 1.0 / 1.1;
+                let ph = TAU * f * t;
+                let tr = Vec3::new(
+                    0.025 * ph.sin(),
+                    0.02 * (2.0 * ph).sin(),
+                    self.params.walk_speed * t,
+                );
+                let rot = Vec3::new(0.03 * (2.0 * ph).sin(), 0.08 * ph.sin(), 0.04 * ph.cos());
+                (tr, rot)
+            }
+            Motion::Dance => {
+                // Samba-like: 2 Hz bounce, 1 Hz sway, a slow spin and a fast
+                // yaw whip (peak ≈ 0.6 + 0.65·2π·1.1 ≈ 5 rad/s).
+                let ph = TAU * t;
+                let tr = Vec3::new(
+                    0.08 * ph.sin(),
+                    0.05 * (2.0 * ph).sin(),
+                    0.05 * (0.5 * ph).sin(),
+                );
+                let rot = Vec3::new(
+                    0.12 * (2.0 * ph + 0.4).sin(),
+                    0.6 * t + 0.65 * (1.1 * ph).sin(),
+                    0.18 * (ph + 0.5).sin(),
+                );
+                (tr, rot)
+            }
+            Motion::Keyframes => self.keyframe_channels(t),
+        }
+    }
+
+    fn keyframe_channels(&self, t: f32) -> (Vec3, Vec3) {
+        let k = &self.keys;
+        let deg = |v: Vec3| v * std::f32::consts::PI / 180.0;
+        if k.is_empty() {
+            return (Vec3::ZERO, Vec3::ZERO);
+        }
+        if t <= k[0].0 || k.len() == 1 {
+            return (k[0].1, deg(k[0].2));
+        }
+        let last = k.len() - 1;
+        if t >= k[last].0 {
+            return (k[last].1, deg(k[last].2));
+        }
+        let i = k.partition_point(|q| q.0 <= t) - 1;
+        let (t0, t1) = (k[i].0, k[i + 1].0);
+        let s = (t - t0) / (t1 - t0);
+        // Non-uniform Catmull-Rom tangents (per unit of s), held at the ends.
+        let tangent = |j: usize, ch: &dyn Fn(usize) -> Vec3| {
+            let (a, b) = (j.saturating_sub(1), (j + 1).min(last));
+            if a == j || b == j {
+                return Vec3::ZERO;
+            }
+            (ch(b) - ch(a)) * ((t1 - t0) / (k[b].0 - k[a].0))
+        };
+        let hermite = |ch: &dyn Fn(usize) -> Vec3| {
+            let (m0, m1) = (tangent(i, ch), tangent(i + 1, ch));
+            let (s2, s3) = (s * s, s * s * s);
+            ch(i) * (2.0 * s3 - 3.0 * s2 + 1.0)
+                + m0 * (s3 - 2.0 * s2 + s)
+                + ch(i + 1) * (-2.0 * s3 + 3.0 * s2)
+                + m1 * (s3 - s2)
+        };
+        (hermite(&|j| k[j].1), deg(hermite(&|j| k[j].2)))
+    }
+
+    /// The rigid transform at `t` (s): rotation about the pivot, then translation.
+    pub fn pose(&self, t: f32) -> Pose {
+        let (tr, e) = self.channels(t);
+        let rotation = Quat::from_euler(EulerRot::YXZ, e.y, e.x, e.z);
+        let pivot = self.params.pivot;
+        Pose {
+            rotation,
+            translation: tr + pivot - rotation * pivot,
+        }
+    }
+
+    /// Linear velocity of the world origin and angular velocity at `t`, by
+    /// central differences of the pose.
+    pub fn velocity(&self, t: f32) -> (Vec3, Vec3) {
+        let dt = 1e-3;
+        let (a, b) = (self.pose(t - dt), self.pose(t + dt));
+        let mut dq = b.rotation * a.rotation.inverse();
+        if dq.w < 0.0 {
+            dq = -dq;
+        }
+        let omega = Vec3::new(dq.x, dq.y, dq.z) * (2.0 / (2.0 * dt));
+        // Velocity of the material point at the world origin: v(p) = v0 + ω × p.
+        let mid = self.pose(t);
+        let vp = (b.translation - a.translation) / (2.0 * dt); // velocity of the point mapped from local origin
+        let v0 = vp - omega.cross(mid.translation);
+        (v0, omega)
+    }
+
+    /// Head sphere, neck capsule, torso capsule at `t`, with their rigid velocities.
+    pub fn colliders(&self, t: f32) -> Vec<Collider> {
+        let pose = self.pose(t);
+        let (linear_velocity, angular_velocity) = self.velocity(t);
+        let p = &self.params;
+        let shapes = [
+            Shape::Sphere {
+                centre: pose.point(p.head_centre),
+                radius: p.head_radius,
+            },
+            Shape::Capsule {
+                a: pose.point(p.neck[0]),
+                b: pose.point(p.neck[1]),
+                radius: p.neck_radius,
+            },
+            Shape::Capsule {
+                a: pose.point(p.torso[0]),
+                b: pose.point(p.torso[1]),
+                radius: p.torso_radius,
+            },
+        ];
+        shapes
+            .into_iter()
+            .map(|shape| Collider {
+                shape,
+                linear_velocity,
+                angular_velocity,
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ch(motion: Motion) -> Character {
+        Character::new(&CharacterParameters {
+            motion,
+            ..Default::default()
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn capsule_distance_and_velocity_are_rigid() {
+        let c = Collider {
+            shape: Shape::Capsule { a: Vec3::ZERO, b: Vec3::Y, radius: 0.5 },
+            linear_velocity: Vec3::X,
+            angular_velocity: Vec3::new(0.0, 0.0, 2.0),
+        };
+        assert!((c.signed_distance(Vec3::new(1.0, 0.5, 0.0)) - 0.5).abs() < 1e-6);
+        assert!((c.signed_distance(Vec3::new(0.0, 3.0, 0.0)) - 1.5).abs() < 1e-6);
+        assert_eq!(c.velocity_at(Vec3::Y), Vec3::new(-1.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn collider_velocity_matches_finite_difference_of_points() {
+        let c = ch(Motion::Dance);
+        let p_local = c.params.head_centre + Vec3::new(0.0, 0.11, 0.0);
+        let t = 0.73;
+        let h = 1e-3;
+        let fd = (c.pose(t + h).point(p_local) - c.pose(t - h).point(p_local)) / (2.0 * h);
+        let v = c.colliders(t)[0].velocity_at(c.pose(t).point(p_local));
+        assert!((fd - v).length() < 2e-3 * fd.length().max(1.0), "{fd} vs {v}");
+    }
+
+    #[test]
+    fn dance_whips_the_head_faster_than_walk() {
+        let peak = |c: &Character| {
+            (0..200)
+                .map(|i| c.velocity(i as f32 * 0.01).1.length())
+                .fold(0.0f32, f32::max)
+        };
+        let (w, d) = (peak(&ch(Motion::Walk)), peak(&ch(Motion::Dance)));
+        assert!(d >= 3.0, "dance peak angular speed {d}");
+        assert!(w < 1.0, "walk peak angular speed {w}");
+    }
+
+    #[test]
+    fn keyframes_interpolate_and_hold() {
+        let mut p = CharacterParameters {
+            motion: Motion::Keyframes,
+            ..Default::default()
+        };
+        p.keyframes = vec![
+            vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            vec![1.0, 1.0, 0.0, 0.0, 0.0, 90.0, 0.0],
+        ];
+        let c = Character::new(&p).unwrap();
+        let (tr, rot) = c.channels(0.5);
+        assert!((tr.x - 0.5).abs() < 1e-6 && (rot.y - std::f32::consts::FRAC_PI_4).abs() < 1e-6);
+        assert_eq!(c.channels(5.0).0, Vec3::X);
+        p.keyframes = vec![vec![0.0, 1.0]];
+        assert!(Character::new(&p).unwrap_err().contains("7 numbers"));
+    }
+}

@@ -1,0 +1,226 @@
+//! Groom: copies the authored strand onto root points on the head (thesis
+//! §8.1), in character space. Roots lie on the head sphere inside a scalp
+//! cap (a golden-angle spiral, rotated by the seed) or on an OBJ mesh
+//! (a named group's vertices, or area-weighted random points on faces inside
+//! the cap). Each strand leaves along its root normal bent toward `comb`,
+//! with seeded, bounded variation of length, turns, phase and radius.
+//!
+//! ```
+//! use firehair::hair::groom::sphere_roots;
+//! use glam::Vec3;
+//! let roots = sphere_roots(Vec3::ZERO, 1.0, Vec3::Y, 60.0, 10, 1);
+//! assert_eq!(roots.len(), 10);
+//! assert!(roots.iter().all(|r| (r.position.length() - 1.0).abs() < 1e-5 && r.normal.y >= 0.49));
+//! ```
+
+use glam::{Quat, Vec3};
+
+use super::helix::{artist_strand, helix, HelixShape};
+use super::parameters::{GroomParameters, HairParameters, Scalp, StrandSource};
+use crate::io::obj::ObjData;
+use crate::tools::noise::random01;
+
+/// A root point on the scalp (character space).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Root {
+    /// Position (m).
+    pub position: Vec3,
+    /// Outward unit normal.
+    pub normal: Vec3,
+}
+
+/// One groomed strand in character space, root first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroomedStrand {
+    /// Vertices (m).
+    pub points: Vec<Vec3>,
+    /// The root it grows from.
+    pub root: Root,
+}
+
+/// `count` roots on a sphere inside the cap of half-angle `cap_deg` around `dir`.
+pub fn sphere_roots(centre: Vec3, radius: f32, dir: Vec3, cap_deg: f32, count: u32, seed: u64) -> Vec<Root> {
+    let axis = dir.try_normalize().unwrap_or(Vec3::Y);
+    let to_axis = Quat::from_rotation_arc(Vec3::Y, axis);
+    let cos_cap = cap_deg.to_radians().cos();
+    let golden = std::f32::consts::PI * (3.0 - 5.0f32.sqrt());
+    let spin = std::f32::consts::TAU * random01(seed, 0);
+    (0..count)
+        .map(|i| {
+            let c = 1.0 - (1.0 - cos_cap) * (i as f32 + 0.5) / count as f32;
+            let s = (1.0 - c * c).max(0.0).sqrt();
+            let phi = spin + golden * i as f32;
+            let n = to_axis * Vec3::new(s * phi.cos(), c, s * phi.sin());
+            Root { position: centre + n * radius, normal: n }
+        })
+        .collect()
+}
+
+/// Roots on a mesh: the vertices of `group`, or (empty group) `count`
+/// area-weighted random points on faces whose direction from `centre` lies in the cap.
+pub fn mesh_roots(obj: &ObjData, group: &str, centre: Vec3, dir: Vec3, cap_deg: f32, count: u32, seed: u64) -> Result<Vec<Root>, String> {
+    // Area-weighted vertex normals.
+    let mut vn = vec![Vec3::ZERO; obj.vertices.len()];
+    for t in &obj.triangles {
+        let [a, b, c] = t.map(|i| obj.vertices[i]);
+        let n = (b - a).cross(c - a);
+        for &i in t {
+            vn[i] += n;
+        }
+    }
+    let vnormal = |i: usize| {
+        vn[i].try_normalize()
+            .unwrap_or_else(|| (obj.vertices[i] - centre).try_normalize().unwrap_or(Vec3::Y))
+    };
+    if !group.is_empty() {
+        let g = obj
+            .group(group)
+            .ok_or_else(|| format!("groom.mesh_group: the mesh has no group `{group}`"))?;
+        if g.is_empty() {
+            return Err(format!("groom.mesh_group: group `{group}` has no vertices"));
+        }
+        return Ok(g.iter().map(|&i| Root { position: obj.vertices[i], normal: vnormal(i) }).collect());
+    }
+    let axis = dir.try_normalize().unwrap_or(Vec3::Y);
+    let cos_cap = cap_deg.to_radians().cos();
+    let mut tris = Vec::new();
+    let mut cum = Vec::new();
+    let mut total = 0.0f32;
+    for t in &obj.triangles {
+        let [a, b, c] = t.map(|i| obj.vertices[i]);
+        let mid = (a + b + c) / 3.0;
+        if (mid - centre).try_normalize().is_some_and(|d| d.dot(axis) >= cos_cap) {
+            total += 0.5 * (b - a).cross(c - a).length();
+            tris.push(*t);
+            cum.push(total);
+        }
+    }
+    if !(total > 0.0) {
+        return Err("groom: no mesh faces inside the scalp cap".into());
+    }
+    Ok((0..count as u64)
+        .map(|i| {
+            let pick = random01(seed, 3 * i) * total;
+            let k = cum.partition_point(|&c| c < pick).min(tris.len() - 1);
+            let (mut u, mut v) = (random01(seed, 3 * i + 1), random01(seed, 3 * i + 2));
+            if u + v > 1.0 {
+                (u, v) = (1.0 - u, 1.0 - v);
+            }
+            let [a, b, c] = tris[k];
+            let (pa, pb, pc) = (obj.vertices[a], obj.vertices[b], obj.vertices[c]);
+            let n = (vnormal(a) * (1.0 - u - v) + vnormal(b) * u + vnormal(c) * v)
+                .try_normalize()
+                .unwrap_or(Vec3::Y);
+            Root { position: pa + (pb - pa) * u + (pc - pa) * v, normal: n }
+        })
+        .collect())
+}
+
+/// A value varied by ± `fraction` with a seeded uniform number.
+fn vary(base: f32, fraction: f32, seed: u64, index: u64) -> f32 {
+    base * (1.0 + fraction * (2.0 * random01(seed, index) - 1.0))
+}
+
+/// The artist strand of a non-helix source, in the strand frame (axis +z).
+fn artist_points(hair: &HairParameters) -> Result<Option<Vec<Vec3>>, String> {
+    let pts = match hair.source {
+        StrandSource::Helix => return Ok(None),
+        StrandSource::Points => hair.curve_points.clone(),
+        StrandSource::Obj => {
+            let obj = ObjData::load(std::path::Path::new(&hair.curve_file))
+                .map_err(|e| format!("hair.curve_file: {e}"))?;
+            let first = obj
+                .polylines()
+                .into_iter()
+                .next()
+                .ok_or_else(|| format!("hair.curve_file: {} has no `l` polyline", hair.curve_file))?;
+            first.iter().map(|&i| obj.vertices[i]).collect()
+        }
+    };
+    Ok(Some(pts))
+}
+
+/// Grooms every strand (character space), deterministic for the seed.
+pub fn groom(groom: &GroomParameters, hair: &HairParameters, head_centre: Vec3, head_radius: f32) -> Result<Vec<GroomedStrand>, String> {
+    let roots = match groom.scalp {
+        Scalp::Sphere => sphere_roots(head_centre, head_radius, groom.cap_direction, groom.cap_angle, groom.strands, groom.seed),
+        Scalp::Mesh => {
+            let obj = ObjData::load(std::path::Path::new(&groom.mesh)).map_err(|e| format!("groom.mesh: {e}"))?;
+            mesh_roots(&obj, &groom.mesh_group, head_centre, groom.cap_direction, groom.cap_angle, groom.strands, groom.seed)?
+        }
+    };
+    let artist = artist_points(hair)?;
+    let n = hair.divisions as usize;
+    let comb = groom.comb.try_normalize();
+    let seed = groom.seed.wrapping_add(0x9e37_79b9);
+    roots
+        .iter()
+        .enumerate()
+        .map(|(i, root)| {
+            let k = 8 * i as u64;
+            let length = vary(hair.length, groom.length_variation, seed, k);
+            let local = match &artist {
+                None => {
+                    let shape = HelixShape {
+                        turns: vary(hair.turns, groom.turns_variation, seed, k + 1),
+                        radius: vary(hair.radius, groom.radius_variation, seed, k + 2),
+                        length,
+                        divisions: hair.divisions,
+                        phase: std::f32::consts::TAU * groom.phase_variation * random01(seed, k + 3),
+                    };
+                    helix(&shape, &hair.profile)
+                }
+                Some(p) => artist_strand(p, length, n).ok_or_else(|| "the artist strand needs at least two distinct points".to_string())?,
+            };
+            // The leaving direction: the normal bent toward the comb.
+            let dir = match comb {
+                Some(c) => root.normal.lerp(c, groom.comb_strength).try_normalize().unwrap_or(root.normal),
+                None => root.normal,
+            };
+            let rot = Quat::from_rotation_arc(Vec3::Z, dir);
+            Ok(GroomedStrand {
+                points: local.iter().map(|p| root.position + rot * *p).collect(),
+                root: *root,
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn groom_is_seeded_bounded_and_leaves_along_the_comb() {
+        let g = GroomParameters::default();
+        let h = HairParameters::default();
+        let a = groom(&g, &h, Vec3::ZERO, 0.1).unwrap();
+        let b = groom(&g, &h, Vec3::ZERO, 0.1).unwrap();
+        assert_eq!(a, b);
+        assert_eq!(a.len(), 30);
+        for s in &a {
+            assert_eq!(s.points[0], s.root.position);
+            // Axis length within the variation bound (arc ≥ axis).
+            let axis = s.points.last().unwrap().distance(s.points[0]);
+            assert!(axis <= h.length * 1.2 + 2.0 * h.radius * 1.2 + 1e-4, "{axis}");
+            let d = (s.points[1] - s.points[0]).normalize();
+            assert!(d.dot(s.root.normal) > 0.0);
+        }
+        let c = groom(&GroomParameters { seed: 2, ..g }, &h, Vec3::ZERO, 0.1).unwrap();
+        assert_ne!(a, c);
+    }
+
+    #[test]
+    fn mesh_roots_from_group_and_scatter() {
+        let obj = ObjData::parse(
+            "v -1 1 -1\nv 1 1 -1\nv 1 1 1\nv -1 1 1\ng top\nf 1 2 3 4\ng bottom\nv 0 -1 0\nv 1 -1 0\nv 0 -1 1\nf 5 6 7\n",
+        )
+        .unwrap();
+        let r = mesh_roots(&obj, "top", Vec3::ZERO, Vec3::Y, 90.0, 5, 1).unwrap();
+        assert_eq!(r.len(), 4);
+        let s = mesh_roots(&obj, "", Vec3::ZERO, Vec3::Y, 45.0, 20, 3).unwrap();
+        assert_eq!(s.len(), 20);
+        assert!(s.iter().all(|r| (r.position.y - 1.0).abs() < 1e-6 && r.normal.y.abs() > 0.99));
+        assert!(mesh_roots(&obj, "nope", Vec3::ZERO, Vec3::Y, 45.0, 2, 1).is_err());
+    }
+}

@@ -1,0 +1,184 @@
+//! Wavefront OBJ: reading artist curves and head meshes, writing strands.
+//!
+//! Reading keeps `v`, `l` (polylines; consecutive `l` elements that share an
+//! end vertex are joined into one chain, so two-vertex segments read back as
+//! one strand), `f` (polygons, fan-triangulated) and `g`/`o` group names.
+//! Writing emits every strand as two-vertex `l` segments, because Blender
+//! 3.4's OBJ importer keeps only the first two vertices of a longer `l`.
+//!
+//! ```
+//! use firehair::io::obj::ObjData;
+//! let obj = ObjData::parse("v 0 0 0\nv 0 1 0\nv 0 2 0\nl 1 2\nl 2 3\n").unwrap();
+//! assert_eq!(obj.polylines(), vec![vec![0, 1, 2]]);
+//! let text = firehair::io::obj::strands_to_obj(&[obj.vertices.clone()]);
+//! assert_eq!(text.lines().filter(|l| l.starts_with("l ")).count(), 2);
+//! ```
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use glam::Vec3;
+
+use crate::io::atomic::{write_atomic, WriteError};
+
+/// The parts of an OBJ file the hair stage uses.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ObjData {
+    /// Vertex positions.
+    pub vertices: Vec<Vec3>,
+    /// Each `l` element's vertex indices (0-based).
+    pub lines: Vec<Vec<usize>>,
+    /// Triangles (0-based vertex indices).
+    pub triangles: Vec<[usize; 3]>,
+    /// Group name → vertices used by its faces and lines (sorted, unique).
+    pub groups: Vec<(String, Vec<usize>)>,
+}
+
+impl ObjData {
+    /// Reads an OBJ file.
+    pub fn load(path: &Path) -> Result<ObjData, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        ObjData::parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// Parses OBJ text; errors name the line.
+    pub fn parse(text: &str) -> Result<ObjData, String> {
+        let mut obj = ObjData::default();
+        let mut current: Option<usize> = None;
+        for (n, raw) in text.lines().enumerate() {
+            let line = raw.split('#').next().unwrap_or("").trim();
+            let mut it = line.split_whitespace();
+            let Some(tag) = it.next() else { continue };
+            let err = |m: &str| format!("line {}: {m}", n + 1);
+            match tag {
+                "v" => {
+                    let c: Vec<f32> = it
+                        .take(3)
+                        .map(|s| s.parse::<f32>().map_err(|_| err("bad vertex number")))
+                        .collect::<Result<_, _>>()?;
+                    if c.len() < 3 {
+                        return Err(err("a vertex needs x y z"));
+                    }
+                    obj.vertices.push(Vec3::new(c[0], c[1], c[2]));
+                }
+                "l" | "f" => {
+                    let count = obj.vertices.len() as i64;
+                    let idx: Vec<usize> = it
+                        .map(|s| {
+                            let first = s.split('/').next().unwrap_or("");
+                            let i: i64 = first.parse().map_err(|_| err("bad index"))?;
+                            let i = if i < 0 { count + i } else { i - 1 };
+                            if i < 0 || i >= count {
+                                return Err(err("index out of range"));
+                            }
+                            Ok(i as usize)
+                        })
+                        .collect::<Result<_, _>>()?;
+                    if let Some(g) = current {
+                        obj.groups[g].1.extend(idx.iter().copied());
+                    }
+                    if tag == "l" {
+                        if idx.len() >= 2 {
+                            obj.lines.push(idx);
+                        }
+                    } else {
+                        for k in 1..idx.len().saturating_sub(1) {
+                            obj.triangles.push([idx[0], idx[k], idx[k + 1]]);
+                        }
+                    }
+                }
+                "g" | "o" => {
+                    let name = it.collect::<Vec<_>>().join(" ");
+                    current = Some(match obj.groups.iter().position(|g| g.0 == name) {
+                        Some(i) => i,
+                        None => {
+                            obj.groups.push((name, Vec::new()));
+                            obj.groups.len() - 1
+                        }
+                    });
+                }
+                _ => {}
+            }
+        }
+        for g in &mut obj.groups {
+            g.1.sort_unstable();
+            g.1.dedup();
+        }
+        Ok(obj)
+    }
+
+    /// Chains of `l` elements: an element continues the previous chain when
+    /// it starts where that chain ends.
+    pub fn polylines(&self) -> Vec<Vec<usize>> {
+        let mut out: Vec<Vec<usize>> = Vec::new();
+        for l in &self.lines {
+            match out.last_mut() {
+                Some(chain) if chain.last() == l.first() => chain.extend(&l[1..]),
+                _ => out.push(l.clone()),
+            }
+        }
+        out
+    }
+
+    /// The vertices of a named group.
+    pub fn group(&self, name: &str) -> Option<&[usize]> {
+        self.groups
+            .iter()
+            .find(|g| g.0 == name)
+            .map(|g| g.1.as_slice())
+    }
+}
+
+/// Strands as OBJ text: all vertices, then two-vertex `l` segments.
+pub fn strands_to_obj(strands: &[Vec<Vec3>]) -> String {
+    let mut s = String::from("# firehair strands: two-vertex l segments, root first\n");
+    for st in strands {
+        for p in st {
+            let _ = writeln!(s, "v {} {} {}", p.x, p.y, p.z);
+        }
+    }
+    let mut base = 1;
+    for (k, st) in strands.iter().enumerate() {
+        let _ = writeln!(s, "o strand{k}");
+        for i in 0..st.len().saturating_sub(1) {
+            let _ = writeln!(s, "l {} {}", base + i, base + i + 1);
+        }
+        base += st.len();
+    }
+    s
+}
+
+/// Writes strands as OBJ, atomically.
+pub fn write_strands(path: &Path, strands: &[Vec<Vec3>]) -> Result<(), WriteError> {
+    let text = strands_to_obj(strands);
+    write_atomic(path, |tmp| std::fs::write(tmp, &text).map_err(|e| e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn groups_faces_and_errors() {
+        let text = "o head\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 4 3\ng roots\nl 1 2\n";
+        let o = ObjData::parse(text).unwrap();
+        assert_eq!(o.triangles, vec![[0, 1, 3], [0, 3, 2]]);
+        assert_eq!(o.group("roots"), Some(&[0usize, 1][..]));
+        assert_eq!(o.group("head").map(|g| g.len()), Some(4));
+        let e = ObjData::parse("v 0 0 0\nl 1 5\n").unwrap_err();
+        assert!(e.contains("line 2"), "{e}");
+    }
+
+    #[test]
+    fn written_strands_read_back() {
+        let s = vec![
+            vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+            vec![Vec3::Z, Vec3::ONE],
+        ];
+        let o = ObjData::parse(&strands_to_obj(&s)).unwrap();
+        let lines = o.polylines();
+        assert_eq!(lines, vec![vec![0, 1, 2], vec![3, 4]]);
+        assert_eq!(o.vertices[4], Vec3::ONE);
+    }
+}
