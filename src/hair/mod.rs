@@ -7,6 +7,7 @@
 pub mod character;
 pub mod groom;
 pub mod helix;
+pub mod kugelstadt2016_cosserat;
 pub mod parameters;
 pub mod strand;
 

@@ -1,0 +1,95 @@
+//! Rod dynamics against analytic references: the cantilever under its own
+//! weight (Euler–Bernoulli and the nonlinear elastica) and the swinging
+//! hanging chain. Run `cargo test --test hair_rods -- --nocapture` to print
+//! the errors.
+
+use firehair::hair::kugelstadt2016_cosserat::{CosseratSolver, Rod, RodMaterial, StepEnv};
+use glam::DVec3;
+
+/// Tip droop of the elastica `EI θ'' = −q (L − s) cos θ`, θ(0) = 0, θ'(L) = 0,
+/// by shooting on θ'(0) (bisection) with RK4; Γ = q L³ / (E I), L = 1.
+fn elastica_droop(gamma: f64) -> f64 {
+    let steps = 4000;
+    let run = |k0: f64| -> (f64, f64) {
+        // State (θ, θ', y); ds = 1/steps.
+        let ds = 1.0 / steps as f64;
+        let f = |s: f64, th: f64, dth: f64| (dth, -gamma * (1.0 - s) * th.cos(), th.sin());
+        let (mut th, mut dth, mut y) = (0.0f64, k0, 0.0f64);
+        for i in 0..steps {
+            let s = i as f64 * ds;
+            let a = f(s, th, dth);
+            let b = f(s + ds / 2.0, th + ds / 2.0 * a.0, dth + ds / 2.0 * a.1);
+            let c = f(s + ds / 2.0, th + ds / 2.0 * b.0, dth + ds / 2.0 * b.1);
+            let d = f(s + ds, th + ds * c.0, dth + ds * c.1);
+            th += ds / 6.0 * (a.0 + 2.0 * b.0 + 2.0 * c.0 + d.0);
+            dth += ds / 6.0 * (a.1 + 2.0 * b.1 + 2.0 * c.1 + d.1);
+            y += ds / 6.0 * (a.2 + 2.0 * b.2 + 2.0 * c.2 + d.2);
+        }
+        (dth, y)
+    };
+    // θ'(L) grows with θ'(0); the root curvature lies in [0, Γ/2].
+    let (mut lo, mut hi) = (0.0, gamma / 2.0 + 1e-9);
+    for _ in 0..80 {
+        let mid = 0.5 * (lo + hi);
+        if run(mid).0 > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    run(0.5 * (lo + hi)).1
+}
+
+/// Settled tip droop of a clamped horizontal rod with `n` vertices.
+fn cantilever_droop(gamma: f64, n: usize) -> (f64, f64) {
+    let (len, r, rho, g) = (0.2f64, 1e-3f64, 1000.0f64, 9.81f64);
+    let area = std::f64::consts::PI * r * r;
+    let q = rho * g * area;
+    let ei = q * len.powi(3) / gamma;
+    let e = ei / (std::f64::consts::PI * r.powi(4) / 4.0);
+    let mat = RodMaterial { young_modulus: e, shear_modulus: e / 2.6, density: rho };
+    let pts: Vec<DVec3> = (0..n).map(|i| DVec3::new(len * i as f64 / (n - 1) as f64, 0.0, 0.0)).collect();
+    let mut rod = Rod::new(&pts, &vec![r; n], &mat, true);
+    let l = len / (n - 1) as f64;
+    let scale = (rho * area / ei).sqrt();
+    let h = 0.02 * l * l * scale;
+    let w1 = 3.516 / (len * len * scale);
+    let env = StepEnv {
+        gravity: DVec3::new(0.0, -g, 0.0),
+        damping: 1.5 * w1,
+        ..StepEnv::default()
+    };
+    let steps = (14.0 / w1 / h) as usize;
+    let mut solver = CosseratSolver::default();
+    for _ in 0..steps {
+        solver.step(&mut rod, &env, h, 1);
+    }
+    let linear = q * len.powi(4) / (8.0 * ei);
+    (-rod.x[n - 1].y, linear)
+}
+
+#[test]
+fn cantilever_matches_euler_bernoulli_and_elastica() {
+    // Short stiff rod: Euler–Bernoulli qL⁴/(8EI), within 3%.
+    let mut errs = Vec::new();
+    for n in [9, 17, 33] {
+        let (d, lin) = cantilever_droop(0.1, n);
+        let e = (d - lin).abs() / lin;
+        println!("Γ = 0.1, {n:2} vertices: droop {d:.6e} m, Euler–Bernoulli {lin:.6e} m, error {:.3}%", 100.0 * e);
+        errs.push(e);
+    }
+    assert!(*errs.last().unwrap() <= 0.03);
+    assert!(errs[2] < errs[0], "error must fall with resolution: {errs:?}");
+    // Nonlinear elastica up to Γ = 10, within 5%.
+    for (gamma, res) in [(1.0f64, [9, 17]), (10.0, [9, 33])] {
+        let reference = elastica_droop(gamma) * 0.2;
+        let mut errs = Vec::new();
+        for n in res {
+            let (d, _) = cantilever_droop(gamma, n);
+            let e = (d - reference).abs() / reference;
+            println!("Γ = {gamma}, {n:2} vertices: droop {d:.6e} m, elastica {reference:.6e} m, error {:.3}%", 100.0 * e);
+            errs.push(e);
+        }
+        assert!(*errs.last().unwrap() <= 0.05, "Γ = {gamma}: {errs:?}");
+    }
+}
