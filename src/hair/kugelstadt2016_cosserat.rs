@@ -32,7 +32,7 @@
 //! assert!((rod.x[1].distance(rod.x[0]) - 0.1).abs() < 1e-4);
 //! ```
 
-use glam::{DQuat, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 
 use super::character::Collider;
 
@@ -243,7 +243,7 @@ pub struct CosseratSolver {
     lambda_s: Vec<DVec3>,
     lambda_b: Vec<DVec3>,
     rhs: Vec<DVec3>,
-    diag: Vec<f64>,
+    dinv: Vec<DMat3>,
     upper: Vec<f64>,
     lambda_root: DVec3,
 }
@@ -320,30 +320,39 @@ impl CosseratSolver {
         }
     }
 
-    /// All stretch-shear constraints at once: (tridiagonal ⊗ I₃) Δλ = −C − α̃λ.
+    /// All stretch-shear constraints at once: a block-tridiagonal system
+    /// `A Δλ = −C − α̃λ`. Off-diagonal blocks are scalar (shared vertices);
+    /// a diagonal block adds `4·w_q·(I − d₃d₃ᵀ)` because a unit quaternion
+    /// cannot change d₃ along itself.
     fn solve_stretch(&mut self, rod: &mut Rod, h: f64) {
         let m = rod.q.len();
         let (w, l) = (&rod.inv_mass, &rod.rest_length);
-        self.diag.clear();
+        self.dinv.clear();
         self.upper.clear();
         self.rhs.clear();
         for j in 0..m {
             let at = rod.stretch_compliance[j] / (h * h);
-            let c = (rod.x[j + 1] - rod.x[j]) / l[j] - rod.q[j] * DVec3::Z;
-            self.diag.push((w[j] + w[j + 1]) / (l[j] * l[j]) + 4.0 * rod.inv_qmass[j] + at);
-            self.upper.push(if j + 1 < m { -w[j + 1] / (l[j] * l[j + 1]) } else { 0.0 });
-            self.rhs.push(-c - at * self.lambda_s[j]);
-        }
-        // Thomas algorithm (the matrix is symmetric and diagonally dominant).
-        for j in 1..m {
-            let f = self.upper[j - 1] / self.diag[j - 1];
-            self.diag[j] -= f * self.upper[j - 1];
-            let r = self.rhs[j - 1];
-            self.rhs[j] -= r * f;
+            let d3 = rod.q[j] * DVec3::Z;
+            let c = (rod.x[j + 1] - rod.x[j]) / l[j] - d3;
+            let s = (w[j] + w[j + 1]) / (l[j] * l[j]) + at;
+            let wq = 4.0 * rod.inv_qmass[j];
+            let mut d = DMat3::from_diagonal(DVec3::splat(s + wq)) - DMat3::from_cols(d3 * d3.x, d3 * d3.y, d3 * d3.z) * wq;
+            let u = if j + 1 < m { -w[j + 1] / (l[j] * l[j + 1]) } else { 0.0 };
+            let mut r = -c - at * self.lambda_s[j];
+            if j > 0 {
+                // Eliminate the block below the diagonal (symmetric, scalar U).
+                let up = self.upper[j - 1];
+                let prev = self.dinv[j - 1];
+                d -= prev * (up * up);
+                r -= prev * self.rhs[j - 1] * up;
+            }
+            self.dinv.push(d.inverse());
+            self.upper.push(u);
+            self.rhs.push(r);
         }
         for j in (0..m).rev() {
             let next = if j + 1 < m { self.rhs[j + 1] } else { DVec3::ZERO };
-            self.rhs[j] = (self.rhs[j] - next * self.upper[j]) / self.diag[j];
+            self.rhs[j] = self.dinv[j] * (self.rhs[j] - next * self.upper[j]);
         }
         for j in 0..m {
             let dl = self.rhs[j];

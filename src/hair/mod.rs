@@ -1,14 +1,25 @@
 //! Hair: strands authored like the thesis' Helix asset (§7.1, §8.1), groomed
-//! onto an animated character and simulated as elastic rods.
+//! onto an animated character (§8.5) and simulated as elastic rods (the
+//! thesis' Wire Solver, here XPBD Cosserat rods).
 //!
 //! Stage 1 of the pipeline; its output (strand positions and velocities per
-//! frame) feeds the control field and the fuel source.
+//! frame, [`HairFrame`]) feeds the control field and the fuel source, and
+//! [`Character::colliders`] gives the pyro stage the moving body.
+//!
+//! - [`helix`]: strand authoring; [`groom`]: roots and copies;
+//! - [`character`]: motion and colliders;
+//! - [`kugelstadt2016_cosserat`]: the rod solver;
+//! - [`simulation`]: [`HairSimulation`], the driver and per-frame output.
 
 pub mod character;
 pub mod groom;
 pub mod helix;
 pub mod kugelstadt2016_cosserat;
 pub mod parameters;
+pub mod simulation;
 pub mod strand;
 
+pub use character::{Character, Collider};
 pub use parameters::{CharacterParameters, GroomParameters, HairParameters};
+pub use simulation::{HairError, HairSimulation};
+pub use strand::{HairFrame, Strand};

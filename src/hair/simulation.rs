@@ -1,0 +1,237 @@
+//! The hair stage's driver: grooms the strands onto the character, turns
+//! each into a Cosserat rod ([`super::kugelstadt2016_cosserat`]) and steps
+//! them with the character's motion, frame by frame.
+//!
+//! Frame `f` is at time `(f − frame_start) / fps`; the groom is the state at
+//! time 0. Strands are independent, so they are stepped in parallel with
+//! bit-identical results for any thread count.
+//!
+//! Output per frame (see [`HairSimulation::write_frame`]):
+//! - `<dir>/<name>_hair.<frame:04>.obj`: the strands as two-vertex `l`
+//!   segments (one `o strandK` per strand, vertices root first);
+//! - `<dir>/<name>_hair.<frame:04>.json`: the velocity sidecar,
+//!   `{"frame": f, "time": s, "strands": [{"radius": m, "velocities": [[vx, vy, vz], …]}, …]}`,
+//!   metres per second, one entry per OBJ vertex in the same order.
+//!
+//! ```
+//! use firehair::hair::HairSimulation;
+//! use firehair::scene::Scene;
+//! let mut scene = Scene::builtin();
+//! scene.groom.strands = 2;
+//! scene.hair.divisions = 8;
+//! let mut sim = HairSimulation::new(&scene).unwrap();
+//! let t = sim.frame_time(scene.output.frame_start + 1);
+//! let frame = sim.advance_to(t).unwrap();
+//! assert_eq!(frame.strands.len(), 2);
+//! assert!((frame.time - 1.0 / 24.0).abs() < 1e-6);
+//! ```
+
+use std::path::Path;
+
+use glam::{DQuat, DVec3, Vec3};
+use rayon::prelude::*;
+
+use super::character::Character;
+use super::groom::groom;
+use super::kugelstadt2016_cosserat::{CosseratSolver, Rod, RodMaterial, StepEnv};
+use super::parameters::HairParameters;
+use super::strand::{HairFrame, Strand};
+use crate::io::atomic::{write_atomic, WriteError};
+use crate::io::obj::write_strands;
+use crate::scene::Scene;
+
+/// Why the hair stage failed.
+#[derive(Debug, thiserror::Error)]
+pub enum HairError {
+    /// The scene cannot be simulated (bad file, bad keyframes, …).
+    #[error("hair: {0}")]
+    Setup(String),
+    /// An output file could not be written.
+    #[error("hair: {0}")]
+    Write(#[from] WriteError),
+    /// `advance_to` was asked to go back in time.
+    #[error("hair: cannot go back from time {from} s to {to} s")]
+    Backwards {
+        /// Current time.
+        from: f32,
+        /// Requested time.
+        to: f32,
+    },
+}
+
+/// The hair simulation of one scene.
+#[derive(Debug, Clone)]
+pub struct HairSimulation {
+    params: HairParameters,
+    character: Character,
+    rods: Vec<Rod>,
+    solvers: Vec<CosseratSolver>,
+    /// Root position and root frame in character space, per strand.
+    roots: Vec<(DVec3, DQuat)>,
+    name: String,
+    fps: f64,
+    frame_start: u32,
+    h: f64,
+    steps_done: u64,
+    frame: HairFrame,
+}
+
+impl HairSimulation {
+    /// Grooms and prepares the strands of `scene`.
+    pub fn new(scene: &Scene) -> Result<Self, HairError> {
+        let character = Character::new(&scene.character).map_err(HairError::Setup)?;
+        let hp = &scene.hair;
+        let strands = groom(&scene.groom, hp, scene.character.head_centre, scene.character.head_radius)
+            .map_err(HairError::Setup)?;
+        let fps = scene.output.fps as f64;
+        let h = 1.0 / (fps * hp.substeps.max(1) as f64);
+        let pose = character.pose(0.0);
+        let mat = RodMaterial {
+            young_modulus: hp.young_modulus as f64,
+            shear_modulus: hp.shear_modulus as f64,
+            density: hp.density as f64,
+        };
+        let rot = pose.rotation.as_dquat();
+        let mut rods = Vec::with_capacity(strands.len());
+        let mut roots = Vec::with_capacity(strands.len());
+        for s in &strands {
+            let n = s.points.len();
+            let world: Vec<DVec3> = s.points.iter().map(|p| pose.point(*p).as_dvec3()).collect();
+            let radius: Vec<f64> = (0..n)
+                .map(|i| (hp.thickness * hp.thickness_profile.eval(i as f32 / (n - 1).max(1) as f32)) as f64)
+                .collect();
+            let mut rod = Rod::new(&world, &radius, &mat, true);
+            if hp.sag_free {
+                rod.make_sag_free(hp.gravity.as_dvec3(), h);
+            }
+            let frame = rod.root_frame.unwrap_or(DQuat::IDENTITY);
+            roots.push((s.points[0].as_dvec3(), rot.conjugate() * frame));
+            rods.push(rod);
+        }
+        let solvers = vec![CosseratSolver::default(); rods.len()];
+        let mut sim = HairSimulation {
+            params: hp.clone(),
+            character,
+            rods,
+            solvers,
+            roots,
+            name: scene.output.name.clone(),
+            fps,
+            frame_start: scene.output.frame_start,
+            h,
+            steps_done: 0,
+            frame: HairFrame { time: 0.0, strands: Vec::new() },
+        };
+        sim.frame = sim.snapshot();
+        Ok(sim)
+    }
+
+    /// Time (s) of a frame number.
+    pub fn frame_time(&self, frame: u32) -> f32 {
+        (frame as f64 - self.frame_start as f64) as f32 / self.fps as f32
+    }
+
+    /// The character the hair grows on.
+    pub fn character(&self) -> &Character {
+        &self.character
+    }
+
+    /// The rods (read-only), for diagnostics.
+    pub fn rods(&self) -> &[Rod] {
+        &self.rods
+    }
+
+    /// Simulation time reached (s).
+    pub fn time(&self) -> f64 {
+        self.steps_done as f64 * self.h
+    }
+
+    /// The current state.
+    pub fn frame(&self) -> HairFrame {
+        self.frame.clone()
+    }
+
+    /// Steps until `time` (rounded to whole substeps) and returns the state there.
+    pub fn advance_to(&mut self, time: f32) -> Result<&HairFrame, HairError> {
+        let target = (time as f64 / self.h).round().max(0.0) as u64;
+        if target < self.steps_done {
+            return Err(HairError::Backwards { from: self.time() as f32, to: time });
+        }
+        while self.steps_done < target {
+            self.substep();
+        }
+        self.frame = self.snapshot();
+        Ok(&self.frame)
+    }
+
+    /// One substep of every strand.
+    fn substep(&mut self) {
+        let h = self.h;
+        let t1 = ((self.steps_done + 1) as f64 * h) as f32;
+        let colliders = self.character.colliders(t1);
+        let (v0, w0) = self.character.velocity(t1);
+        let pose = self.character.pose(t1);
+        let rot = pose.rotation.as_dquat();
+        let p = &self.params;
+        let iterations = p.iterations;
+        let base = StepEnv {
+            gravity: p.gravity.as_dvec3(),
+            wind: p.wind.as_dvec3(),
+            drag: p.drag as f64,
+            damping: p.damping as f64,
+            friction: p.friction as f64,
+            colliders: &colliders,
+            root: None,
+            reference: (v0.as_dvec3(), w0.as_dvec3()),
+        };
+        let tr = pose.translation.as_dvec3();
+        self.rods
+            .par_iter_mut()
+            .zip(self.solvers.par_iter_mut())
+            .zip(self.roots.par_iter())
+            .for_each(|((rod, solver), (pos, frame))| {
+                let env = StepEnv {
+                    root: Some((tr + rot * *pos, (rot * *frame).normalize())),
+                    ..base.clone()
+                };
+                solver.step(rod, &env, h, iterations);
+            });
+        self.steps_done += 1;
+    }
+
+    fn snapshot(&self) -> HairFrame {
+        HairFrame {
+            time: self.time() as f32,
+            strands: self
+                .rods
+                .iter()
+                .map(|r| Strand {
+                    points: r.x.iter().map(|p| p.as_vec3()).collect(),
+                    velocities: r.v.iter().map(|v| v.as_vec3()).collect(),
+                    radius: r.radius.first().copied().unwrap_or(0.0) as f32,
+                })
+                .collect(),
+        }
+    }
+
+    /// Writes the current state as `<dir>/<name>_hair.<frame:04>.obj` and its
+    /// velocity sidecar `.json` (format in the module doc), atomically.
+    pub fn write_frame(&self, dir: &Path, frame: u32) -> Result<(), HairError> {
+        let stem = format!("{}_hair.{frame:04}", self.name);
+        let pts: Vec<Vec<Vec3>> = self.frame.strands.iter().map(|s| s.points.clone()).collect();
+        write_strands(&dir.join(format!("{stem}.obj")), &pts)?;
+        let json = serde_json::json!({
+            "frame": frame,
+            "time": self.frame.time,
+            "strands": self.frame.strands.iter().map(|s| serde_json::json!({
+                "radius": s.radius,
+                "velocities": s.velocities.iter().map(|v| [v.x, v.y, v.z]).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
+        });
+        let text = json.to_string();
+        write_atomic(&dir.join(format!("{stem}.json")), |tmp| {
+            std::fs::write(tmp, &text).map_err(|e| e.to_string())
+        })?;
+        Ok(())
+    }
+}
