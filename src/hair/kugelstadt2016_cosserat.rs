@@ -198,7 +198,7 @@ impl Rod {
             let a = self.bend_compliance[u] + DVec3::splat(w * h * h);
             let c = -2.0 * a * DVec3::new(t.x, t.y, t.z);
             let c = DVec3::select(self.bend_compliance[u].is_finite_mask(), c, DVec3::ZERO);
-            self.rest_darboux[u] = darboux(self.q[u], self.q[u + 1]) - c;
+            self.rest_darboux[u] = limit(darboux(self.q[u], self.q[u + 1]) - c);
         }
         if let Some(rf) = self.root_frame {
             let f = gravity * self.mass[1];
@@ -209,9 +209,15 @@ impl Rod {
             let a = self.root_compliance + DVec3::splat(self.inv_qmass[0] * h * h);
             let c = -2.0 * a * DVec3::new(t.x, t.y, t.z);
             let c = DVec3::select(self.root_compliance.is_finite_mask(), c, DVec3::ZERO);
-            self.root_rest = darboux(rf, self.q[0]) - c;
+            self.root_rest = limit(darboux(rf, self.q[0]) - c);
         }
     }
+}
+
+/// A rest Darboux vector is `Im` of a unit quaternion: keep it below a
+/// half-turn bend so an extreme sag-free load cannot ask for the impossible.
+fn limit(d: DVec3) -> DVec3 {
+    d.clamp_length_max(0.95)
 }
 
 /// The world a substep sees.

@@ -5,7 +5,7 @@
 //! ```
 //! use firehair::hair::{CharacterParameters, HairParameters};
 //! assert_eq!(CharacterParameters::default().head_radius, 0.11);
-//! assert_eq!(HairParameters::default().divisions, 32);
+//! assert_eq!(HairParameters::default().divisions, 16);
 //! ```
 
 use glam::Vec3;
@@ -123,11 +123,11 @@ parameters! {
         /// Strand length from root to tip (helix axis length).
         length: f32 = 0.35, "m", 0.001 => 10.0;
         /// Helix turns over the strand.
-        turns: f32 = 3.0, "", 0.0 => 100.0;
+        turns: f32 = 1.5, "", 0.0 => 100.0;
         /// Helix radius (scaled by `profile`).
         radius: f32 = 0.025, "m", 0.0 => 1.0;
         /// Vertices per strand.
-        divisions: u32 = 32, "", 3 => 4096;
+        divisions: u32 = 16, "", 3 => 4096;
         /// Helix radius ramp r(u)/radius over root (0) to tip (1): curls grow toward the tip.
         profile: Ramp = Ramp::new(Interpolation::CatmullRom, vec![(0.0, 0.0), (0.4, 0.35), (1.0, 1.0)]), "", 0.0 => 100.0;
         /// OBJ file of an artist-drawn strand (`source = "obj"`): root at its first vertex, axis along +z.
@@ -155,7 +155,7 @@ parameters! {
         /// Gravity.
         gravity: Vec3 = Vec3::new(0.0, -9.81, 0.0), "m/s^2", -1000.0 => 1000.0;
         /// Solver substeps per frame.
-        substeps: u32 = 40, "", 1 => 100000;
+        substeps: u32 = 150, "", 1 => 100000;
         /// Constraint iterations per substep.
         iterations: u32 = 1, "", 1 => 1000;
         /// Make the groomed shape the equilibrium under gravity (rest curvature compensates the weight).
