@@ -93,3 +93,50 @@ fn cantilever_matches_euler_bernoulli_and_elastica() {
         assert!(*errs.last().unwrap() <= 0.05, "Γ = {gamma}: {errs:?}");
     }
 }
+
+/// J₀ by its power series (enough terms for arguments up to 3).
+fn bessel_j0(x: f64) -> f64 {
+    let (mut term, mut sum) = (1.0f64, 1.0f64);
+    for k in 1..30 {
+        term *= -(x * x / 4.0) / (k * k) as f64;
+        sum += term;
+    }
+    sum
+}
+
+#[test]
+fn hanging_chain_swings_with_the_bessel_period() {
+    let (len, g) = (1.0f64, 9.81f64);
+    let expected = 5.2255 * (len / g).sqrt();
+    for n in [11usize, 21] {
+        // Start in the first mode: u(z) = A J₀(2.4048 √(z/L)), z from the free end.
+        let pts: Vec<DVec3> = (0..n)
+            .map(|i| {
+                let s = len * i as f64 / (n - 1) as f64;
+                DVec3::new(0.01 * bessel_j0(2.4048 * ((len - s) / len).sqrt()), -s, 0.0)
+            })
+            .collect();
+        let mat = RodMaterial { young_modulus: 1e9, shear_modulus: 4e8, density: 1000.0 };
+        let mut rod = Rod::new(&pts, &vec![1e-3; n], &mat, false);
+        rod.bend_compliance.iter_mut().for_each(|c| *c = DVec3::INFINITY);
+        let env = StepEnv { gravity: DVec3::new(0.0, -g, 0.0), ..StepEnv::default() };
+        let mut solver = CosseratSolver::default();
+        let h = 1e-4;
+        let mut crossings = Vec::new();
+        let mut prev = rod.x[n - 1].x;
+        for k in 1..=40_000 {
+            solver.step(&mut rod, &env, h, 1);
+            let x = rod.x[n - 1].x;
+            if prev > 0.0 && x <= 0.0 {
+                // Linear interpolation of the downward zero crossing.
+                crossings.push(h * (k as f64 - 1.0 + prev / (prev - x)));
+            }
+            prev = x;
+        }
+        assert!(crossings.len() >= 2, "too few swings: {crossings:?}");
+        let period = crossings[1] - crossings[0];
+        let err = (period - expected).abs() / expected;
+        println!("chain, {n} vertices: period {period:.4} s, 5.2255·√(L/g) = {expected:.4} s, error {:.3}%", 100.0 * err);
+        assert!(err <= 0.03, "{n} vertices: {period} vs {expected}");
+    }
+}

@@ -214,6 +214,30 @@ impl Rod {
     }
 }
 
+impl Rod {
+    /// Refines [`Rod::make_sag_free`] on the solver's own fixed point: settles
+    /// a copy under `env` for `steps` substeps, then shifts every rest
+    /// Darboux vector by the groomed minus the settled one; `passes` times.
+    pub fn refine_sag_free(&mut self, env: &StepEnv, h: f64, iterations: u32, steps: u32, passes: u32) {
+        let groomed: Vec<DVec3> = self.q.windows(2).map(|w| darboux(w[0], w[1])).collect();
+        let groomed_root = self.root_frame.zip(self.q.first()).map(|(r, q)| darboux(r, *q));
+        let mut solver = CosseratSolver::default();
+        for _ in 0..passes {
+            let mut probe = self.clone();
+            for _ in 0..steps {
+                solver.step(&mut probe, env, h, iterations);
+            }
+            for (u, w) in probe.q.windows(2).enumerate() {
+                let settled = darboux(w[0], w[1]);
+                self.rest_darboux[u] = limit(self.rest_darboux[u] + groomed[u] - settled);
+            }
+            if let (Some(g), Some(r)) = (groomed_root, probe.root_frame) {
+                self.root_rest = limit(self.root_rest + g - darboux(r, probe.q[0]));
+            }
+        }
+    }
+}
+
 /// A rest Darboux vector is `Im` of a unit quaternion: keep it below a
 /// half-turn bend so an extreme sag-free load cannot ask for the impossible.
 fn limit(d: DVec3) -> DVec3 {

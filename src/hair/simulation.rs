@@ -103,6 +103,15 @@ impl HairSimulation {
             let mut rod = Rod::new(&world, &radius, &mat, true);
             if hp.sag_free {
                 rod.make_sag_free(hp.gravity.as_dvec3(), h);
+                // Settle with the head still and strong damping (the fixed
+                // point does not depend on damping), then correct the rest.
+                let env = StepEnv {
+                    gravity: hp.gravity.as_dvec3(),
+                    damping: 40.0,
+                    root: Some((world[0], rod.root_frame.unwrap_or(DQuat::IDENTITY))),
+                    ..StepEnv::default()
+                };
+                rod.refine_sag_free(&env, h, hp.iterations, (0.4 / h) as u32, 3);
             }
             let frame = rod.root_frame.unwrap_or(DQuat::IDENTITY);
             roots.push((s.points[0].as_dvec3(), rot.conjugate() * frame));
