@@ -229,10 +229,10 @@ impl Rod {
             }
             for (u, w) in probe.q.windows(2).enumerate() {
                 let settled = darboux(w[0], w[1]);
-                self.rest_darboux[u] = limit(self.rest_darboux[u] + groomed[u] - settled);
+                self.rest_darboux[u] = limit(self.rest_darboux[u] + (groomed[u] - settled).clamp_length_max(0.05));
             }
             if let (Some(g), Some(r)) = (groomed_root, probe.root_frame) {
-                self.root_rest = limit(self.root_rest + g - darboux(r, probe.q[0]));
+                self.root_rest = limit(self.root_rest + (g - darboux(r, probe.q[0])).clamp_length_max(0.05));
             }
         }
     }
@@ -241,7 +241,7 @@ impl Rod {
 /// A rest Darboux vector is `Im` of a unit quaternion: keep it below a
 /// half-turn bend so an extreme sag-free load cannot ask for the impossible.
 fn limit(d: DVec3) -> DVec3 {
-    d.clamp_length_max(0.95)
+    d.clamp_length_max(0.7)
 }
 
 /// The world a substep sees.

@@ -160,5 +160,8 @@ parameters! {
         iterations: u32 = 1, "", 1 => 1000;
         /// Make the groomed shape the equilibrium under gravity (rest curvature compensates the weight).
         sag_free: bool = true, "";
+        /// Sag-free refinement passes on the solver's own fixed point (each settles the strand for 0.4 s
+        /// at init). 0 uses the analytic weight moments alone.
+        sag_free_passes: u32 = 0, "", 0 => 20;
     }
 }

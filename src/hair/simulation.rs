@@ -111,7 +111,7 @@ impl HairSimulation {
                     root: Some((world[0], rod.root_frame.unwrap_or(DQuat::IDENTITY))),
                     ..StepEnv::default()
                 };
-                rod.refine_sag_free(&env, h, hp.iterations, (0.4 / h) as u32, 3);
+                rod.refine_sag_free(&env, h, hp.iterations, (0.4 / h) as u32, hp.sag_free_passes);
             }
             let frame = rod.root_frame.unwrap_or(DQuat::IDENTITY);
             roots.push((s.points[0].as_dvec3(), rot.conjugate() * frame));
