@@ -33,5 +33,8 @@ fn sag_free_helix_keeps_its_rest_shape() {
     let (off, _) = max_tip_displacement(false);
     println!("helix strand, 2 s at rest: max tip displacement {:.3}% of its length with sag-free, {:.3}% without", 100.0 * on / len, 100.0 * off / len);
     assert!(on <= 0.02 * len, "sag-free tip moved {on} m of {len} m");
-    assert!(off > 2.0 * on, "without sag-free the strand should droop more ({off} vs {on})");
+    assert!(
+        off > 2.0 * on,
+        "without sag-free the strand should droop more ({off} vs {on})"
+    );
 }

@@ -20,7 +20,8 @@ fn dance_keeps_length_stays_outside_and_roots_glued() {
     let mut sim = HairSimulation::new(&scene).unwrap();
     let rest: Vec<Vec<f64>> = sim.rods().iter().map(|r| r.rest_length.clone()).collect();
     let hc = &scene.character;
-    let (mut max_strain, mut max_depth, mut max_root, mut max_speed) = (0.0f64, f32::MIN, 0.0f32, 0.0f32);
+    let (mut max_strain, mut max_depth, mut max_root, mut max_speed) =
+        (0.0f64, f32::MIN, 0.0f32, 0.0f32);
     for f in scene.output.frame_start..=scene.output.frame_end {
         let t = sim.frame_time(f);
         let frame = sim.advance_to(t).unwrap().clone();
@@ -39,7 +40,10 @@ fn dance_keeps_length_stays_outside_and_roots_glued() {
                     max_depth = max_depth.max(depth);
                 }
             }
-            max_speed = s.velocities.iter().fold(max_speed, |m, v| m.max(v.length()));
+            max_speed = s
+                .velocities
+                .iter()
+                .fold(max_speed, |m, v| m.max(v.length()));
             // The root's head point: where the groom put it, moved by the pose.
             let _ = hc;
             let groomed = sim.rods()[k].x[0].as_vec3();
@@ -51,9 +55,15 @@ fn dance_keeps_length_stays_outside_and_roots_glued() {
     println!("dance, {} frames: max segment strain {:.4}%, max depth {:.3} thicknesses, max root error {:.2e} m, max speed {:.2} m/s",
         scene.output.frame_end - scene.output.frame_start, 100.0 * max_strain, max_depth, max_root, max_speed);
     assert!(max_strain <= 0.005, "strain {max_strain}");
-    assert!(max_depth <= 1.0, "a vertex is {max_depth} thicknesses inside");
+    assert!(
+        max_depth <= 1.0,
+        "a vertex is {max_depth} thicknesses inside"
+    );
     assert!(max_root <= 1e-4, "root error {max_root}");
-    assert!(max_speed.is_finite() && max_speed < 50.0, "speed {max_speed}");
+    assert!(
+        max_speed.is_finite() && max_speed < 50.0,
+        "speed {max_speed}"
+    );
 }
 
 /// Distance of every root from its groomed head point carried by the pose.
@@ -90,15 +100,27 @@ fn same_scene_is_bit_identical_with_one_and_two_threads() {
             .unwrap()
             .install(|| {
                 let mut sim = HairSimulation::new(&scene).unwrap();
-                sim.advance_to(sim.frame_time(scene.output.frame_end)).unwrap().clone()
+                sim.advance_to(sim.frame_time(scene.output.frame_end))
+                    .unwrap()
+                    .clone()
             })
     };
     let (a, b) = (run(1), run(2));
     let bits = |f: &firehair::hair::HairFrame| -> Vec<u32> {
-        f.strands.iter().flat_map(|s| s.points.iter().chain(&s.velocities)).flat_map(|p| p.to_array()).map(f32::to_bits).collect()
+        f.strands
+            .iter()
+            .flat_map(|s| s.points.iter().chain(&s.velocities))
+            .flat_map(|p| p.to_array())
+            .map(f32::to_bits)
+            .collect()
     };
     assert_eq!(bits(&a), bits(&b));
-    assert!(a.strands.iter().any(|s| s.velocities.iter().any(|v| v.length() > 0.01)), "the hair moved");
+    assert!(
+        a.strands
+            .iter()
+            .any(|s| s.velocities.iter().any(|v| v.length() > 0.01)),
+        "the hair moved"
+    );
 }
 
 #[test]
@@ -115,8 +137,13 @@ fn frames_are_written_as_segments_with_a_velocity_sidecar() {
     let obj = std::fs::read_to_string(dir.join("t_hair.0002.obj")).unwrap();
     assert_eq!(obj.lines().filter(|l| l.starts_with("v ")).count(), 18);
     assert_eq!(obj.lines().filter(|l| l.starts_with("l ")).count(), 15);
-    assert!(obj.lines().filter(|l| l.starts_with("l ")).all(|l| l.split_whitespace().count() == 3));
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("t_hair.0002.json")).unwrap()).unwrap();
+    assert!(obj
+        .lines()
+        .filter(|l| l.starts_with("l "))
+        .all(|l| l.split_whitespace().count() == 3));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("t_hair.0002.json")).unwrap())
+            .unwrap();
     let v = &json["strands"][1]["velocities"][5];
     let expect = sim.frame().strands[1].velocities[5];
     assert!((v[0].as_f64().unwrap() as f32 - expect.x).abs() < 1e-6);

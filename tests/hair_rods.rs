@@ -47,8 +47,14 @@ fn cantilever_droop(gamma: f64, n: usize) -> (f64, f64) {
     let q = rho * g * area;
     let ei = q * len.powi(3) / gamma;
     let e = ei / (std::f64::consts::PI * r.powi(4) / 4.0);
-    let mat = RodMaterial { young_modulus: e, shear_modulus: e / 2.6, density: rho };
-    let pts: Vec<DVec3> = (0..n).map(|i| DVec3::new(len * i as f64 / (n - 1) as f64, 0.0, 0.0)).collect();
+    let mat = RodMaterial {
+        young_modulus: e,
+        shear_modulus: e / 2.6,
+        density: rho,
+    };
+    let pts: Vec<DVec3> = (0..n)
+        .map(|i| DVec3::new(len * i as f64 / (n - 1) as f64, 0.0, 0.0))
+        .collect();
     let mut rod = Rod::new(&pts, &vec![r; n], &mat, true);
     let l = len / (n - 1) as f64;
     let scale = (rho * area / ei).sqrt();
@@ -75,11 +81,17 @@ fn cantilever_matches_euler_bernoulli_and_elastica() {
     for n in [9, 17, 33] {
         let (d, lin) = cantilever_droop(0.1, n);
         let e = (d - lin).abs() / lin;
-        println!("Γ = 0.1, {n:2} vertices: droop {d:.6e} m, Euler–Bernoulli {lin:.6e} m, error {:.3}%", 100.0 * e);
+        println!(
+            "Γ = 0.1, {n:2} vertices: droop {d:.6e} m, Euler–Bernoulli {lin:.6e} m, error {:.3}%",
+            100.0 * e
+        );
         errs.push(e);
     }
     assert!(*errs.last().unwrap() <= 0.03);
-    assert!(errs[2] < errs[0], "error must fall with resolution: {errs:?}");
+    assert!(
+        errs[2] < errs[0],
+        "error must fall with resolution: {errs:?}"
+    );
     // Nonlinear elastica up to Γ = 10, within 5%.
     for (gamma, res) in [(1.0f64, [9, 17]), (10.0, [9, 33])] {
         let reference = elastica_droop(gamma) * 0.2;
@@ -116,10 +128,19 @@ fn hanging_chain_swings_with_the_bessel_period() {
                 DVec3::new(0.01 * bessel_j0(2.4048 * ((len - s) / len).sqrt()), -s, 0.0)
             })
             .collect();
-        let mat = RodMaterial { young_modulus: 1e9, shear_modulus: 4e8, density: 1000.0 };
+        let mat = RodMaterial {
+            young_modulus: 1e9,
+            shear_modulus: 4e8,
+            density: 1000.0,
+        };
         let mut rod = Rod::new(&pts, &vec![1e-3; n], &mat, false);
-        rod.bend_compliance.iter_mut().for_each(|c| *c = DVec3::INFINITY);
-        let env = StepEnv { gravity: DVec3::new(0.0, -g, 0.0), ..StepEnv::default() };
+        rod.bend_compliance
+            .iter_mut()
+            .for_each(|c| *c = DVec3::INFINITY);
+        let env = StepEnv {
+            gravity: DVec3::new(0.0, -g, 0.0),
+            ..StepEnv::default()
+        };
         let mut solver = CosseratSolver::default();
         let h = 1e-4;
         let mut crossings = Vec::new();

@@ -130,7 +130,11 @@ impl Character {
                     k.len()
                 ));
             }
-            keys.push((k[0], Vec3::new(k[1], k[2], k[3]), Vec3::new(k[4], k[5], k[6])));
+            keys.push((
+                k[0],
+                Vec3::new(k[1], k[2], k[3]),
+                Vec3::new(k[4], k[5], k[6]),
+            ));
         }
         if keys.windows(2).any(|w| w[1].0 <= w[0].0) {
             return Err("character.keyframes times must increase".into());
@@ -138,7 +142,10 @@ impl Character {
         if params.motion == Motion::Keyframes && keys.is_empty() {
             return Err("character.motion = \"keyframes\" needs character.keyframes".into());
         }
-        Ok(Character { params: params.clone(), keys })
+        Ok(Character {
+            params: params.clone(),
+            keys,
+        })
     }
 
     /// The parameters.
@@ -293,7 +300,11 @@ mod tests {
     #[test]
     fn capsule_distance_and_velocity_are_rigid() {
         let c = Collider {
-            shape: Shape::Capsule { a: Vec3::ZERO, b: Vec3::Y, radius: 0.5 },
+            shape: Shape::Capsule {
+                a: Vec3::ZERO,
+                b: Vec3::Y,
+                radius: 0.5,
+            },
             linear_velocity: Vec3::X,
             angular_velocity: Vec3::new(0.0, 0.0, 2.0),
         };
@@ -310,7 +321,10 @@ mod tests {
         let h = 1e-3;
         let fd = (c.pose(t + h).point(p_local) - c.pose(t - h).point(p_local)) / (2.0 * h);
         let v = c.colliders(t)[0].velocity_at(c.pose(t).point(p_local));
-        assert!((fd - v).length() < 2e-3 * fd.length().max(1.0), "{fd} vs {v}");
+        assert!(
+            (fd - v).length() < 2e-3 * fd.length().max(1.0),
+            "{fd} vs {v}"
+        );
     }
 
     #[test]

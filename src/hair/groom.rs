@@ -39,7 +39,14 @@ pub struct GroomedStrand {
 }
 
 /// `count` roots on a sphere inside the cap of half-angle `cap_deg` around `dir`.
-pub fn sphere_roots(centre: Vec3, radius: f32, dir: Vec3, cap_deg: f32, count: u32, seed: u64) -> Vec<Root> {
+pub fn sphere_roots(
+    centre: Vec3,
+    radius: f32,
+    dir: Vec3,
+    cap_deg: f32,
+    count: u32,
+    seed: u64,
+) -> Vec<Root> {
     let axis = dir.try_normalize().unwrap_or(Vec3::Y);
     let to_axis = Quat::from_rotation_arc(Vec3::Y, axis);
     let cos_cap = cap_deg.to_radians().cos();
@@ -51,14 +58,25 @@ pub fn sphere_roots(centre: Vec3, radius: f32, dir: Vec3, cap_deg: f32, count: u
             let s = (1.0 - c * c).max(0.0).sqrt();
             let phi = spin + golden * i as f32;
             let n = to_axis * Vec3::new(s * phi.cos(), c, s * phi.sin());
-            Root { position: centre + n * radius, normal: n }
+            Root {
+                position: centre + n * radius,
+                normal: n,
+            }
         })
         .collect()
 }
 
 /// Roots on a mesh: the vertices of `group`, or (empty group) `count`
 /// area-weighted random points on faces whose direction from `centre` lies in the cap.
-pub fn mesh_roots(obj: &ObjData, group: &str, centre: Vec3, dir: Vec3, cap_deg: f32, count: u32, seed: u64) -> Result<Vec<Root>, String> {
+pub fn mesh_roots(
+    obj: &ObjData,
+    group: &str,
+    centre: Vec3,
+    dir: Vec3,
+    cap_deg: f32,
+    count: u32,
+    seed: u64,
+) -> Result<Vec<Root>, String> {
     // Area-weighted vertex normals.
     let mut vn = vec![Vec3::ZERO; obj.vertices.len()];
     for t in &obj.triangles {
@@ -69,8 +87,11 @@ pub fn mesh_roots(obj: &ObjData, group: &str, centre: Vec3, dir: Vec3, cap_deg: 
         }
     }
     let vnormal = |i: usize| {
-        vn[i].try_normalize()
-            .unwrap_or_else(|| (obj.vertices[i] - centre).try_normalize().unwrap_or(Vec3::Y))
+        vn[i].try_normalize().unwrap_or_else(|| {
+            (obj.vertices[i] - centre)
+                .try_normalize()
+                .unwrap_or(Vec3::Y)
+        })
     };
     if !group.is_empty() {
         let g = obj
@@ -79,7 +100,13 @@ pub fn mesh_roots(obj: &ObjData, group: &str, centre: Vec3, dir: Vec3, cap_deg: 
         if g.is_empty() {
             return Err(format!("groom.mesh_group: group `{group}` has no vertices"));
         }
-        return Ok(g.iter().map(|&i| Root { position: obj.vertices[i], normal: vnormal(i) }).collect());
+        return Ok(g
+            .iter()
+            .map(|&i| Root {
+                position: obj.vertices[i],
+                normal: vnormal(i),
+            })
+            .collect());
     }
     let axis = dir.try_normalize().unwrap_or(Vec3::Y);
     let cos_cap = cap_deg.to_radians().cos();
@@ -89,7 +116,10 @@ pub fn mesh_roots(obj: &ObjData, group: &str, centre: Vec3, dir: Vec3, cap_deg: 
     for t in &obj.triangles {
         let [a, b, c] = t.map(|i| obj.vertices[i]);
         let mid = (a + b + c) / 3.0;
-        if (mid - centre).try_normalize().is_some_and(|d| d.dot(axis) >= cos_cap) {
+        if (mid - centre)
+            .try_normalize()
+            .is_some_and(|d| d.dot(axis) >= cos_cap)
+        {
             total += 0.5 * (b - a).cross(c - a).length();
             tris.push(*t);
             cum.push(total);
@@ -111,7 +141,10 @@ pub fn mesh_roots(obj: &ObjData, group: &str, centre: Vec3, dir: Vec3, cap_deg: 
             let n = (vnormal(a) * (1.0 - u - v) + vnormal(b) * u + vnormal(c) * v)
                 .try_normalize()
                 .unwrap_or(Vec3::Y);
-            Root { position: pa + (pb - pa) * u + (pc - pa) * v, normal: n }
+            Root {
+                position: pa + (pb - pa) * u + (pc - pa) * v,
+                normal: n,
+            }
         })
         .collect())
 }
@@ -129,11 +162,9 @@ fn artist_points(hair: &HairParameters) -> Result<Option<Vec<Vec3>>, String> {
         StrandSource::Obj => {
             let obj = ObjData::load(std::path::Path::new(&hair.curve_file))
                 .map_err(|e| format!("hair.curve_file: {e}"))?;
-            let first = obj
-                .polylines()
-                .into_iter()
-                .next()
-                .ok_or_else(|| format!("hair.curve_file: {} has no `l` polyline", hair.curve_file))?;
+            let first = obj.polylines().into_iter().next().ok_or_else(|| {
+                format!("hair.curve_file: {} has no `l` polyline", hair.curve_file)
+            })?;
             first.iter().map(|&i| obj.vertices[i]).collect()
         }
     };
@@ -141,12 +172,33 @@ fn artist_points(hair: &HairParameters) -> Result<Option<Vec<Vec3>>, String> {
 }
 
 /// Grooms every strand (character space), deterministic for the seed.
-pub fn groom(groom: &GroomParameters, hair: &HairParameters, head_centre: Vec3, head_radius: f32) -> Result<Vec<GroomedStrand>, String> {
+pub fn groom(
+    groom: &GroomParameters,
+    hair: &HairParameters,
+    head_centre: Vec3,
+    head_radius: f32,
+) -> Result<Vec<GroomedStrand>, String> {
     let roots = match groom.scalp {
-        Scalp::Sphere => sphere_roots(head_centre, head_radius, groom.cap_direction, groom.cap_angle, groom.strands, groom.seed),
+        Scalp::Sphere => sphere_roots(
+            head_centre,
+            head_radius,
+            groom.cap_direction,
+            groom.cap_angle,
+            groom.strands,
+            groom.seed,
+        ),
         Scalp::Mesh => {
-            let obj = ObjData::load(std::path::Path::new(&groom.mesh)).map_err(|e| format!("groom.mesh: {e}"))?;
-            mesh_roots(&obj, &groom.mesh_group, head_centre, groom.cap_direction, groom.cap_angle, groom.strands, groom.seed)?
+            let obj = ObjData::load(std::path::Path::new(&groom.mesh))
+                .map_err(|e| format!("groom.mesh: {e}"))?;
+            mesh_roots(
+                &obj,
+                &groom.mesh_group,
+                head_centre,
+                groom.cap_direction,
+                groom.cap_angle,
+                groom.strands,
+                groom.seed,
+            )?
         }
     };
     let artist = artist_points(hair)?;
@@ -166,15 +218,23 @@ pub fn groom(groom: &GroomParameters, hair: &HairParameters, head_centre: Vec3, 
                         radius: vary(hair.radius, groom.radius_variation, seed, k + 2),
                         length,
                         divisions: hair.divisions,
-                        phase: std::f32::consts::TAU * groom.phase_variation * random01(seed, k + 3),
+                        phase: std::f32::consts::TAU
+                            * groom.phase_variation
+                            * random01(seed, k + 3),
                     };
                     helix(&shape, &hair.profile)
                 }
-                Some(p) => artist_strand(p, length, n).ok_or_else(|| "the artist strand needs at least two distinct points".to_string())?,
+                Some(p) => artist_strand(p, length, n).ok_or_else(|| {
+                    "the artist strand needs at least two distinct points".to_string()
+                })?,
             };
             // The leaving direction: the normal bent toward the comb.
             let dir = match comb {
-                Some(c) => root.normal.lerp(c, groom.comb_strength).try_normalize().unwrap_or(root.normal),
+                Some(c) => root
+                    .normal
+                    .lerp(c, groom.comb_strength)
+                    .try_normalize()
+                    .unwrap_or(root.normal),
                 None => root.normal,
             };
             let rot = Quat::from_rotation_arc(Vec3::Z, dir);
@@ -202,7 +262,10 @@ mod tests {
             assert_eq!(s.points[0], s.root.position);
             // Axis length within the variation bound (arc ≥ axis).
             let axis = s.points.last().unwrap().distance(s.points[0]);
-            assert!(axis <= h.length * 1.2 + 2.0 * h.radius * 1.2 + 1e-4, "{axis}");
+            assert!(
+                axis <= h.length * 1.2 + 2.0 * h.radius * 1.2 + 1e-4,
+                "{axis}"
+            );
             let d = (s.points[1] - s.points[0]).normalize();
             assert!(d.dot(s.root.normal) > 0.0);
         }
@@ -220,7 +283,9 @@ mod tests {
         assert_eq!(r.len(), 4);
         let s = mesh_roots(&obj, "", Vec3::ZERO, Vec3::Y, 45.0, 20, 3).unwrap();
         assert_eq!(s.len(), 20);
-        assert!(s.iter().all(|r| (r.position.y - 1.0).abs() < 1e-6 && r.normal.y.abs() > 0.99));
+        assert!(s
+            .iter()
+            .all(|r| (r.position.y - 1.0).abs() < 1e-6 && r.normal.y.abs() > 0.99));
         assert!(mesh_roots(&obj, "nope", Vec3::ZERO, Vec3::Y, 45.0, 2, 1).is_err());
     }
 }

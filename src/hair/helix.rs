@@ -74,7 +74,11 @@ pub fn resample(points: &[Vec3], n: usize) -> Vec<Vec3> {
                 seg += 1;
             }
             let span = cum[seg + 1] - cum[seg];
-            let t = if span > 0.0 { ((s - cum[seg]) / span).clamp(0.0, 1.0) } else { 0.0 };
+            let t = if span > 0.0 {
+                ((s - cum[seg]) / span).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             points[seg].lerp(points[seg + 1], t)
         })
         .collect()
@@ -103,11 +107,25 @@ mod tests {
     #[test]
     fn helix_radius_follows_profile_and_turns() {
         let profile = Ramp::new(Interpolation::Linear, vec![(0.0, 0.0), (1.0, 1.0)]);
-        let s = HelixShape { turns: 1.0, radius: 0.1, length: 2.0, divisions: 5, phase: 0.0 };
+        let s = HelixShape {
+            turns: 1.0,
+            radius: 0.1,
+            length: 2.0,
+            divisions: 5,
+            phase: 0.0,
+        };
         let p = helix(&s, &profile);
         // u = 0.25: r = 0.025 at angle π/2; u = 1: r = 0.1 at angle 2π.
-        assert!((p[1] - Vec3::new(0.0, 0.025, 0.5)).length() < 1e-6, "{:?}", p[1]);
-        assert!((p[4] - Vec3::new(0.1, 0.0, 2.0)).length() < 1e-6, "{:?}", p[4]);
+        assert!(
+            (p[1] - Vec3::new(0.0, 0.025, 0.5)).length() < 1e-6,
+            "{:?}",
+            p[1]
+        );
+        assert!(
+            (p[4] - Vec3::new(0.1, 0.0, 2.0)).length() < 1e-6,
+            "{:?}",
+            p[4]
+        );
         assert_eq!(p[0], Vec3::ZERO);
     }
 

@@ -135,7 +135,13 @@ impl Rod {
         let root_compliance = match seg_bend.first() {
             Some(&(ei, gj)) if glued => {
                 let l = 0.5 * rest_length[0];
-                let c = |k: f64| if k > 0.0 { l / (4.0 * k) } else { f64::INFINITY };
+                let c = |k: f64| {
+                    if k > 0.0 {
+                        l / (4.0 * k)
+                    } else {
+                        f64::INFINITY
+                    }
+                };
                 DVec3::new(c(ei), c(ei), c(gj))
             }
             _ => DVec3::INFINITY,
@@ -145,12 +151,24 @@ impl Rod {
                 let l = 0.5 * (rest_length[u] + rest_length[u + 1]);
                 let ei = 0.5 * (seg_bend[u].0 + seg_bend[u + 1].0);
                 let gj = 0.5 * (seg_bend[u].1 + seg_bend[u + 1].1);
-                let c = |k: f64| if k > 0.0 { l / (4.0 * k) } else { f64::INFINITY };
+                let c = |k: f64| {
+                    if k > 0.0 {
+                        l / (4.0 * k)
+                    } else {
+                        f64::INFINITY
+                    }
+                };
                 DVec3::new(c(ei), c(ei), c(gj))
             })
             .collect();
-        let mut inv_mass: Vec<f64> = mass.iter().map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 }).collect();
-        let inv_qmass: Vec<f64> = qmass.iter().map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 }).collect();
+        let mut inv_mass: Vec<f64> = mass
+            .iter()
+            .map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 })
+            .collect();
+        let inv_qmass: Vec<f64> = qmass
+            .iter()
+            .map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 })
+            .collect();
         if n > 0 {
             inv_mass[0] = 0.0;
         }
@@ -193,7 +211,8 @@ impl Rod {
             m_sum += self.x[k].cross(f);
             let pivot = self.x[u + 1];
             let tau = -(m_sum - pivot.cross(w_sum)); // torque of joint u on segment u+1
-            let t = self.q[u].conjugate() * DQuat::from_xyzw(tau.x, tau.y, tau.z, 0.0) * self.q[u + 1];
+            let t =
+                self.q[u].conjugate() * DQuat::from_xyzw(tau.x, tau.y, tau.z, 0.0) * self.q[u + 1];
             let w = self.inv_qmass[u] + self.inv_qmass[u + 1];
             let a = self.bend_compliance[u] + DVec3::splat(w * h * h);
             let c = -2.0 * a * DVec3::new(t.x, t.y, t.z);
@@ -218,9 +237,19 @@ impl Rod {
     /// Refines [`Rod::make_sag_free`] on the solver's own fixed point: settles
     /// a copy under `env` for `steps` substeps, then shifts every rest
     /// Darboux vector by the groomed minus the settled one; `passes` times.
-    pub fn refine_sag_free(&mut self, env: &StepEnv, h: f64, iterations: u32, steps: u32, passes: u32) {
+    pub fn refine_sag_free(
+        &mut self,
+        env: &StepEnv,
+        h: f64,
+        iterations: u32,
+        steps: u32,
+        passes: u32,
+    ) {
         let groomed: Vec<DVec3> = self.q.windows(2).map(|w| darboux(w[0], w[1])).collect();
-        let groomed_root = self.root_frame.zip(self.q.first()).map(|(r, q)| darboux(r, *q));
+        let groomed_root = self
+            .root_frame
+            .zip(self.q.first())
+            .map(|(r, q)| darboux(r, *q));
         let mut solver = CosseratSolver::default();
         for _ in 0..passes {
             let mut probe = self.clone();
@@ -229,10 +258,12 @@ impl Rod {
             }
             for (u, w) in probe.q.windows(2).enumerate() {
                 let settled = darboux(w[0], w[1]);
-                self.rest_darboux[u] = limit(self.rest_darboux[u] + (groomed[u] - settled).clamp_length_max(0.05));
+                self.rest_darboux[u] =
+                    limit(self.rest_darboux[u] + (groomed[u] - settled).clamp_length_max(0.05));
             }
             if let (Some(g), Some(r)) = (groomed_root, probe.root_frame) {
-                self.root_rest = limit(self.root_rest + (g - darboux(r, probe.q[0])).clamp_length_max(0.05));
+                self.root_rest =
+                    limit(self.root_rest + (g - darboux(r, probe.q[0])).clamp_length_max(0.05));
             }
         }
     }
@@ -338,7 +369,11 @@ impl CosseratSolver {
         for i in 0..n {
             let v = (rod.x[i] - self.x_old[i]) / h;
             let vr = v0 + w0.cross(rod.x[i]);
-            rod.v[i] = if rod.inv_mass[i] > 0.0 { vr + (v - vr) * decay } else { v };
+            rod.v[i] = if rod.inv_mass[i] > 0.0 {
+                vr + (v - vr) * decay
+            } else {
+                v
+            };
         }
         for j in 0..m {
             let mut d = rod.q[j] * self.q_old[j].conjugate();
@@ -346,7 +381,11 @@ impl CosseratSolver {
                 d = -d;
             }
             let w = DVec3::new(d.x, d.y, d.z) * (2.0 / h);
-            rod.omega[j] = if rod.inv_qmass[j] > 0.0 { w0 + (w - w0) * decay } else { w };
+            rod.omega[j] = if rod.inv_qmass[j] > 0.0 {
+                w0 + (w - w0) * decay
+            } else {
+                w
+            };
         }
     }
 
@@ -366,8 +405,13 @@ impl CosseratSolver {
             let c = (rod.x[j + 1] - rod.x[j]) / l[j] - d3;
             let s = (w[j] + w[j + 1]) / (l[j] * l[j]) + at;
             let wq = 4.0 * rod.inv_qmass[j];
-            let mut d = DMat3::from_diagonal(DVec3::splat(s + wq)) - DMat3::from_cols(d3 * d3.x, d3 * d3.y, d3 * d3.z) * wq;
-            let u = if j + 1 < m { -w[j + 1] / (l[j] * l[j + 1]) } else { 0.0 };
+            let mut d = DMat3::from_diagonal(DVec3::splat(s + wq))
+                - DMat3::from_cols(d3 * d3.x, d3 * d3.y, d3 * d3.z) * wq;
+            let u = if j + 1 < m {
+                -w[j + 1] / (l[j] * l[j + 1])
+            } else {
+                0.0
+            };
             let mut r = -c - at * self.lambda_s[j];
             if j > 0 {
                 // Eliminate the block below the diagonal (symmetric, scalar U).
@@ -381,7 +425,11 @@ impl CosseratSolver {
             self.rhs.push(r);
         }
         for j in (0..m).rev() {
-            let next = if j + 1 < m { self.rhs[j + 1] } else { DVec3::ZERO };
+            let next = if j + 1 < m {
+                self.rhs[j + 1]
+            } else {
+                DVec3::ZERO
+            };
             self.rhs[j] = self.dinv[j] * (self.rhs[j] - next * self.upper[j]);
         }
         for j in 0..m {
@@ -423,7 +471,11 @@ impl CosseratSolver {
             let omega = darboux(qa, qb);
             let r = rod.rest_darboux[u];
             // q and −q are the same rotation: compare with the nearer rest.
-            let r = if (omega - r).length_squared() > (omega + r).length_squared() { -r } else { r };
+            let r = if (omega - r).length_squared() > (omega + r).length_squared() {
+                -r
+            } else {
+                r
+            };
             let c = omega - r;
             let at = alpha / (h * h);
             let dl = (-c - at * self.lambda_b[u]) / (DVec3::splat(w) + at);
@@ -481,14 +533,25 @@ mod tests {
 
     #[test]
     fn an_unloaded_rod_stays_at_rest() {
-        let pts: Vec<DVec3> = (0..10).map(|i| DVec3::new(0.01 * i as f64, 0.002 * (i * i) as f64, 0.0)).collect();
-        let mat = RodMaterial { young_modulus: 1e9, shear_modulus: 4e8, density: 1000.0 };
+        let pts: Vec<DVec3> = (0..10)
+            .map(|i| DVec3::new(0.01 * i as f64, 0.002 * (i * i) as f64, 0.0))
+            .collect();
+        let mat = RodMaterial {
+            young_modulus: 1e9,
+            shear_modulus: 4e8,
+            density: 1000.0,
+        };
         let mut rod = Rod::new(&pts, &[0.001; 10], &mat, true);
         let mut s = CosseratSolver::default();
         for _ in 0..200 {
             s.step(&mut rod, &StepEnv::default(), 1e-3, 1);
         }
-        let err = rod.x.iter().zip(&pts).map(|(a, b)| a.distance(*b)).fold(0.0f64, f64::max);
+        let err = rod
+            .x
+            .iter()
+            .zip(&pts)
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0f64, f64::max);
         assert!(err < 1e-6, "drift {err}");
     }
 }

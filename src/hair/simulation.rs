@@ -81,8 +81,13 @@ impl HairSimulation {
     pub fn new(scene: &Scene) -> Result<Self, HairError> {
         let character = Character::new(&scene.character).map_err(HairError::Setup)?;
         let hp = &scene.hair;
-        let strands = groom(&scene.groom, hp, scene.character.head_centre, scene.character.head_radius)
-            .map_err(HairError::Setup)?;
+        let strands = groom(
+            &scene.groom,
+            hp,
+            scene.character.head_centre,
+            scene.character.head_radius,
+        )
+        .map_err(HairError::Setup)?;
         let fps = scene.output.fps as f64;
         let h = 1.0 / (fps * hp.substeps.max(1) as f64);
         let pose = character.pose(0.0);
@@ -98,7 +103,10 @@ impl HairSimulation {
             let n = s.points.len();
             let world: Vec<DVec3> = s.points.iter().map(|p| pose.point(*p).as_dvec3()).collect();
             let radius: Vec<f64> = (0..n)
-                .map(|i| (hp.thickness * hp.thickness_profile.eval(i as f32 / (n - 1).max(1) as f32)) as f64)
+                .map(|i| {
+                    (hp.thickness * hp.thickness_profile.eval(i as f32 / (n - 1).max(1) as f32))
+                        as f64
+                })
                 .collect();
             let mut rod = Rod::new(&world, &radius, &mat, true);
             if hp.sag_free {
@@ -129,7 +137,10 @@ impl HairSimulation {
             frame_start: scene.output.frame_start,
             h,
             steps_done: 0,
-            frame: HairFrame { time: 0.0, strands: Vec::new() },
+            frame: HairFrame {
+                time: 0.0,
+                strands: Vec::new(),
+            },
         };
         sim.frame = sim.snapshot();
         Ok(sim)
@@ -164,7 +175,10 @@ impl HairSimulation {
     pub fn advance_to(&mut self, time: f32) -> Result<&HairFrame, HairError> {
         let target = (time as f64 / self.h).round().max(0.0) as u64;
         if target < self.steps_done {
-            return Err(HairError::Backwards { from: self.time() as f32, to: time });
+            return Err(HairError::Backwards {
+                from: self.time() as f32,
+                to: time,
+            });
         }
         while self.steps_done < target {
             self.substep();
@@ -227,7 +241,12 @@ impl HairSimulation {
     /// velocity sidecar `.json` (format in the module doc), atomically.
     pub fn write_frame(&self, dir: &Path, frame: u32) -> Result<(), HairError> {
         let stem = format!("{}_hair.{frame:04}", self.name);
-        let pts: Vec<Vec<Vec3>> = self.frame.strands.iter().map(|s| s.points.clone()).collect();
+        let pts: Vec<Vec<Vec3>> = self
+            .frame
+            .strands
+            .iter()
+            .map(|s| s.points.clone())
+            .collect();
         write_strands(&dir.join(format!("{stem}.obj")), &pts)?;
         let json = serde_json::json!({
             "frame": frame,

@@ -152,7 +152,9 @@ pub fn strands_to_obj(strands: &[Vec<Vec3>]) -> String {
 /// Writes strands as OBJ, atomically.
 pub fn write_strands(path: &Path, strands: &[Vec<Vec3>]) -> Result<(), WriteError> {
     let text = strands_to_obj(strands);
-    write_atomic(path, |tmp| std::fs::write(tmp, &text).map_err(|e| e.to_string()))
+    write_atomic(path, |tmp| {
+        std::fs::write(tmp, &text).map_err(|e| e.to_string())
+    })
 }
 
 #[cfg(test)]
@@ -172,10 +174,7 @@ mod tests {
 
     #[test]
     fn written_strands_read_back() {
-        let s = vec![
-            vec![Vec3::ZERO, Vec3::X, Vec3::Y],
-            vec![Vec3::Z, Vec3::ONE],
-        ];
+        let s = vec![vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![Vec3::Z, Vec3::ONE]];
         let o = ObjData::parse(&strands_to_obj(&s)).unwrap();
         let lines = o.polylines();
         assert_eq!(lines, vec![vec![0, 1, 2], vec![3, 4]]);
