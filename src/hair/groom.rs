@@ -125,7 +125,7 @@ pub fn mesh_roots(
             cum.push(total);
         }
     }
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return Err("groom: no mesh faces inside the scalp cap".into());
     }
     Ok((0..count as u64)

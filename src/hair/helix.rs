@@ -91,7 +91,7 @@ pub fn artist_strand(points: &[Vec3], length: f32, n: usize) -> Option<Vec<Vec3>
         return None;
     }
     let total: f32 = points.windows(2).map(|w| w[0].distance(w[1])).sum();
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return None;
     }
     let k = length / total;
