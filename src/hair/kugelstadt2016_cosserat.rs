@@ -275,6 +275,17 @@ fn limit(d: DVec3) -> DVec3 {
     d.clamp_length_max(0.7)
 }
 
+/// `Im(q̄ₐ q_b) − Ω₀`, with the rest taken on the same side of the double
+/// cover as the current relative rotation (q and −q are one rotation): the
+/// rest quaternion is `(Ω₀, √(1 − |Ω₀|²))` and its sign follows the 4-D dot.
+fn bend_error(a: DQuat, b: DQuat, rest: DVec3) -> DVec3 {
+    let d = a.conjugate() * b;
+    let rw = (1.0 - rest.length_squared()).max(0.0).sqrt();
+    let dot = d.w * rw + d.x * rest.x + d.y * rest.y + d.z * rest.z;
+    let rest = if dot < 0.0 { -rest } else { rest };
+    DVec3::new(d.x, d.y, d.z) - rest
+}
+
 /// The world a substep sees.
 #[derive(Debug, Clone, Default)]
 pub struct StepEnv<'a> {
@@ -450,7 +461,7 @@ impl CosseratSolver {
             let alpha = rod.root_compliance;
             let w = rod.inv_qmass[0];
             if alpha.is_finite() && w > 0.0 {
-                let c = darboux(rf, q0) - rod.root_rest;
+                let c = bend_error(rf, q0, rod.root_rest);
                 let at = alpha / (h * h);
                 let dl = (-c - at * self.lambda_root) / (DVec3::splat(w) + at);
                 self.lambda_root += dl;
@@ -468,15 +479,7 @@ impl CosseratSolver {
                 continue;
             }
             let (qa, qb) = (rod.q[u], rod.q[u + 1]);
-            let omega = darboux(qa, qb);
-            let r = rod.rest_darboux[u];
-            // q and −q are the same rotation: compare with the nearer rest.
-            let r = if (omega - r).length_squared() > (omega + r).length_squared() {
-                -r
-            } else {
-                r
-            };
-            let c = omega - r;
+            let c = bend_error(qa, qb, rod.rest_darboux[u]);
             let at = alpha / (h * h);
             let dl = (-c - at * self.lambda_b[u]) / (DVec3::splat(w) + at);
             self.lambda_b[u] += dl;

@@ -162,6 +162,6 @@ parameters! {
         sag_free: bool = true, "";
         /// Sag-free refinement passes on the solver's own fixed point (each settles the strand for 0.4 s
         /// at init). 0 uses the analytic weight moments alone.
-        sag_free_passes: u32 = 0, "", 0 => 20;
+        sag_free_passes: u32 = 3, "", 0 => 20;
     }
 }
