@@ -2,4 +2,5 @@
 //! companions. Every file is written atomically ([`atomic`]).
 
 pub mod atomic;
+pub mod obj;
 pub mod vdb;
