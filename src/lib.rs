@@ -29,6 +29,7 @@ pub mod control;
 pub mod grid;
 pub mod hair;
 pub mod io;
+pub mod pipeline;
 pub mod progress;
 pub mod pyro;
 pub mod render;

@@ -7,6 +7,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use clap::Parser;
+use firehair::pipeline::{simulate, SimulateOptions};
 use firehair::progress::ProgressMode;
 use firehair::scene::{reference, Scene};
 
@@ -95,12 +96,12 @@ fn run(cli: Cli) -> Result<(), Failure> {
         }
         Command::Simulate {
             scene,
-            out: _,
+            out,
             frames,
             threads,
             set,
-            hair_only: _,
-            render: _,
+            hair_only,
+            render,
         } => {
             let mut scene = load_scene(scene.as_deref(), &set)?;
             if let Some(f) = frames {
@@ -115,9 +116,13 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 )));
             }
             thread_pool(threads)?;
-            Err(Failure::run(
-                "the simulation stages are not in this build yet",
-            ))
+            let options = SimulateOptions {
+                out,
+                hair_only,
+                render,
+                progress: progress_mode(cli.quiet),
+            };
+            simulate(&scene, &options).map(|_| ()).map_err(Failure::run)
         }
         Command::Inspect { files, json } => {
             let mut reports = Vec::new();
