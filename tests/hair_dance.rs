@@ -5,7 +5,6 @@
 use firehair::hair::parameters::Motion;
 use firehair::hair::HairSimulation;
 use firehair::scene::Scene;
-use glam::Vec3;
 
 fn dance_scene(frames: u32) -> Scene {
     let mut scene = Scene::builtin();
@@ -19,13 +18,11 @@ fn dance_keeps_length_stays_outside_and_roots_glued() {
     let scene = dance_scene(48);
     let mut sim = HairSimulation::new(&scene).unwrap();
     let rest: Vec<Vec<f64>> = sim.rods().iter().map(|r| r.rest_length.clone()).collect();
-    let hc = &scene.character;
     let (mut max_strain, mut max_depth, mut max_root, mut max_speed) =
         (0.0f64, f32::MIN, 0.0f32, 0.0f32);
     for f in scene.output.frame_start..=scene.output.frame_end {
         let t = sim.frame_time(f);
         let frame = sim.advance_to(t).unwrap().clone();
-        let pose = sim.character().pose(frame.time);
         let colliders = sim.character().colliders(frame.time);
         for (k, s) in frame.strands.iter().enumerate() {
             for (i, w) in s.points.windows(2).enumerate() {
@@ -44,12 +41,7 @@ fn dance_keeps_length_stays_outside_and_roots_glued() {
                 .velocities
                 .iter()
                 .fold(max_speed, |m, v| m.max(v.length()));
-            // The root's head point: where the groom put it, moved by the pose.
-            let _ = hc;
-            let groomed = sim.rods()[k].x[0].as_vec3();
-            assert_eq!(groomed, s.points[0]);
         }
-        let _ = pose;
         max_root = max_root.max(root_error(&sim, frame.time));
     }
     println!("dance, {} frames: max segment strain {:.4}%, max depth {:.3} thicknesses, max root error {:.2e} m, max speed {:.2} m/s",
@@ -148,6 +140,5 @@ fn frames_are_written_as_segments_with_a_velocity_sidecar() {
     let expect = sim.frame().strands[1].velocities[5];
     assert!((v[0].as_f64().unwrap() as f32 - expect.x).abs() < 1e-6);
     assert_eq!(json["frame"], 2);
-    let _ = Vec3::ZERO;
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -18,6 +18,7 @@
 
 use glam::{EulerRot, Quat, Vec3};
 
+use super::bvh::Bvh;
 use super::parameters::{CharacterParameters, Motion};
 
 /// A rigid transform: `world = translation + rotation · local`.
@@ -113,6 +114,7 @@ impl Collider {
 pub struct Character {
     params: CharacterParameters,
     keys: Vec<(f32, Vec3, Vec3)>,
+    bvh: Option<Bvh>,
 }
 
 impl Character {
@@ -142,9 +144,19 @@ impl Character {
         if params.motion == Motion::Keyframes && keys.is_empty() {
             return Err("character.motion = \"keyframes\" needs character.keyframes".into());
         }
+        let bvh = if params.motion == Motion::Bvh {
+            let b = Bvh::load(std::path::Path::new(&params.bvh_file))
+                .map_err(|e| format!("character.bvh_file: {e}"))?;
+            b.joint_world(&params.bvh_joint, 0.0, params.bvh_scale)
+                .map_err(|e| format!("character.bvh_joint: {e}"))?;
+            Some(b)
+        } else {
+            None
+        };
         Ok(Character {
             params: params.clone(),
             keys,
+            bvh,
         })
     }
 
@@ -187,6 +199,7 @@ impl Character {
                 (tr, rot)
             }
             Motion::Keyframes => self.keyframe_channels(t),
+            Motion::Bvh => (Vec3::ZERO, Vec3::ZERO),
         }
     }
 
@@ -227,6 +240,19 @@ impl Character {
 
     /// The rigid transform at `t` (s): rotation about the pivot, then translation.
     pub fn pose(&self, t: f32) -> Pose {
+        if let Some(b) = &self.bvh {
+            // The joint's motion relative to its first frame.
+            let (name, scale) = (&self.params.bvh_joint, self.params.bvh_scale);
+            let first = b
+                .joint_world(name, 0.0, scale)
+                .unwrap_or((Quat::IDENTITY, Vec3::ZERO));
+            let now = b.joint_world(name, t, scale).unwrap_or(first);
+            let rotation = (now.0 * first.0.inverse()).normalize();
+            return Pose {
+                rotation,
+                translation: now.1 - rotation * first.1,
+            };
+        }
         let (tr, e) = self.channels(t);
         let rotation = Quat::from_euler(EulerRot::YXZ, e.y, e.x, e.z);
         let pivot = self.params.pivot;
@@ -337,6 +363,43 @@ mod tests {
         let (w, d) = (peak(&ch(Motion::Walk)), peak(&ch(Motion::Dance)));
         assert!(d >= 3.0, "dance peak angular speed {d}");
         assert!(w < 1.0, "walk peak angular speed {w}");
+    }
+
+    #[test]
+    fn bvh_joint_drives_the_head() {
+        let dir = std::env::temp_dir().join(format!("fh-bvh-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("m.bvh");
+        std::fs::write(
+            &path,
+            "HIERARCHY ROOT Hips { OFFSET 0 100 0 CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation \
+             JOINT Head { OFFSET 0 60 0 CHANNELS 3 Zrotation Xrotation Yrotation End Site { OFFSET 0 10 0 } } } \
+             MOTION Frames: 3 Frame Time: 0.5 0 0 0 0 0 0 0 0 0 50 0 0 0 0 0 0 0 0 50 0 0 0 0 90 0 0 0",
+        )
+        .unwrap();
+        let p = CharacterParameters {
+            motion: Motion::Bvh,
+            bvh_file: path.display().to_string(),
+            ..Default::default()
+        };
+        let c = Character::new(&p).unwrap();
+        let head = p.head_centre;
+        assert!((c.pose(0.0).point(head) - head).length() < 1e-5);
+        // Frame 1: the hips moved 50 cm along x.
+        assert!((c.pose(0.5).point(head) - (head + Vec3::new(0.5, 0.0, 0.0))).length() < 1e-5);
+        // Frame 2: the hips also yawed 90°: x turns to −z.
+        let r = c.pose(1.0).rotation;
+        assert!(
+            (r * Vec3::X - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-5,
+            "{}",
+            r * Vec3::X
+        );
+        let bad = CharacterParameters {
+            bvh_joint: "Neck".into(),
+            ..p
+        };
+        assert!(Character::new(&bad).unwrap_err().contains("bvh_joint"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -10,9 +10,11 @@
 //! algorithm) and the rod does not stretch however many vertices it has.
 //! Bend-twist between neighbouring segments: `Im(q̄ᵤ qᵤ₊₁) − Ω₀ = 0` with
 //! compliance `l/(4·E·I)` (bend) and `l/(4·G·J)` (twist), Gauss-Seidel.
-//! Stiffness is physical (E, G, strand radius). At large substeps XPBD makes
-//! bending stiffer than E·I by the factor `1 + w·h²/α`; the static tests use
-//! substeps where that factor is ≈ 1.
+//! Stiffness is physical (E, G, strand radius). With one iteration, XPBD's
+//! fixed point has bending compliance `α + w·h²` (w: the joint's inverse
+//! rotational mass), so large substeps make bending softer than E·I; the
+//! static tests use substeps where `w·h²/α ≪ 1`, and the sag-free rest
+//! accounts for it.
 //!
 //! Root glue (the thesis' wireglue): vertex 0 and segment 0 have zero inverse
 //! mass and follow the head. Collisions push vertices out of spheres and

@@ -11,6 +11,7 @@
 //! - [`kugelstadt2016_cosserat`]: the rod solver;
 //! - [`simulation`]: [`HairSimulation`], the driver and per-frame output.
 
+pub mod bvh;
 pub mod character;
 pub mod groom;
 pub mod helix;

@@ -24,6 +24,8 @@ param_enum! {
         Dance = "dance",
         /// The `keyframes` list.
         Keyframes = "keyframes",
+        /// Motion capture: the joint `bvh_joint` of `bvh_file` drives the character.
+        Bvh = "bvh",
     }
 }
 
@@ -76,6 +78,12 @@ parameters! {
         /// as Euler angles in degrees applied yaw (y), then pitch (x), then roll (z), about `pivot`.
         /// Interpolated by Catmull-Rom; held before the first and after the last key.
         keyframes: Vec<Vec<f32>> = Vec::new(), "s, m, deg";
+        /// BVH motion-capture file (`motion = "bvh"`).
+        bvh_file: String = String::new(), "";
+        /// The BVH joint whose world transform moves the head and body (relative to its first frame).
+        bvh_joint: String = "Head".to_string(), "";
+        /// Scale from BVH units to metres (0.01 for centimetres).
+        bvh_scale: f32 = 0.01, "m/unit", 0.0 => 1000.0;
     }
 }
 
