@@ -44,7 +44,11 @@ fn inspect_prints_grids_and_bytes_per_active_voxel() {
         .args(["inspect", file.to_str().unwrap()])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8(out.stdout).unwrap();
     println!("{text}");
     assert!(text.contains("grid \"density\": FogVolume Float"), "{text}");
@@ -106,8 +110,17 @@ fn render_writes_exr_png_and_a_contact_sheet() {
         ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    for f in ["shot.0001.exr", "shot.0001.png", "shot.0002.png", "contact_sheet.png"] {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "shot.0001.exr",
+        "shot.0001.png",
+        "shot.0002.png",
+        "contact_sheet.png",
+    ] {
         assert!(out_dir.join(f).is_file(), "{f} missing");
     }
     std::fs::remove_dir_all(&dir).unwrap();
