@@ -33,8 +33,8 @@ use crate::progress::{Progress, ProgressMode};
 use crate::pyro::{self, FrameReport, PyroError, PyroSolver, PyroState, Sources};
 use crate::render::{self, RenderError, Volume};
 use crate::scene::output::CacheGrid;
+use crate::scene::source_mode::SourceMode;
 use crate::scene::Scene;
-use crate::source::mode::SourceMode as StageMode;
 use crate::source::{FuelSource, FuelSourceBuilder};
 
 /// How `simulate` runs.
@@ -147,15 +147,6 @@ impl pyro::Collider for CharacterCollider {
     }
 }
 
-fn pyro_mode(m: StageMode) -> pyro::SourceMode {
-    match m {
-        StageMode::Add => pyro::SourceMode::Add,
-        StageMode::Set => pyro::SourceMode::Set,
-        StageMode::Max => pyro::SourceMode::Max,
-        StageMode::None => pyro::SourceMode::None,
-    }
-}
-
 /// Copies a field onto a larger topology that holds every tile of its own.
 fn onto<T: GridValue>(topo: &Topology, from_topo: &Topology, from: &Field<T>) -> Field<T> {
     let mut out = Field::new(topo, from.background);
@@ -179,11 +170,11 @@ pub fn pyro_sources(scene: &Scene, control: &ControlField, fuel: &FuelSource) ->
     s.temperature = Some(onto(&topo, &fuel.topo, &fuel.temperature));
     s.density = Some(onto(&topo, &fuel.topo, &fuel.density));
     s.vel = Some(onto(&topo, &fuel.topo, &fuel.vel));
-    s.fuel_mode = pyro_mode(f.fuel_mode);
-    s.temperature_mode = pyro_mode(f.temperature_mode);
-    s.density_mode = pyro_mode(f.density_mode);
-    s.vel_mode = pyro_mode(f.velocity_mode);
-    if scene.control.velocity_mode != StageMode::None {
+    s.fuel_mode = f.fuel_mode;
+    s.temperature_mode = f.temperature_mode;
+    s.density_mode = f.density_mode;
+    s.vel_mode = f.velocity_mode;
+    if scene.control.velocity_mode != SourceMode::None {
         s.control_vel = Some(onto(&topo, &control.topo, &control.vel));
         // The weight is a kernel sum (1–3 inside a tube); the solver wants 0..1.
         let mut w = onto(&topo, &control.topo, &control.weight);
@@ -254,7 +245,8 @@ fn preview_volume(state: &PyroState) -> Volume {
 pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, PipelineError> {
     let start = Instant::now();
     let out = &opts.out;
-    std::fs::create_dir_all(out).map_err(|e| io_err(out, format!("cannot create the output folder: {e}")))?;
+    std::fs::create_dir_all(out)
+        .map_err(|e| io_err(out, format!("cannot create the output folder: {e}")))?;
     let render_dir = out.join("render");
     if opts.render {
         std::fs::create_dir_all(&render_dir).map_err(|e| io_err(&render_dir, e))?;

@@ -36,12 +36,12 @@
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
-use super::tile_bins::TileBins;
 use super::wang2016_scatter::ControlPoint;
 use super::ControlField;
 use crate::grid::{
     tile_of, tile_origin, voxel_offset, Field, Mask, Topology, Transform, TILE_DIM, TILE_VOXELS,
 };
+use crate::tools::tile_bins::TileBins;
 
 /// Smallest kernel radius in voxels: half the voxel diagonal, so every
 /// point reaches the voxel centre nearest to it.

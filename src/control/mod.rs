@@ -9,7 +9,7 @@
 //! Cost (so the pyro stage can choose to call it per substep or per
 //! frame): linear in the number of scattered points — `samples` per strand,
 //! more when `point_distance` asks for a denser cloud — with two parts,
-//! the curl noise (18 gradient-noise evaluations per point, skipped when
+//! the curl noise (3 analytic-gradient noise evaluations per point, skipped when
 //! `noise_amplitude = 0`) and the splat (about 27 voxels per point at the
 //! default one-voxel `sample_distance`). `benches/control_field.rs`
 //! measures it on 40 helical strands, 0.35 m, 0.01 m voxels (figures
@@ -44,8 +44,6 @@
 
 pub mod average_splat;
 pub mod parameters;
-pub mod resample;
-pub mod tile_bins;
 pub mod wang2016_scatter;
 
 use glam::Vec3;
@@ -55,7 +53,7 @@ pub use parameters::ControlParameters;
 
 use crate::grid::{Field, Topology, Transform};
 use crate::hair::strand::HairFrame;
-use tile_bins::TileBins;
+use crate::tools::tile_bins::TileBins;
 use wang2016_scatter::{scatter_strand, ControlPoint, Scratch};
 
 /// The control field on its own sparse topology (the pyro lattice).

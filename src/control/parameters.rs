@@ -2,7 +2,7 @@
 
 use crate::parameters;
 use crate::scene::ramp::{Interpolation, Ramp};
-use crate::source::mode::SourceMode;
+use crate::scene::source_mode::SourceMode;
 
 parameters! {
     /// The velocity control field built around each strand (thesis §7.2, §8.2).

@@ -42,10 +42,10 @@
 
 use glam::Vec3;
 
-use super::resample::{resample, tangents};
 use super::ControlParameters;
 use crate::hair::strand::Strand;
-use crate::tools::noise::{curl, hash32, random01};
+use crate::tools::noise::{curl, noise_seed, random01, strand_seed};
+use crate::tools::resample::{resample, tangents};
 
 /// Most scattered copies one sample may get (bounds memory when
 /// `point_distance` is tiny).
@@ -66,16 +66,6 @@ pub struct Scratch {
     p: Vec<Vec3>,
     v: Vec<Vec3>,
     t: Vec<Vec3>,
-}
-
-/// Seed of one strand's random stream.
-pub fn strand_seed(seed: u64, strand: usize) -> u64 {
-    seed ^ (strand as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15)
-}
-
-/// Seed of the curl noise (the noise takes 32 bits).
-pub fn noise_seed(seed: u64) -> u32 {
-    hash32(seed as u32) ^ hash32((seed >> 32) as u32 ^ 0x68e3_1da4)
 }
 
 /// Appends strand `index`'s scattered points to `out`. A strand with under

@@ -2,9 +2,8 @@
 //! control field on their own topology ([`Sources`]), each combined by a
 //! [`SourceMode`], and the colliders ([`Collider`]).
 //!
-//! Modes: `add` adds the source as a rate per second (φ += s·dt), `set`
-//! replaces φ by s where the source is non-zero, `max` keeps the larger,
-//! `none` ignores the field.
+//! The modes are the scene's [`SourceMode`], defined (with the rule
+//! [`SourceMode::apply`] follows) in [`crate::scene::source_mode`].
 //!
 //! ```
 //! use firehair::pyro::{Collider, SourceMode, SphereCollider};
@@ -17,34 +16,10 @@
 
 use glam::Vec3;
 
+pub use crate::scene::source_mode::SourceMode;
+
 use crate::grid::{Field, Topology};
 use crate::tools::activate::segment_distance;
-
-/// How a source value combines with the field it feeds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-pub enum SourceMode {
-    /// φ += s·dt (s is a rate per second).
-    Add,
-    /// φ = s where s ≠ 0.
-    Set,
-    /// φ = max(φ, s).
-    Max,
-    /// The source is ignored.
-    None,
-}
-
-impl SourceMode {
-    /// Combines the current value `v` with the source value `s` over `dt`.
-    #[inline]
-    pub fn apply(self, v: f32, s: f32, dt: f32) -> f32 {
-        match self {
-            SourceMode::Add => v + s * dt,
-            SourceMode::Set if s != 0.0 => s,
-            SourceMode::Max => v.max(s),
-            _ => v,
-        }
-    }
-}
 
 /// Inputs of one substep, on their own topology (any voxel size). Fields
 /// are cell-centred and sampled trilinearly at the pyro voxels.

@@ -19,6 +19,7 @@ pub mod output;
 pub mod param;
 pub mod ramp;
 pub mod reference;
+pub mod source_mode;
 
 use std::collections::BTreeMap;
 use std::fmt;

@@ -6,7 +6,7 @@
 //! `coverage × noise` (so overlapping joints of a chain do not double),
 //! and the source velocity is the coverage-weighted average of each
 //! capsule's velocity at the voxel's nearest point on its axis. Capsules
-//! are binned by tile ([`crate::control::tile_bins`]) and each tile is
+//! are binned by tile ([`crate::tools::tile_bins`]) and each tile is
 //! filled by one thread in capsule order, so the result is bit-identical
 //! for any thread count.
 //!
@@ -21,9 +21,9 @@ use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
 use super::cylinders::Cylinder;
-use crate::control::tile_bins::TileBins;
 use crate::grid::{offset_to_local, tile_origin, Mask, Topology, Transform, TILE_VOXELS};
 use crate::tools::activate::capsule_tiles;
+use crate::tools::tile_bins::TileBins;
 
 /// Coverage of a voxel at distance `d` from a surface of radius `r`, with
 /// the edge smoothed over `dx`.

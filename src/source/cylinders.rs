@@ -26,8 +26,8 @@
 use glam::Vec3;
 
 use super::{FuelMode, FuelParameters};
-use crate::control::resample::resample;
 use crate::tools::noise::random01;
+use crate::tools::resample::resample;
 
 /// The animated noise of one cylinder: a lattice offset (decorrelates it
 /// from its neighbours) and a unit drift direction.
@@ -60,7 +60,7 @@ pub struct Cylinder {
 
 /// The noise of cylinder `k` of strand `strand`.
 pub fn noise_id(seed: u64, strand: usize, k: usize) -> NoiseId {
-    let s = crate::control::wang2016_scatter::strand_seed(seed, strand);
+    let s = crate::tools::noise::strand_seed(seed, strand);
     let r = |j: u64| random01(s, 8 * k as u64 + j);
     let offset = Vec3::new(r(0), r(1), r(2)) * 1000.0;
     // Uniform direction on the sphere.

@@ -4,9 +4,10 @@
 //! Stage 2b: strands → small tapered cylinders ([`cylinders`]), each with
 //! its own animated noise → anti-aliased sparse fuel, temperature, density
 //! and velocity sources ([`aa_capsule`]). How each source combines with the
-//! simulation's field is set per field by a [`mode::SourceMode`]
-//! (`fuel_mode`, `temperature_mode`, `density_mode`, `velocity_mode`);
-//! the pyro stage applies it with [`mode::combine`].
+//! simulation's field is set per field by a
+//! [`SourceMode`](crate::scene::source_mode::SourceMode) (`fuel_mode`,
+//! `temperature_mode`, `density_mode`, `velocity_mode`), applied by the
+//! pyro stage.
 //!
 //! Emission multiplier of a cylinder at world point `p` and time `t`:
 //! `max(0, 1 + 2 × noise_amplitude × fbm(noise_frequency × (p − drift ×
@@ -32,7 +33,6 @@
 
 pub mod aa_capsule;
 pub mod cylinders;
-pub mod mode;
 pub mod parameters;
 
 use glam::Vec3;
@@ -40,11 +40,11 @@ use rayon::prelude::*;
 
 pub use parameters::{FuelMode, FuelParameters};
 
-use crate::control::tile_bins::TileBins;
-use crate::control::wang2016_scatter::noise_seed;
 use crate::grid::{Field, Topology, Transform};
 use crate::hair::strand::HairFrame;
 use crate::tools::noise::fbm;
+use crate::tools::noise::noise_seed;
+use crate::tools::tile_bins::TileBins;
 use cylinders::{strand_cylinders, Cylinder};
 
 /// The fuel source on its own sparse topology (the pyro lattice).

@@ -3,7 +3,7 @@
 use crate::param_enum;
 use crate::parameters;
 use crate::scene::ramp::{Interpolation, Ramp};
-use crate::source::mode::SourceMode;
+use crate::scene::source_mode::SourceMode;
 
 param_enum! {
     /// How a strand becomes fuel cylinders (thesis Fig 7.10).

@@ -65,22 +65,53 @@ fn fade(t: f32) -> f32 {
     t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
 }
 
+/// d fade / dt = 30 t² (t − 1)².
+#[inline]
+fn fade_derivative(t: f32) -> f32 {
+    30.0 * t * t * (t - 1.0) * (t - 1.0)
+}
+
+/// A value and its gradient, interpolated as one: `a + (b − a) t` and its
+/// derivative by the product rule, `dt` being the gradient of `t`.
+#[inline]
+fn lerp_with_gradient(a: (f32, Vec3), b: (f32, Vec3), t: f32, dt: Vec3) -> (f32, Vec3) {
+    (
+        a.0 + (b.0 - a.0) * t,
+        a.1 + (b.1 - a.1) * t + dt * (b.0 - a.0),
+    )
+}
+
 /// Gradient noise at `p`, in about [−1, 1], zero at lattice points.
+#[inline]
 pub fn perlin(p: Vec3, seed: u32) -> f32 {
+    perlin_with_gradient(p, seed).0
+}
+
+/// [`perlin`] and its analytic gradient ∇n at `p` (the value is the same
+/// bits as `perlin`'s). Each corner contributes `g·(f − d)`, whose gradient
+/// is `g`; the trilinear blend by the quintic fade adds the fade's slope.
+pub fn perlin_with_gradient(p: Vec3, seed: u32) -> (f32, Vec3) {
     let b = p.floor();
     let f = p - b;
     let (ix, iy, iz) = (b.x as i32, b.y as i32, b.z as i32);
     let u = Vec3::new(fade(f.x), fade(f.y), fade(f.z));
+    let du = Vec3::new(
+        fade_derivative(f.x),
+        fade_derivative(f.y),
+        fade_derivative(f.z),
+    );
     let corner = |dx: i32, dy: i32, dz: i32| {
         let g = GRADIENTS[(lattice_hash(ix + dx, iy + dy, iz + dz, seed) % 12) as usize];
-        g.dot(f - Vec3::new(dx as f32, dy as f32, dz as f32))
+        (g.dot(f - Vec3::new(dx as f32, dy as f32, dz as f32)), g)
     };
-    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-    let x00 = lerp(corner(0, 0, 0), corner(1, 0, 0), u.x);
-    let x10 = lerp(corner(0, 1, 0), corner(1, 1, 0), u.x);
-    let x01 = lerp(corner(0, 0, 1), corner(1, 0, 1), u.x);
-    let x11 = lerp(corner(0, 1, 1), corner(1, 1, 1), u.x);
-    lerp(lerp(x00, x10, u.y), lerp(x01, x11, u.y), u.z)
+    let (ux, uy, uz) = (Vec3::X * du.x, Vec3::Y * du.y, Vec3::Z * du.z);
+    let x00 = lerp_with_gradient(corner(0, 0, 0), corner(1, 0, 0), u.x, ux);
+    let x10 = lerp_with_gradient(corner(0, 1, 0), corner(1, 1, 0), u.x, ux);
+    let x01 = lerp_with_gradient(corner(0, 0, 1), corner(1, 0, 1), u.x, ux);
+    let x11 = lerp_with_gradient(corner(0, 1, 1), corner(1, 1, 1), u.x, ux);
+    let y0 = lerp_with_gradient(x00, x10, u.y, uy);
+    let y1 = lerp_with_gradient(x01, x11, u.y, uy);
+    lerp_with_gradient(y0, y1, u.z, uz)
 }
 
 /// Fractal sum of `octaves` of noise, each at double frequency and half amplitude.
@@ -95,28 +126,36 @@ pub fn fbm(p: Vec3, seed: u32, octaves: u32) -> f32 {
     sum / norm
 }
 
-/// A vector potential of three decorrelated noises, animated by `time`
-/// (the fourth dimension is folded in as a drift of the sample point).
-fn potential(p: Vec3, time: f32, seed: u32) -> Vec3 {
-    let drift = Vec3::new(0.0, time, 0.5 * time);
-    Vec3::new(
-        perlin(p + drift, seed),
-        perlin(p + drift + Vec3::new(31.4, 17.3, 5.9), seed ^ 0x5bd1_e995),
-        perlin(p + drift + Vec3::new(-12.7, 43.1, 27.3), seed ^ 0x1b87_3593),
-    )
+/// The vector potential ψ of three decorrelated noises, animated by
+/// `time` (the fourth dimension is folded in as a drift of the sample
+/// point), as the gradients ∇ψx, ∇ψy, ∇ψz.
+fn potential_gradients(p: Vec3, time: f32, seed: u32) -> [Vec3; 3] {
+    let q = p + Vec3::new(0.0, time, 0.5 * time);
+    [
+        perlin_with_gradient(q, seed).1,
+        perlin_with_gradient(q + Vec3::new(31.4, 17.3, 5.9), seed ^ 0x5bd1_e995).1,
+        perlin_with_gradient(q + Vec3::new(-12.7, 43.1, 27.3), seed ^ 0x1b87_3593).1,
+    ]
 }
 
 /// Divergence-free curl noise ∇×ψ at world point `p` (frequency in 1/m),
-/// by central differences of the potential. Magnitude is about 1.
+/// from the potential's analytic gradients (three noise evaluations),
+/// derivatives taken in noise space. Magnitude is about 1.
 pub fn curl(p: Vec3, time: f32, frequency: f32, seed: u32) -> Vec3 {
-    let q = p * frequency;
-    let e = 1e-3;
-    let d = |axis: Vec3| {
-        (potential(q + axis * e, time, seed) - potential(q - axis * e, time, seed)) / (2.0 * e)
-    };
-    let (dx, dy, dz) = (d(Vec3::X), d(Vec3::Y), d(Vec3::Z));
+    let [gx, gy, gz] = potential_gradients(p * frequency, time, seed);
     // (∂ψz/∂y − ∂ψy/∂z, ∂ψx/∂z − ∂ψz/∂x, ∂ψy/∂x − ∂ψx/∂y)
-    Vec3::new(dy.z - dz.y, dz.x - dx.z, dx.y - dy.x)
+    Vec3::new(gz.y - gy.z, gx.z - gz.x, gy.x - gx.y)
+}
+
+/// Seed of strand `strand`'s random stream (for [`random01`]), shared by
+/// the control-field scatter and the fuel cylinders.
+pub fn strand_seed(seed: u64, strand: usize) -> u64 {
+    seed ^ (strand as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+}
+
+/// A 64-bit scene seed folded to the 32 bits the noise takes.
+pub fn noise_seed(seed: u64) -> u32 {
+    hash32(seed as u32) ^ hash32((seed >> 32) as u32 ^ 0x68e3_1da4)
 }
 
 #[cfg(test)]
@@ -134,20 +173,39 @@ mod tests {
         assert!(max <= 1.0 && max > 0.3, "{max}");
     }
 
+    /// Central-difference gradient of `perlin` (step `e`).
+    fn numeric_gradient(p: Vec3, seed: u32, e: f32) -> Vec3 {
+        let d = |a: Vec3| (perlin(p + a * e, seed) - perlin(p - a * e, seed)) / (2.0 * e);
+        Vec3::new(d(Vec3::X), d(Vec3::Y), d(Vec3::Z))
+    }
+
+    #[test]
+    fn analytic_gradient_matches_central_differences() {
+        let mut worst = 0.0f32;
+        for i in 0..500 {
+            let p = Vec3::new(0.137 * i as f32 - 3.0, 0.071 * i as f32, -0.029 * i as f32);
+            let (n, g) = perlin_with_gradient(p, 11);
+            assert_eq!(n.to_bits(), perlin(p, 11).to_bits());
+            worst = worst.max((g - numeric_gradient(p, 11, 1e-3)).length());
+        }
+        assert!(worst < 1e-3 * 4.0, "worst gradient error {worst}");
+    }
+
     #[test]
     fn curl_noise_is_divergence_free() {
-        let h = 1e-2;
-        for i in 0..20 {
+        // div(curl) by central differences of the analytic curl: O(h²)
+        // truncation only, so it shrinks with h.
+        let div = |p: Vec3, h: f32| {
+            let c = |a: Vec3| curl(p + a * h, 0.3, 2.0, 5) - curl(p - a * h, 0.3, 2.0, 5);
+            (c(Vec3::X).x + c(Vec3::Y).y + c(Vec3::Z).z) / (2.0 * h)
+        };
+        let mut worst = 0.0f32;
+        for i in 0..50 {
             let p = Vec3::new(0.31 * i as f32, 0.17 * i as f32 - 1.0, 0.05 * i as f32);
-            let div = (curl(p + Vec3::X * h, 0.3, 2.0, 5).x - curl(p - Vec3::X * h, 0.3, 2.0, 5).x
-                + curl(p + Vec3::Y * h, 0.3, 2.0, 5).y
-                - curl(p - Vec3::Y * h, 0.3, 2.0, 5).y
-                + curl(p + Vec3::Z * h, 0.3, 2.0, 5).z
-                - curl(p - Vec3::Z * h, 0.3, 2.0, 5).z)
-                / (2.0 * h);
-            let mag = curl(p, 0.3, 2.0, 5).length();
-            assert!(div.abs() < 0.05 * mag.max(1.0) * 2.0, "div {div} at {p}");
+            let mag = curl(p, 0.3, 2.0, 5).length().max(1.0);
+            worst = worst.max(div(p, 2e-3).abs() / mag);
         }
+        assert!(worst < 1e-2, "relative divergence {worst}");
     }
 
     #[test]

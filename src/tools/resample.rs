@@ -3,7 +3,7 @@
 //! along by linear interpolation.
 //!
 //! ```
-//! use firehair::control::resample::resample;
+//! use firehair::tools::resample::resample;
 //! use glam::Vec3;
 //! let pts = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0)];
 //! let vel = [Vec3::ZERO, Vec3::Y, Vec3::Y * 2.0];

@@ -8,7 +8,7 @@
 //! order. Owns its scratch memory, so rebuilding every step reuses it.
 //!
 //! ```
-//! use firehair::control::tile_bins::TileBins;
+//! use firehair::tools::tile_bins::TileBins;
 //! use glam::IVec3;
 //! let mut bins = TileBins::new();
 //! // Item 0 touches tiles (1,0,0) and (0,0,0); item 1 touches (0,0,0).
