@@ -9,17 +9,16 @@
 //! Cost (so the pyro stage can choose to call it per substep or per
 //! frame): linear in the number of scattered points — `samples` per strand,
 //! more when `point_distance` asks for a denser cloud — with two parts,
-//! the curl noise (3 analytic-gradient noise evaluations per point, skipped when
-//! `noise_amplitude = 0`) and the splat (about 27 voxels per point at the
-//! default one-voxel `sample_distance`). `benches/control_field.rs`
-//! measures it on 40 helical strands, 0.35 m, 0.01 m voxels (figures
-//! taken on 2 shared cores under load ≈ 8, so upper bounds): about
-//! 1.2–1.8 µs per point with the curl noise, of which the noise is ≈ 80 %,
-//! and ≈ 0.25 µs per point without it. The thesis' one point per sample
-//! costs 12 / 30 / 68 / 147 ms at 250 / 500 / 1000 / 2000 samples
-//! (linear); the default `point_distance` (≈ 70 k points) about 125–150 ms
-//! with noise, 17–28 ms without. Per frame is cheap; per substep, turn
-//! the noise off or let the pyro solver add its own turbulence.
+//! the curl noise (3 analytic-gradient noise evaluations per point,
+//! skipped when `noise_amplitude = 0`) and the splat (about 27 voxels per
+//! point at the default one-voxel `sample_distance`).
+//! `benches/control_field.rs` measures it on 40 helical strands, 0.35 m,
+//! 0.01 m voxels (2 shared cores under load ≈ 5–7, so upper bounds): at
+//! 1000 samples about 19 ms for the thesis' one point per sample (40 k
+//! points, ≈ 0.5 µs a point) and 38 ms at the default `point_distance`
+//! (≈ 62 k points), against 103 ms and 130 ms with the earlier
+//! central-difference curl (18 noise evaluations a point). Per frame is
+//! cheap; per substep, turning the noise off saves most of what is left.
 //!
 //! ```
 //! use firehair::control::{ControlFieldBuilder, ControlParameters};
