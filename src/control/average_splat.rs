@@ -11,14 +11,14 @@
 //! `h`, so it grows with the cloud density).
 //!
 //! Parallel and deterministic: points are binned by tile
-//! ([`super::tile_bins`]), each tile gathers its points in point order on
+//! ([`crate::tools::tile_bins`]), each tile gathers its points in point order on
 //! one thread, so the bits do not depend on the thread count. Cost: one
 //! pass over the points for binning plus, per point, the voxels of its
 //! kernel box (`(2h/dx + 1)³`, 27 for `h` = one voxel).
 //!
 //! ```
 //! use firehair::control::average_splat::splat_average;
-//! use firehair::control::tile_bins::TileBins;
+//! use firehair::tools::tile_bins::TileBins;
 //! use firehair::control::wang2016_scatter::ControlPoint;
 //! use firehair::grid::Transform;
 //! use glam::{IVec3, Vec3};
