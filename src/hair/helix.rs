@@ -58,30 +58,12 @@ pub fn helix(shape: &HelixShape, profile: &Ramp) -> Vec<Vec3> {
 
 /// Resamples a polyline to `n` vertices equally spaced in arc length.
 pub fn resample(points: &[Vec3], n: usize) -> Vec<Vec3> {
-    if points.len() < 2 || n < 2 {
-        return points.to_vec();
+    let (mut p, mut v) = (Vec::new(), Vec::new());
+    if crate::tools::resample::resample(points, &[], n, &mut p, &mut v) > 0.0 {
+        p
+    } else {
+        points.to_vec()
     }
-    let mut cum = vec![0.0f32];
-    for w in points.windows(2) {
-        cum.push(cum.last().copied().unwrap_or(0.0) + w[0].distance(w[1]));
-    }
-    let total = *cum.last().unwrap_or(&0.0);
-    let mut seg = 0;
-    (0..n)
-        .map(|i| {
-            let s = total * i as f32 / (n - 1) as f32;
-            while seg + 2 < cum.len() && cum[seg + 1] < s {
-                seg += 1;
-            }
-            let span = cum[seg + 1] - cum[seg];
-            let t = if span > 0.0 {
-                ((s - cum[seg]) / span).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            points[seg].lerp(points[seg + 1], t)
-        })
-        .collect()
 }
 
 /// Scales an artist curve to `length` of arc, moves its root to the origin
