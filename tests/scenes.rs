@@ -64,7 +64,10 @@ fn max_abs(g: &vdb::VdbGrid) -> f32 {
 #[test]
 fn every_scene_runs_two_coarse_frames() {
     let files = scene_files();
-    assert!(files.len() >= 5, "expected default + four thesis looks, found {files:?}");
+    assert!(
+        files.len() >= 5,
+        "expected default + four thesis looks, found {files:?}"
+    );
     for file in files {
         let clock = std::time::Instant::now();
         let mut scene = Scene::load(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
@@ -78,7 +81,11 @@ fn every_scene_runs_two_coarse_frames() {
         opts.progress = ProgressMode::Quiet;
         let summary = simulate(&scene, &opts).unwrap_or_else(|e| panic!("{stem}: {e}"));
         assert_eq!(summary.frames, 2);
-        assert_eq!(scene.output.grids.len(), GRIDS.len(), "{stem} changes output.grids");
+        assert_eq!(
+            scene.output.grids.len(),
+            GRIDS.len(),
+            "{stem} changes output.grids"
+        );
         let name = &scene.output.name;
         for frame in 1..=2 {
             let path = out.join(scene.output.frame_file(frame));
@@ -88,8 +95,11 @@ fn every_scene_runs_two_coarse_frames() {
             let mut want = GRIDS.to_vec();
             want.sort();
             assert_eq!(names, want, "{stem} frame {frame}");
-            let maxes: Vec<(String, f32)> =
-                f.grids.iter().map(|g| (g.name.clone(), max_abs(g))).collect();
+            let maxes: Vec<(String, f32)> = f
+                .grids
+                .iter()
+                .map(|g| (g.name.clone(), max_abs(g)))
+                .collect();
             println!("{stem} frame {frame}: max {maxes:?}");
             let temperature = maxes.iter().find(|(n, _)| n == "temperature").unwrap().1;
             assert!(temperature > 0.0, "{stem} frame {frame}: no fire");

@@ -1,0 +1,120 @@
+//! A failed run names the problem and leaves no half-written `.vdb`: an
+//! output path that is a file, a hair blow-up caught by the fire's voxel
+//! budget, a NaN handed to the cache writer, and a bad scene on the command
+//! line (exit code 2, one error line).
+
+use std::path::{Path, PathBuf};
+
+use firehair::grid::{Field, Topology, Transform};
+use firehair::io::vdb::{self, FileOptions, GridToWrite};
+use firehair::pipeline::{simulate, SimulateOptions};
+use firehair::progress::ProgressMode;
+use firehair::scene::Scene;
+use glam::{IVec3, Vec3};
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fh-failures-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Every `.vdb` (or temporary `.vdb.*.tmp`) file under `dir`.
+fn vdb_files(dir: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(dir)
+        .map(|r| {
+            r.map(|e| e.unwrap().path())
+                .filter(|p| p.to_string_lossy().contains(".vdb"))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+fn coarse(extra: &[&str]) -> Scene {
+    let mut scene = Scene::builtin();
+    let base = [
+        "pyro.voxel_size=0.03",
+        "groom.strands=8",
+        "control.samples=200",
+        "output.frame_start=1",
+        "output.frame_end=2",
+        "pyro.max_active_voxels=400000",
+    ];
+    for s in base.iter().chain(extra) {
+        scene.apply_override(s).unwrap();
+    }
+    scene
+}
+
+#[test]
+fn output_path_that_is_a_file_is_named() {
+    let dir = temp("file");
+    let out = dir.join("not_a_folder");
+    std::fs::write(&out, b"x").unwrap();
+    let mut opts = SimulateOptions::new(&out);
+    opts.progress = ProgressMode::Quiet;
+    let err = simulate(&coarse(&[]), &opts).unwrap_err();
+    let msg = err.to_string();
+    println!("output is a file: {msg}");
+    assert!(msg.contains("not_a_folder"), "names the path: {msg}");
+    assert!(vdb_files(&dir).is_empty(), "{:?}", vdb_files(&dir));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Too few hair substeps make the stiff rods blow up (no scene value within
+/// the validated ranges yields a NaN the pipeline can see: the hair stage
+/// does not check finiteness, so the exploding strands reach the fire as a
+/// huge source region). The voxel budget stops the run before frame 1 is written.
+#[test]
+fn hair_blow_up_is_stopped_by_the_budget_before_any_cache() {
+    let dir = temp("blowup");
+    let scene = coarse(&["hair.substeps=40", "pyro.max_active_voxels=300000"]);
+    let mut opts = SimulateOptions::new(&dir);
+    opts.progress = ProgressMode::Quiet;
+    let err = simulate(&scene, &opts).unwrap_err();
+    let msg = err.to_string();
+    println!("hair.substeps = 40: {msg}");
+    assert!(msg.contains("max_active_voxels"), "{msg}");
+    assert!(vdb_files(&dir).is_empty(), "{:?}", vdb_files(&dir));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn cache_writer_refuses_a_nan_and_leaves_no_file() {
+    let dir = temp("nan");
+    let mut topo = Topology::new(Transform::new(0.1, Vec3::ZERO));
+    topo.insert_tiles([IVec3::ZERO]);
+    let mut field = Field::new(&topo, 0.0f32);
+    assert!(field.set(&topo, IVec3::new(1, 2, 3), 1.0));
+    assert!(field.set(&topo, IVec3::new(3, 2, 1), f32::NAN));
+    let path = dir.join("nan.0001.vdb");
+    let grids = [GridToWrite::scalar("density", &topo, &field)];
+    let err = vdb::write(&path, &grids, &FileOptions::new(1, 24.0, "0")).unwrap_err();
+    let msg = err.to_string();
+    println!("NaN field: {msg}");
+    assert!(msg.contains("density"), "names the grid: {msg}");
+    assert!(vdb_files(&dir).is_empty(), "{:?}", vdb_files(&dir));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn binary_rejects_a_bad_scene_with_exit_code_2_and_one_line() {
+    let dir = temp("cli");
+    let scene = dir.join("bad.toml");
+    std::fs::write(&scene, "[pyro]\nvoxel_size = -1.0\n").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_firehair"))
+        .args(["simulate", scene.to_str().unwrap(), "--out"])
+        .arg(dir.join("out"))
+        .args(["--frames", "1-1", "-q"])
+        .env_remove("RUST_BACKTRACE")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    println!("exit {:?}: {err}", out.status.code());
+    assert_eq!(out.status.code(), Some(2));
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(lines[0].contains("pyro.voxel_size"), "{err}");
+    assert!(vdb_files(&dir.join("out")).is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
