@@ -72,12 +72,15 @@ parameters! {
         control_time: f32 = 1.0 / 24.0, "s", 0.001 => 10.0;
         /// Advection scheme of every field.
         advection: Scheme = Scheme::MacCormack, "";
-        /// CFL number: the largest distance in voxels a value travels per substep.
-        cfl: f32 = 2.0, "voxels", 0.05 => 20.0;
+        /// CFL number: the largest distance in voxels a value travels per substep. 4 as in
+        /// Mantaflow (Blender's default): MacCormack backtraces stay accurate over a few
+        /// voxels and every stage is unconditionally stable, so more substeps buy little.
+        cfl: f32 = 4.0, "voxels", 0.05 => 20.0;
         /// Fewest substeps per frame.
         min_substeps: u32 = 1, "", 1 => 100;
-        /// Most substeps per frame.
-        max_substeps: u32 = 6, "", 1 => 100;
+        /// Most substeps per frame (Mantaflow's default 4: faster fire overshoots the CFL
+        /// a little instead of costing more substeps).
+        max_substeps: u32 = 4, "", 1 => 100;
         /// Temperature above which fuel burns.
         ignition_temperature: f32 = 0.1, "", 0.0 => 1000.0;
         /// Fraction of the fuel that burns per second where it is hot enough: fuel ← fuel·e^(−burn_rate·dt).

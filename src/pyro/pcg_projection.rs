@@ -38,7 +38,7 @@ use glam::{IVec3, Vec3};
 use crate::grid::{offset_to_local, Field, Mask, Topology};
 pub use crate::pyro::parameters::Preconditioner;
 use crate::pyro::sources::Collider;
-use crate::pyro::voxels::{par_tiles, tile_sums, Neighbours};
+use crate::pyro::voxels::{par_tiles, par_tiles_sum, Neighbours};
 
 /// Per-tile fluid and solid masks.
 #[derive(Debug, Clone, Default)]
@@ -200,46 +200,189 @@ fn diag(cells: &Cells, nb: &Neighbours, s: usize, l: IVec3) -> f32 {
         .count() as f32
 }
 
-/// q = A x on fluid cells (0 elsewhere).
-fn apply(topo: &Topology, nb: &Neighbours, cells: &Cells, x: &Field<f32>, q: &mut Field<f32>) {
-    par_tiles(topo, q, |s, _, tile| {
+/// Edge of the padded copy of one tile: the 8³ block plus one face layer
+/// from each neighbour tile, so the stencil reads plain arrays.
+const PAD: usize = 10;
+
+#[inline]
+fn pidx(i: usize, j: usize, k: usize) -> usize {
+    (i * PAD + j) * PAD + k
+}
+
+/// Copies tile `s` of `x` and the facing layers of its six neighbours
+/// (zero where a neighbour is missing) into `pad`.
+fn gather(x: &Field<f32>, nb: &Neighbours, s: usize, pad: &mut [f32; PAD * PAD * PAD]) {
+    let t = &x.tiles()[s];
+    for i in 0..8 {
+        for j in 0..8 {
+            let at = pidx(i + 1, j + 1, 1);
+            pad[at..at + 8].copy_from_slice(&t[i * 64 + j * 8..i * 64 + j * 8 + 8]);
+        }
+    }
+    let ns = nb.of(s);
+    let zero = [0.0f32; 512];
+    let tile = |d: usize| {
+        if ns[d] == u32::MAX {
+            &zero
+        } else {
+            &x.tiles()[ns[d] as usize]
+        }
+    };
+    let (px, nx, py, ny, pz, nz) = (tile(0), tile(1), tile(2), tile(3), tile(4), tile(5));
+    for a in 0..8 {
+        for b in 0..8 {
+            pad[pidx(9, a + 1, b + 1)] = px[(a << 3) | b];
+            pad[pidx(0, a + 1, b + 1)] = nx[(7 << 6) | (a << 3) | b];
+            pad[pidx(a + 1, 9, b + 1)] = py[(a << 6) | b];
+            pad[pidx(a + 1, 0, b + 1)] = ny[(a << 6) | (7 << 3) | b];
+            pad[pidx(a + 1, b + 1, 9)] = pz[(a << 6) | (b << 3)];
+            pad[pidx(a + 1, b + 1, 0)] = nz[(a << 6) | (b << 3) | 7];
+        }
+    }
+}
+
+/// The matrix diagonal per voxel: non-solid neighbours on fluid cells, 0
+/// elsewhere (a fluid cell walled in by solids has no equation: off).
+fn diagonal(topo: &Topology, nb: &Neighbours, cells: &Cells, out: &mut Field<f32>) {
+    par_tiles(topo, out, |s, _, tile| {
         let fl = &cells.fluid[s];
+        let simple = cells.solid[s].is_empty()
+            && nb
+                .of(s)
+                .iter()
+                .all(|&t| t == u32::MAX || cells.solid[t as usize].is_empty());
         for (n, o) in tile.iter_mut().enumerate() {
-            if !fl.get(n) {
-                *o = 0.0;
-                continue;
-            }
-            let l = offset_to_local(n);
-            let mut sum = 0.0;
-            let mut dg = 0.0;
-            for d in 0..6 {
-                let at = nb.step(s, l, d);
-                if cells.is_solid(at) {
-                    continue;
-                }
-                dg += 1.0;
-                if let Some((s2, o2)) = at.filter(|&(s2, o2)| cells.fluid[s2].get(o2)) {
-                    sum += x.tiles()[s2][o2];
-                }
-            }
-            *o = dg * x.tiles()[s][n] - sum;
+            *o = if !fl.get(n) {
+                0.0
+            } else if simple {
+                6.0
+            } else {
+                diag(cells, nb, s, offset_to_local(n))
+            };
         }
     });
 }
 
-fn dot(topo: &Topology, a: &Field<f32>, b: &Field<f32>) -> f64 {
-    tile_sums(topo, |s, _| {
-        a.tiles()[s]
-            .iter()
-            .zip(b.tiles()[s].iter())
-            .map(|(&x, &y)| x as f64 * y as f64)
-            .sum()
+/// q = A x on cells with an equation (0 elsewhere), returning x·q. Every
+/// CG vector is zero off those cells, so a neighbour's value enters the
+/// sum without checking its kind.
+fn apply_dot(nb: &Neighbours, dg: &Field<f32>, x: &Field<f32>, q: &mut Field<f32>) -> f64 {
+    par_tiles_sum(q, |s, tile| {
+        let mut pad = [0.0f32; PAD * PAD * PAD];
+        gather(x, nb, s, &mut pad);
+        let dgs = &dg.tiles()[s];
+        let mut part = 0.0f64;
+        for i in 0..8 {
+            for j in 0..8 {
+                let mut row = 0.0f32;
+                for k in 0..8 {
+                    let n = i * 64 + j * 8 + k;
+                    let c = pidx(i + 1, j + 1, k + 1);
+                    let sum = pad[c - PAD * PAD]
+                        + pad[c + PAD * PAD]
+                        + pad[c - PAD]
+                        + pad[c + PAD]
+                        + pad[c - 1]
+                        + pad[c + 1];
+                    let d = dgs[n];
+                    let v = if d > 0.0 { d * pad[c] - sum } else { 0.0 };
+                    tile[n] = v;
+                    row += v * pad[c];
+                }
+                part += row as f64;
+            }
+        }
+        part
     })
+}
+
+/// z = M⁻¹ r, returning r·z.
+fn precondition(dg: &Field<f32>, r: &Field<f32>, z: &mut Field<f32>, kind: Preconditioner) -> f64 {
+    par_tiles_sum(z, |s, tile| {
+        let (d, rs) = (&dg.tiles()[s], &r.tiles()[s]);
+        match kind {
+            Preconditioner::Jacobi => {
+                for n in 0..512 {
+                    tile[n] = if d[n] > 0.0 { rs[n] / d[n] } else { 0.0 };
+                }
+            }
+            Preconditioner::TileCholesky => tile_cholesky(d, rs, tile),
+        }
+        let mut part = 0.0f64;
+        for j in 0..64 {
+            let mut row = 0.0f32;
+            for k in 0..8 {
+                row += tile[j * 8 + k] * rs[j * 8 + k];
+            }
+            part += row as f64;
+        }
+        part
+    })
+}
+
+/// Block-Jacobi with an incomplete Cholesky factor (IC(0)) of each tile's
+/// block: couplings inside a tile are kept, those across tiles dropped, so
+/// every tile is solved independently (parallel, deterministic). The
+/// factor is rebuilt during the forward sweep (no storage); off cells have
+/// a zero pivot inverse, so they drop out of the sums without tests.
+fn tile_cholesky(dg: &[f32; 512], r: &[f32; 512], z: &mut [f32; 512]) {
+    let mut inv = [0.0f32; 512]; // 1 / L_ii
+    let mut y = [0.0f32; 512];
+    for i in 0..8 {
+        for j in 0..8 {
+            for k in 0..8 {
+                let n = i * 64 + j * 8 + k;
+                let a = dg[n];
+                if a == 0.0 {
+                    continue;
+                }
+                let (mut e, mut acc) = (a, r[n]);
+                // A_ij = −1 to each lower neighbour inside the tile.
+                if i > 0 {
+                    let p = inv[n - 64];
+                    e -= p * p;
+                    acc += p * y[n - 64];
+                }
+                if j > 0 {
+                    let p = inv[n - 8];
+                    e -= p * p;
+                    acc += p * y[n - 8];
+                }
+                if k > 0 {
+                    let p = inv[n - 1];
+                    e -= p * p;
+                    acc += p * y[n - 1];
+                }
+                // Guard against a tiny pivot (not expected for this M-matrix; cheap).
+                let e = if e < 0.25 * a { a } else { e };
+                inv[n] = 1.0 / e.sqrt();
+                y[n] = acc * inv[n];
+            }
+        }
+    }
+    for i in (0..8).rev() {
+        for j in (0..8).rev() {
+            for k in (0..8).rev() {
+                let n = i * 64 + j * 8 + k;
+                let mut acc = 0.0;
+                if i < 7 {
+                    acc += z[n + 64];
+                }
+                if j < 7 {
+                    acc += z[n + 8];
+                }
+                if k < 7 {
+                    acc += z[n + 1];
+                }
+                z[n] = (y[n] + inv[n] * acc) * inv[n];
+            }
+        }
+    }
 }
 
 /// Projects `vel` so its divergence on fluid cells equals `target` (1/s).
 /// `pressure` warm-starts the solve and holds the result; `scratch` is
-/// (residual, direction, product, unused). Stops at relative residual `tolerance`.
+/// (residual, direction, product, diagonal). Stops at relative residual `tolerance`.
 #[allow(clippy::too_many_arguments)]
 pub fn project(
     topo: &Topology,
@@ -257,61 +400,64 @@ pub fn project(
     let dx = topo.transform.voxel_size;
     let inv_dx = 1.0 / dx;
     enforce_solid_faces(topo, nb, cells, colliders, vel);
-    let [r, d, q, _] = scratch;
+    let [r, d, q, dg] = scratch;
+    diagonal(topo, nb, cells, dg);
+    let dg = &*dg;
     // Right-hand side b = (target − div)·dx² into r; pressure is zero off fluid cells.
-    {
+    let b2 = {
         let v = &*vel;
-        par_tiles(topo, r, |s, _, tile| {
+        par_tiles_sum(r, |s, tile| {
+            let mut part = 0.0f64;
             for (n, o) in tile.iter_mut().enumerate() {
-                *o = if cells.fluid[s].get(n) {
+                *o = if dg.tiles()[s][n] > 0.0 {
                     (target.tiles()[s][n] - div_at(v, nb, s, n, inv_dx)) * dx * dx
                 } else {
                     0.0
                 };
+                part += (*o * *o) as f64;
             }
-        });
-    }
+            part
+        })
+    };
     par_tiles(topo, pressure, |s, _, tile| {
         for (n, p) in tile.iter_mut().enumerate() {
-            if !cells.fluid[s].get(n) || !p.is_finite() {
+            if dg.tiles()[s][n] == 0.0 || !p.is_finite() {
                 *p = 0.0;
             }
         }
     });
     let unknowns: u64 = cells.fluid.iter().map(|m| m.count() as u64).sum();
-    let b_norm = dot(topo, r, r).sqrt();
+    let b_norm = b2.sqrt();
     let mut report = ProjectionReport {
         unknowns,
         ..Default::default()
     };
     if b_norm > 0.0 {
-        apply(topo, nb, cells, pressure, q);
-        sub_scaled(topo, r, q, 1.0);
-        precondition(topo, nb, cells, r, d, preconditioner);
-        let mut rz = dot(topo, r, d);
-        let mut res = dot(topo, r, r).sqrt() / b_norm;
+        // r = b − A p (warm start).
+        apply_dot(nb, dg, pressure, q);
+        let mut rr = sub_scaled_norm(r, q, 1.0);
+        let mut rz = precondition(dg, r, d, preconditioner);
+        let mut res = rr.sqrt() / b_norm;
         while res > tolerance as f64 && report.iterations < max_iterations {
-            apply(topo, nb, cells, d, q);
-            let dq = dot(topo, d, q);
+            let dq = apply_dot(nb, dg, d, q);
             if dq <= 0.0 {
                 break;
             }
             let alpha = (rz / dq) as f32;
             add_scaled(topo, pressure, d, alpha);
-            sub_scaled(topo, r, q, alpha);
+            rr = sub_scaled_norm(r, q, alpha);
             report.iterations += 1;
-            res = dot(topo, r, r).sqrt() / b_norm;
+            res = rr.sqrt() / b_norm;
             if res <= tolerance as f64 {
                 break;
             }
-            precondition(topo, nb, cells, r, q, preconditioner); // z in q
-            let rz_new = dot(topo, r, q);
+            let rz_new = precondition(dg, r, q, preconditioner); // z in q
             let beta = (rz_new / rz) as f32;
             rz = rz_new;
             let z = &*q;
             par_tiles(topo, d, |s, _, tile| {
-                for (n, v) in tile.iter_mut().enumerate() {
-                    *v = z.tiles()[s][n] + beta * *v;
+                for (v, &w) in tile.iter_mut().zip(z.tiles()[s].iter()) {
+                    *v = w + beta * *v;
                 }
             });
         }
@@ -329,95 +475,22 @@ fn add_scaled(topo: &Topology, x: &mut Field<f32>, d: &Field<f32>, a: f32) {
     });
 }
 
-fn sub_scaled(topo: &Topology, x: &mut Field<f32>, d: &Field<f32>, a: f32) {
-    add_scaled(topo, x, d, -a);
-}
-
-/// z = M⁻¹ r.
-fn precondition(
-    topo: &Topology,
-    nb: &Neighbours,
-    cells: &Cells,
-    r: &Field<f32>,
-    z: &mut Field<f32>,
-    kind: Preconditioner,
-) {
-    match kind {
-        Preconditioner::Jacobi => jacobi(topo, nb, cells, r, z),
-        Preconditioner::TileCholesky => tile_cholesky(topo, nb, cells, r, z),
-    }
-}
-
-/// Block-Jacobi with an incomplete Cholesky factor (IC(0)) of each tile's
-/// block: couplings inside a tile are kept, those across tiles dropped, so
-/// every tile is solved independently (parallel, deterministic). The
-/// factor is rebuilt during the forward sweep (no storage).
-fn tile_cholesky(
-    topo: &Topology,
-    nb: &Neighbours,
-    cells: &Cells,
-    r: &Field<f32>,
-    z: &mut Field<f32>,
-) {
-    const LOWER: [usize; 3] = [64, 8, 1]; // −x, −y, −z in leaf order
-    par_tiles(topo, z, |s, _, tile| {
-        let fl = &cells.fluid[s];
-        let rs = &r.tiles()[s];
-        let mut inv = [0.0f32; 512]; // 1 / L_ii
-        let mut q = [0.0f32; 512];
-        for n in 0..512 {
-            if !fl.get(n) {
-                continue;
+/// r −= a·q, returning r·r.
+fn sub_scaled_norm(r: &mut Field<f32>, q: &Field<f32>, a: f32) -> f64 {
+    par_tiles_sum(r, |s, tile| {
+        let qs = &q.tiles()[s];
+        let mut part = 0.0f64;
+        for j in 0..64 {
+            let mut row = 0.0f32;
+            for k in 0..8 {
+                let v = &mut tile[j * 8 + k];
+                *v -= a * qs[j * 8 + k];
+                row += *v * *v;
             }
-            let l = offset_to_local(n);
-            let a_ii = diag(cells, nb, s, l);
-            let mut e = a_ii;
-            let mut acc = rs[n];
-            for (axis, &step) in LOWER.iter().enumerate() {
-                if l[axis] > 0 && fl.get(n - step) {
-                    let pj = inv[n - step];
-                    e -= pj * pj; // A_ij = −1
-                    acc += pj * q[n - step];
-                }
-            }
-            // Guard against a tiny pivot (not expected for this M-matrix; cheap).
-            let e = if e < 0.25 * a_ii { a_ii } else { e };
-            inv[n] = 1.0 / e.sqrt();
-            q[n] = acc * inv[n];
+            part += row as f64;
         }
-        for n in (0..512).rev() {
-            if !fl.get(n) {
-                tile[n] = 0.0;
-                continue;
-            }
-            let l = offset_to_local(n);
-            let mut acc = q[n];
-            for (axis, &step) in LOWER.iter().enumerate() {
-                if l[axis] < 7 && fl.get(n + step) {
-                    acc += inv[n] * tile[n + step];
-                }
-            }
-            tile[n] = acc * inv[n];
-        }
-    });
-}
-
-/// z = r / diag (Jacobi).
-fn jacobi(topo: &Topology, nb: &Neighbours, cells: &Cells, r: &Field<f32>, z: &mut Field<f32>) {
-    par_tiles(topo, z, |s, _, tile| {
-        for (n, o) in tile.iter_mut().enumerate() {
-            *o = if cells.fluid[s].get(n) {
-                let dg = diag(cells, nb, s, offset_to_local(n));
-                if dg > 0.0 {
-                    r.tiles()[s][n] / dg
-                } else {
-                    0.0
-                }
-            } else {
-                0.0
-            };
-        }
-    });
+        part
+    })
 }
 
 /// u −= ∇p on faces next to a fluid cell and away from solids (p = 0 in air).

@@ -42,6 +42,21 @@ pub fn tile_sums(topo: &Topology, f: impl Fn(usize, IVec3) -> f64 + Sync + Send)
     parts.iter().sum()
 }
 
+/// Runs `f(slot, tile)` over every tile of `out` in parallel and sums the
+/// per-tile results serially in slot order (a fused update + dot product).
+pub fn par_tiles_sum<T: GridValue>(
+    out: &mut Field<T>,
+    f: impl Fn(usize, &mut Tile<T>) -> f64 + Sync + Send,
+) -> f64 {
+    let parts: Vec<f64> = out
+        .tiles_mut()
+        .par_iter_mut()
+        .enumerate()
+        .map(|(s, t)| f(s, t))
+        .collect();
+    parts.iter().sum()
+}
+
 /// Largest per-tile value (max is order independent).
 pub fn tile_max(topo: &Topology, f: impl Fn(usize, IVec3) -> f32 + Sync + Send) -> f32 {
     topo.coords()
@@ -81,6 +96,12 @@ impl Neighbours {
     /// Bytes held.
     pub fn bytes(&self) -> usize {
         self.slots.capacity() * std::mem::size_of::<[u32; 6]>()
+    }
+
+    /// Slots of tile `slot`'s six face neighbours in [`FACES`] order (`u32::MAX`: none).
+    #[inline]
+    pub fn of(&self, slot: usize) -> [u32; 6] {
+        self.slots[slot]
     }
 
     /// (slot, leaf offset) of the voxel one step along face `dir` from local
