@@ -254,7 +254,8 @@ fn preview_volume(state: &PyroState) -> Volume {
 pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, PipelineError> {
     let start = Instant::now();
     let out = &opts.out;
-    std::fs::create_dir_all(out).map_err(|e| io_err(out, format!("cannot create the output folder: {e}")))?;
+    std::fs::create_dir_all(out)
+        .map_err(|e| io_err(out, format!("cannot create the output folder: {e}")))?;
     let render_dir = out.join("render");
     if opts.render {
         std::fs::create_dir_all(&render_dir).map_err(|e| io_err(&render_dir, e))?;

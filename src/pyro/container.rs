@@ -105,8 +105,11 @@ pub fn plan(
         .map(|(&c, _)| c)
         .collect();
     seeds.extend(source_tiles(sources, topo, p.activation_threshold));
-    let travel_tiles = (travel / (TILE_DIM as f32 * topo.transform.voxel_size))
-        .round() // the padding already covers travel below half a tile
+    // The padding already holds whatever travels less than its width, so
+    // only whole tiles of travel beyond it add padding (hugs the fire).
+    let pad_len = p.padding_tiles as f32 * TILE_DIM as f32 * topo.transform.voxel_size;
+    let travel_tiles = ((travel - pad_len) / (TILE_DIM as f32 * topo.transform.voxel_size))
+        .ceil()
         .clamp(0.0, 64.0) as u32;
     let build = |pad: u32| {
         let mut t = Topology::new(topo.transform);

@@ -31,24 +31,57 @@
 
 use glam::{IVec3, Vec3};
 
-use crate::grid::{offset_to_local, Accessor, Field, Topology};
-use crate::pyro::voxels::par_tiles;
+use crate::grid::{offset_to_local, Field, Topology};
+use crate::pyro::voxels::{par_tiles, Ring};
 
 pub use crate::pyro::parameters::Scheme;
 
-/// Reads a scalar lattice: a scalar field or one component of a vector field.
-enum Reader<'a> {
-    Scalar(Accessor<'a, f32>),
-    Component(Accessor<'a, Vec3>, usize),
+/// Reads a scalar lattice: a scalar field or one component of a vector
+/// field, through the ring of tiles around the tile being written.
+struct Reader<'a> {
+    src: Src<'a>,
+    ring: Ring<'a>,
 }
 
 impl Reader<'_> {
     #[inline]
     fn get(&mut self, ijk: IVec3) -> f32 {
-        match self {
-            Reader::Scalar(a) => a.get(ijk),
-            Reader::Component(a, c) => a.get(ijk)[*c],
+        match self.src {
+            Src::Scalar(f) => self.ring.get(f, ijk),
+            Src::Component(f, c) => self.ring.get(f, ijk)[c],
         }
+    }
+
+    /// The eight values of the cell with lower corner `b`, in
+    /// (x, y, z) bit order; one slot lookup when the cell lies in one tile.
+    #[inline]
+    fn corners(&mut self, b: IVec3) -> [f32; 8] {
+        const STEP: [usize; 8] = [0, 1, 8, 9, 64, 65, 72, 73];
+        let mut c = [0.0f32; 8];
+        if (b & IVec3::splat(7)).cmplt(IVec3::splat(7)).all() {
+            let base = crate::grid::voxel_offset(b);
+            match (self.ring.slot(b), self.src) {
+                (Some(s), Src::Scalar(f)) => {
+                    let t = &f.tiles()[s];
+                    for (v, d) in c.iter_mut().zip(STEP) {
+                        *v = t[base + d];
+                    }
+                }
+                (Some(s), Src::Component(f, a)) => {
+                    let t = &f.tiles()[s];
+                    for (v, d) in c.iter_mut().zip(STEP) {
+                        *v = t[base + d][a];
+                    }
+                }
+                (None, Src::Scalar(f)) => c = [f.background; 8],
+                (None, Src::Component(f, a)) => c = [f.background[a]; 8],
+            }
+            return c;
+        }
+        for (n, v) in c.iter_mut().enumerate() {
+            *v = self.get(b + IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1));
+        }
+        c
     }
 }
 
@@ -57,11 +90,7 @@ impl Reader<'_> {
 fn sample(r: &mut Reader<'_>, q: Vec3) -> (f32, f32, f32) {
     let b = q.floor();
     let f = q - b;
-    let b = b.as_ivec3();
-    let mut c = [0.0f32; 8];
-    for (n, v) in c.iter_mut().enumerate() {
-        *v = r.get(b + IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1));
-    }
+    let c = r.corners(b.as_ivec3());
     let lo = c.iter().copied().fold(f32::INFINITY, f32::min);
     let hi = c.iter().copied().fold(f32::NEG_INFINITY, f32::max);
     let l = |a: f32, b: f32, t: f32| a + (b - a) * t;
@@ -75,10 +104,19 @@ fn sample(r: &mut Reader<'_>, q: Vec3) -> (f32, f32, f32) {
 /// search): the own component is the face itself, the others the mean of
 /// the four faces around it.
 #[inline]
-pub fn lattice_velocity(vel: &mut Accessor<'_, Vec3>, ijk: IVec3, axis: Option<usize>) -> Vec3 {
-    let c = vel.get(ijk);
+pub fn lattice_velocity(
+    ring: &Ring<'_>,
+    vel: &Field<Vec3>,
+    ijk: IVec3,
+    axis: Option<usize>,
+) -> Vec3 {
+    let c = ring.get(vel, ijk);
     match axis {
-        None => crate::pyro::state::centre_velocity(vel, ijk),
+        None => Vec3::new(
+            0.5 * (c.x + ring.get(vel, ijk + IVec3::X).x),
+            0.5 * (c.y + ring.get(vel, ijk + IVec3::Y).y),
+            0.5 * (c.z + ring.get(vel, ijk + IVec3::Z).z),
+        ),
         Some(a) => {
             let back = ijk - IVec3::AXES[a];
             let mut out = Vec3::ZERO;
@@ -87,18 +125,14 @@ pub fn lattice_velocity(vel: &mut Accessor<'_, Vec3>, ijk: IVec3, axis: Option<u
                     c[a]
                 } else {
                     let e = IVec3::AXES[b];
-                    0.25 * (c[b] + vel.get(ijk + e)[b] + vel.get(back)[b] + vel.get(back + e)[b])
+                    0.25 * (c[b]
+                        + ring.get(vel, ijk + e)[b]
+                        + ring.get(vel, back)[b]
+                        + ring.get(vel, back + e)[b])
                 };
             }
             out
         }
-    }
-}
-
-fn reader<'a>(topo: &'a Topology, s: Src<'a>) -> Reader<'a> {
-    match s {
-        Src::Scalar(f) => Reader::Scalar(Accessor::new(topo, f)),
-        Src::Component(f, c) => Reader::Component(Accessor::new(topo, f), c),
     }
 }
 
@@ -126,12 +160,12 @@ fn advect_lattice(
     } else {
         &mut *fwd
     };
-    par_tiles(topo, first, |_, origin, tile| {
-        let mut va = Accessor::new(topo, vel);
-        let mut r = reader(topo, src);
+    par_tiles(topo, first, |slot, origin, tile| {
+        let ring = Ring::new(topo, topo.coords()[slot]);
+        let mut r = Reader { src, ring };
         for (n, o) in tile.iter_mut().enumerate() {
             let ijk = origin + offset_to_local(n);
-            let v = lattice_velocity(&mut va, ijk, axis);
+            let v = lattice_velocity(&ring, vel, ijk, axis);
             // Lattice coordinates: the sample point minus k·v.
             *o = sample(&mut r, ijk.as_vec3() - k * v).0;
         }
@@ -141,12 +175,15 @@ fn advect_lattice(
     }
     let fwd = &*fwd;
     par_tiles(topo, out, |slot, origin, tile| {
-        let mut va = Accessor::new(topo, vel);
-        let mut r = reader(topo, src);
-        let mut rf = Reader::Scalar(Accessor::new(topo, fwd));
+        let ring = Ring::new(topo, topo.coords()[slot]);
+        let mut r = Reader { src, ring };
+        let mut rf = Reader {
+            src: Src::Scalar(fwd),
+            ring,
+        };
         for (n, o) in tile.iter_mut().enumerate() {
             let ijk = origin + offset_to_local(n);
-            let v = k * lattice_velocity(&mut va, ijk, axis);
+            let v = k * lattice_velocity(&ring, vel, ijk, axis);
             let hat = fwd.tiles()[slot][n];
             let (_, lo, hi) = sample(&mut r, ijk.as_vec3() - v);
             let back = sample(&mut rf, ijk.as_vec3() + v).0;

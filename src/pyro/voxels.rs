@@ -121,3 +121,50 @@ impl Neighbours {
         Some((s, crate::grid::voxel_offset(q)))
     }
 }
+
+/// The slots of the 3×3×3 tiles around one tile, looked up once so reads
+/// within a tile's reach (±8 voxels) skip the hash map.
+#[derive(Debug, Clone, Copy)]
+pub struct Ring<'a> {
+    topo: &'a Topology,
+    centre: IVec3,
+    slots: [u32; 27],
+}
+
+impl<'a> Ring<'a> {
+    /// The ring around tile coordinate `centre`.
+    pub fn new(topo: &'a Topology, centre: IVec3) -> Self {
+        let mut slots = [u32::MAX; 27];
+        for (n, s) in slots.iter_mut().enumerate() {
+            let d = IVec3::new(n as i32 / 9, (n as i32 / 3) % 3, n as i32 % 3) - IVec3::ONE;
+            *s = topo.slot(centre + d).map_or(u32::MAX, |s| s as u32);
+        }
+        Self {
+            topo,
+            centre,
+            slots,
+        }
+    }
+
+    /// Slot of the tile holding voxel `ijk`, if allocated.
+    #[inline]
+    pub fn slot(&self, ijk: IVec3) -> Option<usize> {
+        let t = crate::grid::tile_of(ijk);
+        let d = t - self.centre + IVec3::ONE;
+        if d.cmpge(IVec3::ZERO).all() && d.cmple(IVec3::splat(2)).all() {
+            let s = self.slots[(d.x * 9 + d.y * 3 + d.z) as usize];
+            (s != u32::MAX).then_some(s as usize)
+        } else {
+            self.topo.slot(t)
+        }
+    }
+
+    /// Value of `f` at voxel `ijk` (background outside the tiles).
+    #[inline]
+    pub fn get<T: GridValue>(&self, f: &Field<T>, ijk: IVec3) -> T {
+        match self.slot(ijk) {
+            Some(s) => f.tiles()[s][crate::grid::voxel_offset(ijk)],
+            None => f.background,
+        }
+    }
+}
