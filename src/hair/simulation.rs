@@ -57,6 +57,54 @@ pub enum HairError {
         /// Requested time.
         to: f32,
     },
+    /// A strand blew up: non-finite state or a runaway vertex.
+    #[error(
+        "hair: strand {strand} became unstable at {time:.4} s (frame {frame}): {reason}; \
+         raise hair.substeps (or hair.iterations), or lower hair.young_modulus / \
+         hair.shear_modulus or the character's motion speed"
+    )]
+    Unstable {
+        /// Strand index.
+        strand: usize,
+        /// Frame number being computed.
+        frame: u32,
+        /// Simulation time (s) of the substep that failed.
+        time: f64,
+        /// What went wrong.
+        reason: String,
+    },
+}
+
+/// Speed (m/s) above which a hair vertex counts as a runaway.
+pub const MAX_HAIR_SPEED: f64 = 1000.0;
+/// Distance from the root, in strand lengths, beyond which a vertex is a runaway.
+pub const MAX_HAIR_REACH: f64 = 10.0;
+
+/// Why `rod` is unstable, if it is: a non-finite value, a vertex farther
+/// than [`MAX_HAIR_REACH`] strand lengths from the root or faster than
+/// [`MAX_HAIR_SPEED`].
+pub fn rod_instability(rod: &Rod) -> Option<String> {
+    let len: f64 = rod.rest_length.iter().sum();
+    let root = rod.x.first().copied().unwrap_or(DVec3::ZERO);
+    for (i, (x, v)) in rod.x.iter().zip(&rod.v).enumerate() {
+        if !x.is_finite() || !v.is_finite() {
+            return Some(format!("vertex {i} is not finite"));
+        }
+        let d = x.distance(root);
+        if d > MAX_HAIR_REACH * len {
+            return Some(format!(
+                "vertex {i} is {d:.3} m from its root (strand length {len:.3} m)"
+            ));
+        }
+        let s = v.length();
+        if s > MAX_HAIR_SPEED {
+            return Some(format!("vertex {i} moves at {s:.1} m/s"));
+        }
+    }
+    if rod.q.iter().any(|q| !q.is_finite()) {
+        return Some("a segment orientation is not finite".into());
+    }
+    None
 }
 
 /// The hair simulation of one scene.
@@ -181,14 +229,14 @@ impl HairSimulation {
             });
         }
         while self.steps_done < target {
-            self.substep();
+            self.substep()?;
         }
         self.frame = self.snapshot();
         Ok(&self.frame)
     }
 
-    /// One substep of every strand.
-    fn substep(&mut self) {
+    /// One substep of every strand; fails if a strand became unstable.
+    fn substep(&mut self) -> Result<(), HairError> {
         let h = self.h;
         let t1 = ((self.steps_done + 1) as f64 * h) as f32;
         let colliders = self.character.colliders(t1);
@@ -220,6 +268,23 @@ impl HairSimulation {
                 solver.step(rod, &env, h, iterations);
             });
         self.steps_done += 1;
+        // Per-strand checks, reported in strand order (deterministic).
+        let bad: Vec<Option<String>> = self.rods.par_iter().map(rod_instability).collect();
+        if let Some((strand, reason)) = bad
+            .into_iter()
+            .enumerate()
+            .find_map(|(k, r)| r.map(|r| (k, r)))
+        {
+            let time = self.time();
+            let frame = self.frame_start + (time * self.fps).ceil() as u32;
+            return Err(HairError::Unstable {
+                strand,
+                frame,
+                time,
+                reason,
+            });
+        }
+        Ok(())
     }
 
     fn snapshot(&self) -> HairFrame {
