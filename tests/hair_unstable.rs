@@ -8,9 +8,9 @@ use firehair::scene::Scene;
 #[test]
 fn a_blowing_up_strand_is_reported_not_written() {
     let mut scene = Scene::builtin();
-    scene.groom.strands = 4;
-    scene.groom.comb = glam::Vec3::new(0.0, -1.0, 0.0);
-    scene.hair.sag_free = false;
+    scene.groom.strands = 30;
+    // Too few substeps for the default stiffness (40 per frame diverges).
+    scene.hair.substeps = 40;
     let mut sim = HairSimulation::new(&scene).unwrap();
     let t = sim.frame_time(scene.output.frame_start + 3);
     match sim.advance_to(t) {
@@ -20,7 +20,7 @@ fn a_blowing_up_strand_is_reported_not_written() {
             reason,
             ..
         }) => {
-            assert!(strand < 4);
+            assert!(strand < 30);
             assert!(time > 0.0 && time <= t as f64 + 1e-9, "time {time}");
             assert!(!reason.is_empty());
         }

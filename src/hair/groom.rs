@@ -171,6 +171,9 @@ fn artist_points(hair: &HairParameters) -> Result<Option<Vec<Vec3>>, String> {
     Ok(Some(pts))
 }
 
+/// Least cosine between a strand's leaving direction and its root normal.
+const MIN_LEAVE: f32 = 0.2;
+
 /// Grooms every strand (character space), deterministic for the seed.
 pub fn groom(
     groom: &GroomParameters,
@@ -229,12 +232,27 @@ pub fn groom(
                 })?,
             };
             // The leaving direction: the normal bent toward the comb.
+            // A comb pointing into the head would grow the strand inside the
+            // skull: only its tangential part counts there, and the strand
+            // always leaves at least slightly outward.
             let dir = match comb {
-                Some(c) => root
-                    .normal
-                    .lerp(c, groom.comb_strength)
-                    .try_normalize()
-                    .unwrap_or(root.normal),
+                Some(c) => {
+                    let n = root.normal;
+                    let c = if c.dot(n) < 0.0 {
+                        (c - n * c.dot(n))
+                            .try_normalize()
+                            .unwrap_or_else(|| n.any_orthonormal_vector())
+                    } else {
+                        c
+                    };
+                    let d = n.lerp(c, groom.comb_strength).try_normalize().unwrap_or(n);
+                    let out = d.dot(n);
+                    if out < MIN_LEAVE {
+                        (d + n * (MIN_LEAVE - out)).try_normalize().unwrap_or(n)
+                    } else {
+                        d
+                    }
+                }
                 None => root.normal,
             };
             let rot = Quat::from_rotation_arc(Vec3::Z, dir);

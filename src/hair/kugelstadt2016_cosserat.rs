@@ -492,7 +492,12 @@ impl CosseratSolver {
     }
 
     /// Pushes vertices out of the colliders to their thickness, with friction.
-    fn collide(&self, rod: &mut Rod, env: &StepEnv, h: f64) {
+    ///
+    /// Penetration that already existed at the start of the substep is
+    /// resolved without adding velocity (the start position is moved out
+    /// too): a strand groomed or dragged deep into the body is pushed out,
+    /// not shot out at depth / h.
+    fn collide(&mut self, rod: &mut Rod, env: &StepEnv, h: f64) {
         for i in 1..rod.x.len() {
             if rod.inv_mass[i] == 0.0 {
                 continue;
@@ -514,6 +519,11 @@ impl CosseratSolver {
                     p -= tang * (env.friction * depth / tl).min(1.0);
                 }
                 rod.x[i] = p;
+                let old = self.x_old[i].as_vec3();
+                let old_depth = rod.radius[i] - c.signed_distance(old) as f64;
+                if old_depth > 0.0 {
+                    self.x_old[i] += c.normal(old).as_dvec3() * old_depth.min(depth);
+                }
             }
         }
     }

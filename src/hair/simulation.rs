@@ -31,7 +31,7 @@ use std::path::Path;
 use glam::{DQuat, DVec3, Vec3};
 use rayon::prelude::*;
 
-use super::character::Character;
+use super::character::{Character, Collider};
 use super::groom::groom;
 use super::kugelstadt2016_cosserat::{CosseratSolver, Rod, RodMaterial, StepEnv};
 use super::parameters::HairParameters;
@@ -107,6 +107,33 @@ pub fn rod_instability(rod: &Rod) -> Option<String> {
     None
 }
 
+/// Moves a groomed strand out of the colliders, keeping its segment
+/// lengths: each vertex past the root is pushed to its thickness outside
+/// every collider, then put back at its segment length from the previous
+/// one (follow the leader), a few sweeps. A strand that starts inside the
+/// body would otherwise be shot out by the first collision response.
+pub fn drape_out(points: &mut [DVec3], radius: &[f64], colliders: &[Collider]) {
+    let rest: Vec<f64> = points.windows(2).map(|w| w[0].distance(w[1])).collect();
+    for _ in 0..8 {
+        let mut moved = false;
+        for i in 1..points.len() {
+            let mut p = points[i];
+            for c in colliders {
+                let depth = 1.5 * radius[i] - c.signed_distance(p.as_vec3()) as f64;
+                if depth > 0.0 {
+                    p += c.normal(p.as_vec3()).as_dvec3() * depth;
+                    moved = true;
+                }
+            }
+            let d = (p - points[i - 1]).try_normalize().unwrap_or(DVec3::Y);
+            points[i] = points[i - 1] + d * rest[i - 1];
+        }
+        if !moved {
+            break;
+        }
+    }
+}
+
 /// The hair simulation of one scene.
 #[derive(Debug, Clone)]
 pub struct HairSimulation {
@@ -145,17 +172,20 @@ impl HairSimulation {
             density: hp.density as f64,
         };
         let rot = pose.rotation.as_dquat();
+        let colliders0 = character.colliders(0.0);
         let mut rods = Vec::with_capacity(strands.len());
         let mut roots = Vec::with_capacity(strands.len());
         for s in &strands {
             let n = s.points.len();
-            let world: Vec<DVec3> = s.points.iter().map(|p| pose.point(*p).as_dvec3()).collect();
             let radius: Vec<f64> = (0..n)
                 .map(|i| {
                     (hp.thickness * hp.thickness_profile.eval(i as f32 / (n - 1).max(1) as f32))
                         as f64
                 })
                 .collect();
+            let mut world: Vec<DVec3> =
+                s.points.iter().map(|p| pose.point(*p).as_dvec3()).collect();
+            drape_out(&mut world, &radius, &colliders0);
             let mut rod = Rod::new(&world, &radius, &mat, true);
             if hp.sag_free {
                 rod.make_sag_free(hp.gravity.as_dvec3(), h);
