@@ -9,8 +9,9 @@ the ratios.
 
     python3 benches/mantaflow/compare.py --voxel-size 0.0159 --frames 12
 
-Needs: cargo, blender (Debian package `blender`), GNU time is not needed (memory is read from
-each process: firehair's log and Mantaflow's getrusage).
+Needs: cargo and blender (Debian package `blender`). Peak memory is each child process's own
+(wait4 rusage), so the build that runs first does not count. Run it on a quiet machine: the two
+programs are timed one after the other.
 """
 
 import argparse
@@ -32,16 +33,15 @@ def run(cmd, **kw):
 
 
 def peak_rss_of(cmd):
-    """Runs cmd, returning (stdout text, wall seconds, peak RSS bytes of the child)."""
+    """Runs cmd, returning (stdout text, wall seconds, peak RSS bytes of that child alone)."""
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    out, _ = proc.communicate()
+    out = proc.stdout.read()
+    _, status, usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
-    if proc.returncode != 0:
-        sys.exit(f"{cmd[0]} failed with exit code {proc.returncode}")
-    import resource
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
-    return out, wall, peak
+    if status != 0:
+        sys.exit(f"{cmd[0]} failed with status {status}")
+    return out, wall, usage.ru_maxrss * 1024
 
 
 def dir_bytes(path, suffix=""):
@@ -94,7 +94,7 @@ def main():
         print(f"{f:>5} {fh_frames[f]:>11.3f} {manta_frames[f]:>12.3f} {manta_frames[f] / max(fh_frames[f], 1e-9):>8.1f}x")
     fh_mean = sum(fh_frames[f] for f in common) / max(len(common), 1)
     manta_mean = sum(manta_frames[f] for f in common) / max(len(common), 1)
-    peak_fh = max([r.get("rss_bytes", 0) for r in log] + [fh_peak if fh_peak else 0])
+    peak_fh = fh_peak
     print(f"\nmean per frame : firehair {fh_mean:.3f} s, mantaflow {manta_mean:.3f} s, "
           f"ratio {manta_mean / max(fh_mean, 1e-9):.1f}x faster")
     print(f"peak memory    : firehair {peak_fh / 2**20:.0f} MiB, mantaflow {summary['peak_rss_bytes'] / 2**20:.0f} MiB, "
