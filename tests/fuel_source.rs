@@ -84,6 +84,7 @@ fn edge_is_anti_aliased_over_one_voxel_and_velocity_is_the_strands() {
         radius_ramp: Ramp::constant(1.0),
         noise_amplitude: 0.0,
         velocity_scale: 2.0,
+        fuel: 1.0,
         temperature: 3.0,
         density: 0.5,
         ..Default::default()

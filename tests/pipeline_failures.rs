@@ -61,20 +61,22 @@ fn output_path_that_is_a_file_is_named() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Too few hair substeps make the stiff rods blow up (no scene value within
-/// the validated ranges yields a NaN the pipeline can see: the hair stage
-/// does not check finiteness, so the exploding strands reach the fire as a
-/// huge source region). The voxel budget stops the run before frame 1 is written.
+/// Too few hair substeps make the stiff rods unstable; the hair stage's
+/// guard stops the run with a message naming the strand and what to change,
+/// before any cache is written.
 #[test]
-fn hair_blow_up_is_stopped_by_the_budget_before_any_cache() {
+fn unstable_hair_stops_the_run_before_any_cache() {
     let dir = temp("blowup");
-    let scene = coarse(&["hair.substeps=40", "pyro.max_active_voxels=300000"]);
+    let scene = coarse(&["hair.substeps=40"]);
     let mut opts = SimulateOptions::new(&dir);
     opts.progress = ProgressMode::Quiet;
     let err = simulate(&scene, &opts).unwrap_err();
     let msg = err.to_string();
     println!("hair.substeps = 40: {msg}");
-    assert!(msg.contains("max_active_voxels"), "{msg}");
+    assert!(
+        msg.contains("unstable") && msg.contains("hair.substeps"),
+        "{msg}"
+    );
     assert!(vdb_files(&dir).is_empty(), "{:?}", vdb_files(&dir));
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,10 +1,10 @@
 //! The fire follows the hair (thesis objective 2: "if the hair moves
 //! downwards, the flames should follow it"). Soft strands, not made
 //! sag-free, fall under gravity from a still head until they hang below the
-//! roots (combing them straight down makes the rods blow up). With the
+//! roots. With the
 //! control field on (`pyro.ratio = 1`) the flame mass centroid lies below the roots' mean height; with it off
-//! (`pyro.ratio = 0`) buoyancy lifts the flames well above the guided ones
-//! (after 12 frames: 1.53 m guided, 1.66 m free, roots at 1.69 m).
+//! (`pyro.ratio = 0`) buoyancy lifts them above the roots
+//! (after 12 frames: 1.55 m guided, 1.70 m free, roots at 1.69 m).
 
 use firehair::io::vdb::{self, Leaves};
 use firehair::pipeline::{simulate, SimulateOptions};
@@ -99,11 +99,9 @@ fn flames_follow_hanging_hair_down_only_with_the_control_field() {
         "ratio 1: flame centroid {guided:.3} not below roots {root_y:.3}"
     );
     let (free, _) = run("0");
-    // Without the field buoyancy alone moves the flames: 12 frames lift them
-    // about 0.14 m above the guided ones, not yet above the roots; longer
-    // shots cost more than a test should.
+    // Without the field buoyancy lifts the flames above the roots.
     assert!(
-        free > guided + 0.08,
-        "ratio 0: flame centroid {free:.3} not clearly above the guided {guided:.3}"
+        free > root_y,
+        "ratio 0: flame centroid {free:.3} not above roots {root_y:.3}"
     );
 }

@@ -39,9 +39,9 @@ parameters! {
         /// Image height.
         height: u32 = 360, "px", 16 => 16384;
         /// Camera position.
-        camera_position: Vec3 = Vec3::new(0.0, 0.3, 1.6), "m";
+        camera_position: Vec3 = Vec3::new(0.0, 1.95, 1.9), "m";
         /// The point the camera looks at.
-        camera_look_at: Vec3 = Vec3::new(0.0, 0.3, 0.0), "m";
+        camera_look_at: Vec3 = Vec3::new(0.0, 1.95, 0.0), "m";
         /// The direction that is up in the image.
         camera_up: Vec3 = Vec3::Y, "";
         /// Vertical field of view.
