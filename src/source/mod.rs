@@ -24,7 +24,7 @@
 //! use glam::{IVec3, Vec3};
 //! let s = Strand { points: vec![Vec3::ZERO, Vec3::Y * 0.35], velocities: vec![Vec3::X; 2], radius: 0.001 };
 //! let frame = HairFrame { time: 0.0, strands: vec![s] };
-//! let params = FuelParameters { noise_amplitude: 0.0, ..Default::default() };
+//! let params = FuelParameters { noise_amplitude: 0.0, fuel: 1.0, ..Default::default() };
 //! let src = FuelSourceBuilder::new().build(&frame, &params, Transform::new(0.01, Vec3::ZERO), 0.0);
 //! assert_eq!(src.fuel.get(&src.topo, IVec3::new(0, 5, 0)), 1.0);
 //! assert_eq!(src.vel.get(&src.topo, IVec3::new(0, 5, 0)), Vec3::X);
