@@ -4,23 +4,14 @@
 
 use firehair::pipeline::{simulate, SimulateOptions};
 use firehair::progress::ProgressMode;
-use firehair::scene::Scene;
+
+mod pipeline_common;
 
 const FRAMES: usize = 6;
 
 #[test]
 fn memory_tracks_the_active_region() {
-    let mut scene = Scene::builtin();
-    for s in [
-        "pyro.voxel_size=0.03",
-        "groom.strands=8",
-        "control.samples=200",
-        "output.frame_start=1",
-        "output.frame_end=6",
-        "pyro.max_active_voxels=400000",
-    ] {
-        scene.apply_override(s).unwrap();
-    }
+    let scene = pipeline_common::coarse_scene(FRAMES as u32, &[]);
     let out = std::env::temp_dir().join(format!("fh-container-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let mut opts = SimulateOptions::new(&out);

@@ -7,21 +7,12 @@ use firehair::pipeline::{simulate, SimulateOptions};
 use firehair::progress::ProgressMode;
 use firehair::scene::Scene;
 
+mod pipeline_common;
+
 const FRAMES: u32 = 3;
 
 fn run(threads: usize) -> (PathBuf, Scene) {
-    let mut scene = Scene::builtin();
-    for s in [
-        "pyro.voxel_size=0.03",
-        "groom.strands=8",
-        "control.samples=200",
-        "output.frame_start=1",
-        "output.frame_end=3",
-        "output.half_float=false",
-        "pyro.max_active_voxels=400000",
-    ] {
-        scene.apply_override(s).unwrap();
-    }
+    let scene = pipeline_common::coarse_scene(FRAMES, &["output.half_float=false"]);
     let out = std::env::temp_dir().join(format!("fh-determinism-{}-{threads}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let mut opts = SimulateOptions::new(&out);

@@ -1,6 +1,6 @@
 //! A failed run names the problem and leaves no half-written `.vdb`: an
-//! output path that is a file, a hair blow-up caught by the fire's voxel
-//! budget, a NaN handed to the cache writer, and a bad scene on the command
+//! output path that is a file, unstable hair caught by the hair stage's
+//! guard, a NaN handed to the cache writer, and a bad scene on the command
 //! line (exit code 2, one error line).
 
 use std::path::{Path, PathBuf};
@@ -11,6 +11,8 @@ use firehair::pipeline::{simulate, SimulateOptions};
 use firehair::progress::ProgressMode;
 use firehair::scene::Scene;
 use glam::{IVec3, Vec3};
+
+mod pipeline_common;
 
 fn temp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("fh-failures-{}-{name}", std::process::id()));
@@ -31,19 +33,7 @@ fn vdb_files(dir: &Path) -> Vec<PathBuf> {
 }
 
 fn coarse(extra: &[&str]) -> Scene {
-    let mut scene = Scene::builtin();
-    let base = [
-        "pyro.voxel_size=0.03",
-        "groom.strands=8",
-        "control.samples=200",
-        "output.frame_start=1",
-        "output.frame_end=2",
-        "pyro.max_active_voxels=400000",
-    ];
-    for s in base.iter().chain(extra) {
-        scene.apply_override(s).unwrap();
-    }
-    scene
+    pipeline_common::coarse_scene(2, extra)
 }
 
 #[test]
