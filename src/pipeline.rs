@@ -25,7 +25,7 @@ use glam::Vec3;
 use serde::Serialize;
 
 use crate::control::{ControlField, ControlFieldBuilder};
-use crate::grid::{Field, GridValue, Topology, Transform};
+use crate::grid::{Field, Topology, Transform};
 use crate::hair::character::Collider as CharacterCollider;
 use crate::hair::{HairError, HairSimulation};
 use crate::io::vdb::{self, FileOptions, GridToWrite, VdbError};
@@ -147,17 +147,6 @@ impl pyro::Collider for CharacterCollider {
     }
 }
 
-/// Copies a field onto a larger topology that holds every tile of its own.
-fn onto<T: GridValue>(topo: &Topology, from_topo: &Topology, from: &Field<T>) -> Field<T> {
-    let mut out = Field::new(topo, from.background);
-    for (slot, &c) in from_topo.coords().iter().enumerate() {
-        if let Some(s) = topo.slot(c) {
-            out.tiles_mut()[s] = from.tiles()[slot];
-        }
-    }
-    out
-}
-
 /// The pyro solver's inputs from the fuel source and the control field,
 /// each combined by the mode the scene sets (thesis Fig 8.24).
 pub fn pyro_sources(scene: &Scene, control: &ControlField, fuel: &FuelSource) -> Sources {
@@ -166,18 +155,18 @@ pub fn pyro_sources(scene: &Scene, control: &ControlField, fuel: &FuelSource) ->
     topo.union(&control.topo);
     let f = &scene.fuel;
     let mut s = Sources::empty(fuel.topo.transform);
-    s.fuel = Some(onto(&topo, &fuel.topo, &fuel.fuel));
-    s.temperature = Some(onto(&topo, &fuel.topo, &fuel.temperature));
-    s.density = Some(onto(&topo, &fuel.topo, &fuel.density));
-    s.vel = Some(onto(&topo, &fuel.topo, &fuel.vel));
+    s.fuel = Some(fuel.fuel.copied_onto(&fuel.topo, &topo));
+    s.temperature = Some(fuel.temperature.copied_onto(&fuel.topo, &topo));
+    s.density = Some(fuel.density.copied_onto(&fuel.topo, &topo));
+    s.vel = Some(fuel.vel.copied_onto(&fuel.topo, &topo));
     s.fuel_mode = f.fuel_mode;
     s.temperature_mode = f.temperature_mode;
     s.density_mode = f.density_mode;
     s.vel_mode = f.velocity_mode;
     if scene.control.velocity_mode != SourceMode::None {
-        s.control_vel = Some(onto(&topo, &control.topo, &control.vel));
+        s.control_vel = Some(control.vel.copied_onto(&control.topo, &topo));
         // The weight is a kernel sum (1–3 inside a tube); the solver wants 0..1.
-        let mut w = onto(&topo, &control.topo, &control.weight);
+        let mut w = control.weight.copied_onto(&control.topo, &topo);
         for t in w.tiles_mut() {
             for v in t.iter_mut() {
                 *v = v.clamp(0.0, 1.0);

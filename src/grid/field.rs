@@ -156,6 +156,18 @@ impl<T: GridValue> Field<T> {
             .zip(self.data.par_iter_mut())
     }
 
+    /// This field (on `from`) copied onto `to`, a topology holding every tile
+    /// of `from`; tiles only `to` has hold the background.
+    pub fn copied_onto(&self, from: &Topology, to: &Topology) -> Field<T> {
+        let mut out = Field::new(to, self.background);
+        for (slot, &c) in from.coords().iter().enumerate() {
+            if let Some(s) = to.slot(c) {
+                out.data[s] = self.data[slot];
+            }
+        }
+        out
+    }
+
     /// Sets every allocated voxel.
     pub fn fill(&mut self, v: T) {
         self.data.par_iter_mut().for_each(|t| *t = [v; TILE_VOXELS]);
@@ -225,6 +237,20 @@ mod tests {
         assert_eq!(f.len(), 2);
         assert_eq!(f.get(&topo, IVec3::new(9, 0, 0)), 3.0);
         assert_eq!(f.get(&topo, IVec3::new(0, 0, 0)), -1.0);
+    }
+
+    #[test]
+    fn copied_onto_a_larger_topology_keeps_values_and_pads_with_background() {
+        let mut small = Topology::new(Transform::new(1.0, Vec3::ZERO));
+        small.insert_tiles([IVec3::X]);
+        let mut f = Field::new(&small, -1.0f32);
+        f.set(&small, IVec3::new(9, 1, 2), 4.0);
+        let mut big = Topology::new(Transform::new(1.0, Vec3::ZERO));
+        big.insert_tiles([IVec3::ZERO, IVec3::X]);
+        let g = f.copied_onto(&small, &big);
+        assert_eq!(g.len(), 2);
+        assert_eq!(g.get(&big, IVec3::new(9, 1, 2)), 4.0);
+        assert_eq!(g.get(&big, IVec3::new(1, 1, 2)), -1.0);
     }
 
     #[test]

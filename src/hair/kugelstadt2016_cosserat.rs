@@ -135,17 +135,7 @@ impl Rod {
         }
         let rest_darboux = q.windows(2).map(|w| darboux(w[0], w[1])).collect();
         let root_compliance = match seg_bend.first() {
-            Some(&(ei, gj)) if glued => {
-                let l = 0.5 * rest_length[0];
-                let c = |k: f64| {
-                    if k > 0.0 {
-                        l / (4.0 * k)
-                    } else {
-                        f64::INFINITY
-                    }
-                };
-                DVec3::new(c(ei), c(ei), c(gj))
-            }
+            Some(&(ei, gj)) if glued => joint_compliance(0.5 * rest_length[0], ei, gj),
             _ => DVec3::INFINITY,
         };
         let bend_compliance = (0..m.saturating_sub(1))
@@ -153,14 +143,7 @@ impl Rod {
                 let l = 0.5 * (rest_length[u] + rest_length[u + 1]);
                 let ei = 0.5 * (seg_bend[u].0 + seg_bend[u + 1].0);
                 let gj = 0.5 * (seg_bend[u].1 + seg_bend[u + 1].1);
-                let c = |k: f64| {
-                    if k > 0.0 {
-                        l / (4.0 * k)
-                    } else {
-                        f64::INFINITY
-                    }
-                };
-                DVec3::new(c(ei), c(ei), c(gj))
+                joint_compliance(l, ei, gj)
             })
             .collect();
         let mut inv_mass: Vec<f64> = mass
@@ -527,6 +510,19 @@ impl CosseratSolver {
             }
         }
     }
+}
+
+/// Bend-twist compliance of a joint spanning arc length `l` with bending
+/// stiffness `ei` and torsional stiffness `gj` (infinite where a stiffness is zero).
+fn joint_compliance(l: f64, ei: f64, gj: f64) -> DVec3 {
+    let c = |k: f64| {
+        if k > 0.0 {
+            l / (4.0 * k)
+        } else {
+            f64::INFINITY
+        }
+    };
+    DVec3::new(c(ei), c(ei), c(gj))
 }
 
 #[cfg(test)]

@@ -78,13 +78,8 @@ impl Volume {
         }
         let mut v = Volume::new(topo);
         for (name, t, f) in grids {
-            let mut out = Field::new(&v.topo, f.background);
-            for (slot, &c) in t.coords().iter().enumerate() {
-                // Every tile of `t` is in the union.
-                if let Some(s) = v.topo.slot(c) {
-                    out.tiles_mut()[s] = f.tiles()[slot];
-                }
-            }
+            // Every tile of `t` is in the union.
+            let out = f.copied_onto(&t, &v.topo);
             match name.as_str() {
                 "density" => v.density = Some(out),
                 "temperature" => v.temperature = Some(out),
