@@ -6,7 +6,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use firehair::grid::{offset_to_local, tile_origin, Field, Transform};
 use firehair::pyro::pcg_projection::{project, Cells, Preconditioner};
-use firehair::pyro::selle2008_maccormack::{advect_scalar, advect_velocity};
+use firehair::pyro::selle2008_maccormack::{advect_scalar, advect_scalars, advect_velocity};
 use firehair::pyro::voxels::Neighbours;
 use firehair::pyro::{PyroParameters, PyroSolver, PyroState, Scheme, Sources};
 use glam::{IVec3, Vec3};
@@ -50,6 +50,26 @@ fn benches(c: &mut Criterion) {
                 &s.density,
                 &mut out,
                 &mut tmp,
+                1.0,
+                Scheme::MacCormack,
+            )
+        })
+    });
+    g.bench_function("advect_five_scalars_fused_maccormack", |b| {
+        let mut s = base.clone();
+        let mut scratch: [Field<f32>; 4] = std::array::from_fn(|_| s.density.clone());
+        b.iter(|| {
+            advect_scalars(
+                &s.topo,
+                &s.vel,
+                &mut [
+                    &mut s.density,
+                    &mut s.temperature,
+                    &mut s.fuel,
+                    &mut s.flame,
+                    &mut s.heat,
+                ],
+                &mut scratch,
                 1.0,
                 Scheme::MacCormack,
             )

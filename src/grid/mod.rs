@@ -23,6 +23,7 @@
 //! ```
 
 pub mod accessor;
+pub mod block;
 pub mod field;
 pub mod mask;
 pub mod topology;

@@ -13,9 +13,10 @@
 
 use glam::{IVec3, Vec3};
 
-use crate::grid::{offset_to_local, Accessor, Field, Topology};
-use crate::pyro::state::centre_velocity;
-use crate::pyro::voxels::par_tiles;
+use crate::grid::block::{block_index, Block, TileRing, STRIDE};
+use crate::grid::{offset_to_local, Field, Topology};
+use crate::pyro::state::block_centre_velocity;
+use crate::pyro::voxels::{par_tiles, par_tiles_many};
 
 /// Force from the gradient of |ω| and ω itself, with strength ε and voxel size dx.
 #[inline]
@@ -41,45 +42,50 @@ pub fn confine(
     let dx = topo.transform.voxel_size;
     let inv2dx = 0.5 / dx;
     let [wx, wy, wz, _] = scratch;
-    for (axis, out) in [wx, wy, wz].into_iter().enumerate() {
-        let v = &*vel;
-        par_tiles(topo, out, |_, origin, tile| {
-            let mut acc = Accessor::new(topo, v);
-            for (n, o) in tile.iter_mut().enumerate() {
-                let ijk = origin + offset_to_local(n);
-                let mut c = |d: IVec3| centre_velocity(&mut acc, ijk + d);
-                // ω = ∇ × u by central differences.
-                *o = match axis {
-                    0 => (c(IVec3::Y).z - c(IVec3::NEG_Y).z) - (c(IVec3::Z).y - c(IVec3::NEG_Z).y),
-                    1 => (c(IVec3::Z).x - c(IVec3::NEG_Z).x) - (c(IVec3::X).z - c(IVec3::NEG_X).z),
-                    _ => (c(IVec3::X).y - c(IVec3::NEG_X).y) - (c(IVec3::Y).x - c(IVec3::NEG_Y).x),
-                } * inv2dx;
-            }
-        });
-    }
+    // ω = ∇ × u by central differences of the cell-centred velocity.
+    par_tiles_many(topo, &mut [wx, wy, wz], |slot, _, out| {
+        let ring = TileRing::new(topo, topo.coords()[slot]);
+        let vb = Block::gather(&ring, vel);
+        let c = |i: usize| block_centre_velocity(&vb, i);
+        let [sx, sy, sz] = STRIDE;
+        #[allow(clippy::needless_range_loop)] // n indexes three outputs and the inputs
+        for n in 0..512 {
+            let i = block_index(offset_to_local(n));
+            out[0][n] = ((c(i + sy).z - c(i - sy).z) - (c(i + sz).y - c(i - sz).y)) * inv2dx;
+            out[1][n] = ((c(i + sz).x - c(i - sz).x) - (c(i + sx).z - c(i - sx).z)) * inv2dx;
+            out[2][n] = ((c(i + sx).y - c(i - sx).y) - (c(i + sy).x - c(i - sy).x)) * inv2dx;
+        }
+    });
     let [wx, wy, wz, _] = &*scratch;
-    par_tiles(topo, vel, |_, origin, tile| {
-        let (mut ax, mut ay, mut az) = (
-            Accessor::new(topo, wx),
-            Accessor::new(topo, wy),
-            Accessor::new(topo, wz),
-        );
-        let mut w = |p: IVec3| Vec3::new(ax.get(p), ay.get(p), az.get(p));
-        let mut force = |p: IVec3| {
-            let m = |w: &mut dyn FnMut(IVec3) -> Vec3, d: IVec3| w(p + d).length();
-            let g = Vec3::new(
-                m(&mut w, IVec3::X) - m(&mut w, IVec3::NEG_X),
-                m(&mut w, IVec3::Y) - m(&mut w, IVec3::NEG_Y),
-                m(&mut w, IVec3::Z) - m(&mut w, IVec3::NEG_Z),
-            );
-            confinement_force(g, w(p), eps, dx)
-        };
+    par_tiles(topo, vel, |slot, _, tile| {
+        let ring = TileRing::new(topo, topo.coords()[slot]);
+        let wb = [wx, wy, wz].map(|f| Block::gather(&ring, f));
+        let w = |i: usize| Vec3::new(wb[0].at(i), wb[1].at(i), wb[2].at(i));
+        // The centre force on the 9³ voxels from local −1 to 7: each face
+        // averages the two centres beside it.
+        const E: usize = 9;
+        let mut force = vec![Vec3::ZERO; E * E * E];
+        for x in 0..E {
+            for y in 0..E {
+                for z in 0..E {
+                    let l = IVec3::new(x as i32, y as i32, z as i32) - IVec3::ONE;
+                    let i = block_index(l);
+                    let m = |j: usize| w(j).length();
+                    let g = Vec3::new(
+                        m(i + STRIDE[0]) - m(i - STRIDE[0]),
+                        m(i + STRIDE[1]) - m(i - STRIDE[1]),
+                        m(i + STRIDE[2]) - m(i - STRIDE[2]),
+                    );
+                    force[(x * E + y) * E + z] = confinement_force(g, w(i), eps, dx);
+                }
+            }
+        }
+        const FS: [usize; 3] = [E * E, E, 1];
         for (n, v) in tile.iter_mut().enumerate() {
-            let ijk = origin + offset_to_local(n);
-            let here = force(ijk);
+            let l = offset_to_local(n) + IVec3::ONE;
+            let j = (l.x as usize * E + l.y as usize) * E + l.z as usize;
             for a in 0..3 {
-                let before = force(ijk - IVec3::AXES[a]);
-                v[a] += dt * 0.5 * (here[a] + before[a]);
+                v[a] += dt * 0.5 * (force[j][a] + force[j - FS[a]][a]);
             }
         }
     });

@@ -26,7 +26,7 @@ use serde::Serialize;
 
 use crate::grid::{offset_to_local, Accessor, Field, Topology};
 use crate::pyro::pcg_projection::{self, Cells, ProjectionReport};
-use crate::pyro::selle2008_maccormack::{advect_scalar, advect_velocity};
+use crate::pyro::selle2008_maccormack::{advect_scalars, advect_velocity};
 use crate::pyro::sources::Collider;
 use crate::pyro::state::fit;
 use crate::pyro::voxels::{par_tiles, tile_max, Neighbours};
@@ -297,17 +297,20 @@ impl PyroSolver {
         lap(&mut times.combustion);
 
         // 3. Advection of every field (MacCormack with clamping).
-        let [s0, s1, ..] = &mut self.scratch;
-        for f in [
-            &mut state.density,
-            &mut state.temperature,
-            &mut state.fuel,
-            &mut state.flame,
-            &mut state.heat,
-        ] {
-            advect_scalar(&state.topo, &state.vel, f, s1, s0, k, p.advection);
-            std::mem::swap(f, s1);
-        }
+        advect_scalars(
+            &state.topo,
+            &state.vel,
+            &mut [
+                &mut state.density,
+                &mut state.temperature,
+                &mut state.fuel,
+                &mut state.flame,
+                &mut state.heat,
+            ],
+            &mut self.scratch,
+            k,
+            p.advection,
+        );
         advect_velocity(
             &state.topo,
             &mut state.vel,

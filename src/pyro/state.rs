@@ -188,6 +188,19 @@ pub fn centre_velocity(acc: &mut Accessor<'_, Vec3>, ijk: IVec3) -> Vec3 {
     )
 }
 
+/// Cell-centred velocity at block index `i` of a padded copy of the MAC
+/// velocity (the mean of the two faces on each axis).
+#[inline]
+pub fn block_centre_velocity(b: &crate::grid::block::Block<Vec3>, i: usize) -> Vec3 {
+    use crate::grid::block::STRIDE;
+    let c = b.at(i);
+    Vec3::new(
+        0.5 * (c.x + b.at(i + STRIDE[0]).x),
+        0.5 * (c.y + b.at(i + STRIDE[1]).y),
+        0.5 * (c.z + b.at(i + STRIDE[2]).z),
+    )
+}
+
 /// Rebuilds a field whose capacity exceeds its length by more than 1/8
 /// (growth doubles a `Vec`, retiring tiles keeps its capacity), so memory
 /// follows the active region.

@@ -31,6 +31,28 @@ pub fn par_tiles<T: GridValue>(
         .for_each(|(s, t)| f(s, tile_origin(coords[s]), t));
 }
 
+/// Runs `f(slot, tile origin, tiles)` over every tile in parallel, with
+/// that tile of each field of `outs` (in order) writable: one pass that
+/// writes several fields computes their shared inputs once.
+pub fn par_tiles_many<T: GridValue>(
+    topo: &Topology,
+    outs: &mut [&mut Field<T>],
+    f: impl Fn(usize, IVec3, &mut [&mut Tile<T>]) + Sync + Send,
+) {
+    let coords = topo.coords();
+    let mut rows: Vec<Vec<&mut Tile<T>>> = (0..coords.len())
+        .map(|_| Vec::with_capacity(outs.len()))
+        .collect();
+    for o in outs.iter_mut() {
+        for (row, t) in rows.iter_mut().zip(o.tiles_mut().iter_mut()) {
+            row.push(t);
+        }
+    }
+    rows.par_iter_mut()
+        .enumerate()
+        .for_each(|(s, row)| f(s, tile_origin(coords[s]), row));
+}
+
 /// Per-tile partial sums combined serially in slot order (deterministic).
 pub fn tile_sums(topo: &Topology, f: impl Fn(usize, IVec3) -> f64 + Sync + Send) -> f64 {
     let parts: Vec<f64> = topo
@@ -122,49 +144,5 @@ impl Neighbours {
     }
 }
 
-/// The slots of the 3×3×3 tiles around one tile, looked up once so reads
-/// within a tile's reach (±8 voxels) skip the hash map.
-#[derive(Debug, Clone, Copy)]
-pub struct Ring<'a> {
-    topo: &'a Topology,
-    centre: IVec3,
-    slots: [u32; 27],
-}
-
-impl<'a> Ring<'a> {
-    /// The ring around tile coordinate `centre`.
-    pub fn new(topo: &'a Topology, centre: IVec3) -> Self {
-        let mut slots = [u32::MAX; 27];
-        for (n, s) in slots.iter_mut().enumerate() {
-            let d = IVec3::new(n as i32 / 9, (n as i32 / 3) % 3, n as i32 % 3) - IVec3::ONE;
-            *s = topo.slot(centre + d).map_or(u32::MAX, |s| s as u32);
-        }
-        Self {
-            topo,
-            centre,
-            slots,
-        }
-    }
-
-    /// Slot of the tile holding voxel `ijk`, if allocated.
-    #[inline]
-    pub fn slot(&self, ijk: IVec3) -> Option<usize> {
-        let t = crate::grid::tile_of(ijk);
-        let d = t - self.centre + IVec3::ONE;
-        if d.cmpge(IVec3::ZERO).all() && d.cmple(IVec3::splat(2)).all() {
-            let s = self.slots[(d.x * 9 + d.y * 3 + d.z) as usize];
-            (s != u32::MAX).then_some(s as usize)
-        } else {
-            self.topo.slot(t)
-        }
-    }
-
-    /// Value of `f` at voxel `ijk` (background outside the tiles).
-    #[inline]
-    pub fn get<T: GridValue>(&self, f: &Field<T>, ijk: IVec3) -> T {
-        match self.slot(ijk) {
-            Some(s) => f.tiles()[s][crate::grid::voxel_offset(ijk)],
-            None => f.background,
-        }
-    }
-}
+/// The 3×3×3 tiles around one tile (the grid's [`TileRing`]).
+pub use crate::grid::block::TileRing as Ring;

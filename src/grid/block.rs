@@ -1,0 +1,232 @@
+//! A padded copy of one tile: its 8³ voxels plus a halo of [`HALO`] voxels
+//! on every side, gathered from the 26 neighbour tiles with one slot lookup
+//! each (background where a neighbour is missing). Stencils then read plain
+//! array entries instead of looking up a tile per voxel, and every value is
+//! read once per tile rather than once per stencil that touches it.
+//!
+//! ```
+//! use firehair::grid::block::{Block, TileRing};
+//! use firehair::grid::{Field, Topology, Transform};
+//! use glam::{IVec3, Vec3};
+//! let mut topo = Topology::new(Transform::new(1.0, Vec3::ZERO));
+//! topo.insert_tiles([IVec3::ZERO, IVec3::X]);
+//! let mut f = Field::new(&topo, 0.0f32);
+//! f.set(&topo, IVec3::new(8, 3, 4), 2.0); // first voxel of the +x tile
+//! let ring = TileRing::new(&topo, IVec3::ZERO);
+//! let b = Block::gather(&ring, &f);
+//! assert_eq!(b.get(IVec3::new(8, 3, 4)), 2.0); // local coordinates of tile 0
+//! assert_eq!(b.get(IVec3::new(-1, 0, 0)), 0.0); // missing tile: background
+//! ```
+
+use glam::IVec3;
+
+use crate::grid::{tile_of, voxel_offset, Field, GridValue, Topology};
+
+/// Halo width, voxels.
+pub const HALO: i32 = 2;
+/// Edge of a padded block, voxels.
+pub const EDGE: usize = 8 + 2 * HALO as usize;
+/// Entries of a padded block.
+pub const BLOCK_LEN: usize = EDGE * EDGE * EDGE;
+
+/// Index of local coordinate `l` (each axis in −HALO..8+HALO) in a block.
+#[inline]
+pub fn block_index(l: IVec3) -> usize {
+    let p = l + IVec3::splat(HALO);
+    (p.x as usize * EDGE + p.y as usize) * EDGE + p.z as usize
+}
+
+/// The slots of the 3×3×3 tiles around one tile, looked up once.
+#[derive(Debug, Clone, Copy)]
+pub struct TileRing<'a> {
+    topo: &'a Topology,
+    centre: IVec3,
+    slots: [u32; 27],
+}
+
+impl<'a> TileRing<'a> {
+    /// The ring around tile coordinate `centre`.
+    pub fn new(topo: &'a Topology, centre: IVec3) -> Self {
+        let mut slots = [u32::MAX; 27];
+        for (n, s) in slots.iter_mut().enumerate() {
+            let d = IVec3::new(n as i32 / 9, (n as i32 / 3) % 3, n as i32 % 3) - IVec3::ONE;
+            *s = topo.slot(centre + d).map_or(u32::MAX, |s| s as u32);
+        }
+        Self {
+            topo,
+            centre,
+            slots,
+        }
+    }
+
+    /// The topology.
+    pub fn topology(&self) -> &'a Topology {
+        self.topo
+    }
+
+    /// Index-space origin of the centre tile.
+    pub fn origin(&self) -> IVec3 {
+        crate::grid::tile_origin(self.centre)
+    }
+
+    /// Slot of the tile at offset `d` (each axis −1..=1) from the centre.
+    #[inline(always)]
+    pub fn neighbour(&self, d: IVec3) -> Option<usize> {
+        let s = self.slots[((d.x + 1) * 9 + (d.y + 1) * 3 + d.z + 1) as usize];
+        (s != u32::MAX).then_some(s as usize)
+    }
+
+    /// Slot of the tile holding voxel `ijk` (index space), if allocated;
+    /// beyond the ring it falls back to the hash map.
+    #[inline(always)]
+    pub fn slot(&self, ijk: IVec3) -> Option<usize> {
+        let d = tile_of(ijk) - self.centre;
+        if d.abs().max_element() <= 1 {
+            self.neighbour(d)
+        } else {
+            self.topo.slot(tile_of(ijk))
+        }
+    }
+
+    /// Slots (`u32::MAX`: missing) of the tiles holding the eight corners
+    /// of the cell with lower corner `b`, in (x, y, z) bit order.
+    #[inline(always)]
+    pub fn corner_slots(&self, b: IVec3) -> [u32; 8] {
+        let d = tile_of(b) - self.centre;
+        // 1 on each axis where the cell crosses into the next tile.
+        let up = IVec3::new(
+            ((b.x & 7) == 7) as i32,
+            ((b.y & 7) == 7) as i32,
+            ((b.z & 7) == 7) as i32,
+        );
+        let far = d + up;
+        let mut out = [u32::MAX; 8];
+        if d.min_element() >= -1 && far.max_element() <= 1 {
+            for (n, o) in out.iter_mut().enumerate() {
+                let c = IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1);
+                let t = d + (c & up);
+                *o = self.slots[((t.x + 1) * 9 + (t.y + 1) * 3 + t.z + 1) as usize];
+            }
+        } else {
+            for (n, o) in out.iter_mut().enumerate() {
+                let c = IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1);
+                *o = self
+                    .topo
+                    .slot(tile_of(b + c))
+                    .map_or(u32::MAX, |s| s as u32);
+            }
+        }
+        out
+    }
+
+    /// Value of `f` at voxel `ijk` (background outside the tiles).
+    #[inline]
+    pub fn get<T: GridValue>(&self, f: &Field<T>, ijk: IVec3) -> T {
+        match self.slot(ijk) {
+            Some(s) => f.tiles()[s][voxel_offset(ijk)],
+            None => f.background,
+        }
+    }
+}
+
+/// A padded copy of one tile of a field.
+#[derive(Clone)]
+pub struct Block<T: GridValue> {
+    data: Box<[T; BLOCK_LEN]>,
+}
+
+impl<T: GridValue> Block<T> {
+    /// Copies the centre tile of `ring` and its halo from `f`.
+    pub fn gather(ring: &TileRing<'_>, f: &Field<T>) -> Self {
+        let mut b = Self {
+            data: Box::new([f.background; BLOCK_LEN]),
+        };
+        b.refill(ring, f);
+        b
+    }
+
+    /// Overwrites this block with the centre tile of `ring` of `f`.
+    pub fn refill(&mut self, ring: &TileRing<'_>, f: &Field<T>) {
+        // Per axis: (local start, source start, length) for tile offsets −1, 0, +1.
+        const SPAN: [(i32, i32, i32); 3] = [(-HALO, 8 - HALO, HALO), (0, 0, 8), (8, 0, HALO)];
+        for dx in -1..=1i32 {
+            for dy in -1..=1i32 {
+                for dz in -1..=1i32 {
+                    let (sx, sy, sz) = (
+                        SPAN[(dx + 1) as usize],
+                        SPAN[(dy + 1) as usize],
+                        SPAN[(dz + 1) as usize],
+                    );
+                    let tile = ring
+                        .neighbour(IVec3::new(dx, dy, dz))
+                        .map(|s| &f.tiles()[s]);
+                    for i in 0..sx.2 {
+                        for j in 0..sy.2 {
+                            let at = block_index(IVec3::new(sx.0 + i, sy.0 + j, sz.0));
+                            let row = &mut self.data[at..at + sz.2 as usize];
+                            match tile {
+                                Some(t) => {
+                                    let from = voxel_offset(IVec3::new(sx.1 + i, sy.1 + j, sz.1));
+                                    row.copy_from_slice(&t[from..from + sz.2 as usize]);
+                                }
+                                None => row.fill(f.background),
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Value at local coordinate `l` (each axis in −HALO..8+HALO).
+    #[inline]
+    pub fn get(&self, l: IVec3) -> T {
+        self.data[block_index(l)]
+    }
+
+    /// Value at a block index.
+    #[inline]
+    pub fn at(&self, index: usize) -> T {
+        self.data[index]
+    }
+}
+
+/// Block-index stride of one step along each axis.
+pub const STRIDE: [usize; 3] = [EDGE * EDGE, EDGE, 1];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Transform;
+    use glam::Vec3;
+
+    #[test]
+    fn block_matches_direct_reads_everywhere_in_the_halo() {
+        let mut topo = Topology::new(Transform::new(1.0, Vec3::ZERO));
+        // Centre tile plus a few neighbours (some missing).
+        topo.insert_tiles([
+            IVec3::ZERO,
+            IVec3::X,
+            IVec3::NEG_Y,
+            IVec3::new(1, 1, 1),
+            IVec3::new(-1, 0, -1),
+        ]);
+        let mut f = Field::new(&topo, -1.0f32);
+        for (s, c) in topo.coords().to_vec().into_iter().enumerate() {
+            for n in 0..512 {
+                let ijk = crate::grid::tile_origin(c) + crate::grid::offset_to_local(n);
+                f.tiles_mut()[s][n] = (ijk.x * 1000 + ijk.y * 37 + ijk.z) as f32;
+            }
+        }
+        let ring = TileRing::new(&topo, IVec3::ZERO);
+        let b = Block::gather(&ring, &f);
+        for x in -HALO..8 + HALO {
+            for y in -HALO..8 + HALO {
+                for z in -HALO..8 + HALO {
+                    let l = IVec3::new(x, y, z);
+                    assert_eq!(b.get(l), f.get(&topo, l), "{l}");
+                }
+            }
+        }
+    }
+}
