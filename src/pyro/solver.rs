@@ -27,7 +27,7 @@ use serde::Serialize;
 use crate::grid::{offset_to_local, Accessor, Field, Topology};
 use crate::pyro::pcg_projection::{self, Cells, ProjectionReport};
 use crate::pyro::selle2008_maccormack::{advect_scalars, advect_velocity};
-use crate::pyro::sources::Collider;
+use crate::pyro::sources::{Collider, SourceSampler};
 use crate::pyro::state::fit;
 use crate::pyro::voxels::{par_tiles, tile_max, Neighbours};
 use crate::pyro::{
@@ -418,15 +418,13 @@ fn source_scalar(
     if mode == SourceMode::None {
         return;
     }
-    let (pt, st) = (topo.transform, src.topo.transform);
-    par_tiles(topo, field, |_, origin, tile| {
+    par_tiles(topo, field, |slot, origin, tile| {
         if !tile_overlaps(topo, origin, bbox) {
             return;
         }
-        let mut acc = Accessor::new(&src.topo, s);
+        let mut at = SourceSampler::new(&src.topo, s, topo.transform, topo.coords()[slot]);
         for (n, o) in tile.iter_mut().enumerate() {
-            let q = st.world_to_index(pt.index_to_world(origin + offset_to_local(n)));
-            *o = mode.apply(*o, trilinear(&mut acc, q), dt);
+            *o = mode.apply(*o, at.centre(offset_to_local(n)), dt);
         }
     });
 }
@@ -460,18 +458,15 @@ fn apply_sources(state: &mut PyroState, src: &Sources, dt: f32) {
     if src.vel_mode == SourceMode::None {
         return;
     }
-    let (pt, st) = (topo.transform, src.topo.transform);
-    par_tiles(topo, &mut state.vel, |_, origin, tile| {
+    par_tiles(topo, &mut state.vel, |slot, origin, tile| {
         if !tile_overlaps(topo, origin, bbox) {
             return;
         }
-        let mut acc = Accessor::new(&src.topo, sv);
+        let mut at = SourceSampler::new(&src.topo, sv, topo.transform, topo.coords()[slot]);
         for (n, v) in tile.iter_mut().enumerate() {
-            let ijk = (origin + offset_to_local(n)).as_vec3();
+            let l = offset_to_local(n);
             for a in 0..3 {
-                let face = pt.index_to_world_f(ijk - Vec3::AXES[a] * 0.5);
-                let s = trilinear(&mut acc, st.world_to_index(face))[a];
-                v[a] = src.vel_mode.apply(v[a], s, dt);
+                v[a] = src.vel_mode.apply(v[a], at.face(l, a)[a], dt);
             }
         }
     });
@@ -500,18 +495,18 @@ fn apply_control(
     let (pt, st) = (topo.transform, src.topo.transform);
     let weight = src.control_weight.as_ref();
     match p.guide_mode {
-        GuideMode::Add => par_tiles(topo, &mut state.vel, |_, origin, tile| {
+        GuideMode::Add => par_tiles(topo, &mut state.vel, |slot, origin, tile| {
             if !tile_overlaps(topo, origin, bbox) {
                 return;
             }
-            let mut ca = Accessor::new(&src.topo, cv);
-            let mut wa = weight.map(|w| Accessor::new(&src.topo, w));
+            let tc = topo.coords()[slot];
+            let mut ca = SourceSampler::new(&src.topo, cv, topo.transform, tc);
+            let mut wa = weight.map(|w| SourceSampler::new(&src.topo, w, topo.transform, tc));
             for (n, v) in tile.iter_mut().enumerate() {
-                let ijk = (origin + offset_to_local(n)).as_vec3();
+                let l = offset_to_local(n);
                 for a in 0..3 {
-                    let q = st.world_to_index(pt.index_to_world_f(ijk - Vec3::AXES[a] * 0.5));
-                    let w = wa.as_mut().map_or(1.0, |wa| trilinear(wa, q));
-                    v[a] += gain * w * trilinear(&mut ca, q)[a];
+                    let w = wa.as_mut().map_or(1.0, |wa| wa.face(l, a));
+                    v[a] += gain * w * ca.face(l, a)[a];
                 }
             }
         }),

@@ -7,18 +7,19 @@
 //!
 //! ```
 //! use firehair::pyro::{Collider, SourceMode, SphereCollider};
-//! use glam::Vec3;
+//! use glam::{IVec3, Vec3};
 //! assert_eq!(SourceMode::Add.apply(1.0, 2.0, 0.5), 2.0);
 //! assert_eq!(SourceMode::Max.apply(1.0, 2.0, 0.5), 2.0);
 //! let s = SphereCollider { centre: Vec3::ZERO, radius: 1.0, velocity: Vec3::X };
 //! assert_eq!(s.signed_distance(Vec3::new(2.0, 0.0, 0.0)), 1.0);
 //! ```
 
-use glam::Vec3;
+use glam::{IVec3, Vec3};
 
 pub use crate::scene::source_mode::SourceMode;
 
-use crate::grid::{Field, Topology};
+use crate::grid::block::{block_index, Block, TileRing, STRIDE};
+use crate::grid::{Accessor, Field, GridValue, Topology, Transform};
 use crate::tools::activate::segment_distance;
 
 /// Inputs of one substep, on their own topology (any voxel size). Fields
@@ -47,6 +48,89 @@ pub struct Sources {
     pub density_mode: SourceMode,
     /// Mode of `vel`.
     pub vel_mode: SourceMode,
+}
+
+/// Reads a source field at the voxel centres and faces of one pyro tile:
+/// straight from a padded block when the source grid is aligned with the
+/// pyro grid (the pipeline builds them so: a centre is the voxel itself, a
+/// face the mean of the two voxels beside it, exactly what trilinear
+/// sampling gives there), by trilinear sampling otherwise.
+pub enum SourceSampler<'a, T: GridValue> {
+    /// Same transform: a padded copy of the source tile.
+    Aligned(Block<T>),
+    /// Different transforms: trilinear sampling through an accessor.
+    Resampled {
+        /// Accessor into the source field.
+        acc: Accessor<'a, T>,
+        /// Pyro grid transform.
+        pyro: Transform,
+        /// Source grid transform.
+        source: Transform,
+        /// Index-space origin of the pyro tile.
+        origin: IVec3,
+    },
+}
+
+impl<'a, T: GridValue> SourceSampler<'a, T> {
+    /// A sampler of `field` (on `source_topo`) for the pyro tile at tile
+    /// coordinate `tile` of a grid with transform `pyro`.
+    pub fn new(
+        source_topo: &'a Topology,
+        field: &'a Field<T>,
+        pyro: Transform,
+        tile: IVec3,
+    ) -> Self {
+        if source_topo.transform == pyro {
+            Self::Aligned(Block::gather(&TileRing::new(source_topo, tile), field))
+        } else {
+            Self::Resampled {
+                acc: Accessor::new(source_topo, field),
+                pyro,
+                source: source_topo.transform,
+                origin: crate::grid::tile_origin(tile),
+            }
+        }
+    }
+
+    /// Value at the centre of local voxel `l`.
+    #[inline]
+    pub fn centre(&mut self, l: IVec3) -> T {
+        match self {
+            Self::Aligned(b) => b.get(l),
+            Self::Resampled {
+                acc,
+                pyro,
+                source,
+                origin,
+            } => crate::tools::sample::trilinear(
+                acc,
+                source.world_to_index(pyro.index_to_world(*origin + l)),
+            ),
+        }
+    }
+
+    /// Value at the face `l − ½eₐ` of local voxel `l` (the MAC face of axis `a`).
+    #[inline]
+    pub fn face(&mut self, l: IVec3, a: usize) -> T {
+        match self {
+            Self::Aligned(b) => {
+                let i = block_index(l);
+                (b.at(i) + b.at(i - STRIDE[a])) * 0.5
+            }
+            Self::Resampled {
+                acc,
+                pyro,
+                source,
+                origin,
+            } => {
+                let f = (*origin + l).as_vec3() - Vec3::AXES[a] * 0.5;
+                crate::tools::sample::trilinear(
+                    acc,
+                    source.world_to_index(pyro.index_to_world_f(f)),
+                )
+            }
+        }
+    }
 }
 
 impl Sources {
