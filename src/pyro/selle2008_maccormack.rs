@@ -103,12 +103,21 @@ impl Stencil {
             f.x * f.y * g.z,
             f.x * f.y * f.z,
         ];
-        let slot = ring.corner_slots(b);
         let mut offset = [0u16; 8];
-        for (n, o) in offset.iter_mut().enumerate() {
-            let c = b + IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1);
-            *o = voxel_offset(c) as u16;
-        }
+        let slot = if (b & IVec3::splat(7)).cmplt(IVec3::splat(7)).all() {
+            // The whole cell lies in one tile: one lookup.
+            let base = voxel_offset(b) as u16;
+            for (o, d) in offset.iter_mut().zip([0, 1, 8, 9, 64, 65, 72, 73]) {
+                *o = base + d;
+            }
+            [ring.slot(b).map_or(u32::MAX, |s| s as u32); 8]
+        } else {
+            for (n, o) in offset.iter_mut().enumerate() {
+                let c = b + IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1);
+                *o = voxel_offset(c) as u16;
+            }
+            ring.corner_slots(b)
+        };
         Self {
             slot,
             offset,
