@@ -5,6 +5,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use firehair::grid::{offset_to_local, tile_origin, Field, Transform};
+use firehair::pyro::mcadams2010_multigrid::Multigrid;
 use firehair::pyro::pcg_projection::{project, Cells, Preconditioner};
 use firehair::pyro::selle2008_maccormack::{advect_scalar, advect_velocity};
 use firehair::pyro::voxels::Neighbours;
@@ -63,12 +64,14 @@ fn benches(c: &mut Criterion) {
     for (name, pre) in [
         ("projection_pcg_jacobi", Preconditioner::Jacobi),
         ("projection_pcg_tile_cholesky", Preconditioner::TileCholesky),
+        ("projection_mgpcg", Preconditioner::Multigrid),
     ] {
         g.bench_function(name, |b| {
             let s = base.clone();
             let nb = Neighbours::new(&s.topo);
             let cells = Cells::classify(&s.topo, &nb, &[]);
             let mut scratch: [Field<f32>; 4] = std::array::from_fn(|_| s.density.clone());
+            let mut mg = Multigrid::default();
             b.iter(|| {
                 let mut vel = s.vel.clone();
                 let mut p = Field::new(&s.topo, 0.0f32); // cold start: worst case
@@ -83,6 +86,7 @@ fn benches(c: &mut Criterion) {
                     &mut p,
                     &target,
                     &mut scratch,
+                    &mut mg,
                     1e-4,
                     1000,
                     pre,

@@ -4,6 +4,7 @@
 //! Run `cargo test --test pyro_projection -- --nocapture` for the numbers.
 
 use firehair::grid::{offset_to_local, tile_origin, Field, Topology, Transform};
+use firehair::pyro::mcadams2010_multigrid::Multigrid;
 use firehair::pyro::pcg_projection::{divergence, project, Cells, Preconditioner};
 use firehair::pyro::voxels::Neighbours;
 use firehair::pyro::{Collider, PyroParameters, PyroSolver, PyroState, Sources, SphereCollider};
@@ -17,6 +18,91 @@ fn norm(f: &Field<f32>) -> f64 {
         .map(|&v| (v as f64).powi(2))
         .sum::<f64>()
         .sqrt()
+}
+
+/// The irregular region of tiles: a (5×4×4)·`scale` block with a
+/// pseudo-random ~30 % of tiles missing, a random velocity in [−1, 1]³ and
+/// a sphere collider (scaled with the region).
+fn irregular(scale: i32) -> (Topology, Field<Vec3>, SphereCollider) {
+    let mut topo = Topology::new(Transform::new(0.05, Vec3::ZERO));
+    let (nx, ny, nz) = (5 * scale, 4 * scale, 4 * scale);
+    let tiles: Vec<IVec3> = (0..nx * ny * nz)
+        .map(|i| IVec3::new(i % nx, (i / nx) % ny, i / (nx * ny)))
+        .filter(|t| {
+            random01(7, (t.x * 16 * scale * scale + t.y * 4 * scale + t.z) as u64) > 0.3
+                || *t == IVec3::new(2, 2, 2) * scale
+        })
+        .collect();
+    topo.insert_tiles(tiles);
+    let mut vel = Field::new(&topo, Vec3::ZERO);
+    for (s, t) in vel.tiles_mut().iter_mut().enumerate() {
+        for (n, v) in t.iter_mut().enumerate() {
+            let id = ((s * 512 + n) * 3) as u64;
+            *v = Vec3::new(random01(1, id), random01(1, id + 1), random01(1, id + 2)) * 2.0
+                - Vec3::ONE;
+        }
+    }
+    let sphere = SphereCollider {
+        centre: Vec3::splat(0.8 * scale as f32),
+        radius: 0.2 * scale as f32,
+        velocity: Vec3::new(0.3, 0.0, 0.0),
+    };
+    (topo, vel, sphere)
+}
+
+#[test]
+fn multigrid_needs_fewer_iterations_than_tile_cholesky_and_scales() {
+    let tol = 1e-4;
+    let mut mg_iterations = Vec::new();
+    for scale in [1, 2, 3] {
+        let (topo, vel, sphere) = irregular(scale);
+        let colliders: [&dyn Collider; 1] = [&sphere];
+        let nb = Neighbours::new(&topo);
+        let cells = Cells::classify(&topo, &nb, &colliders);
+        let target = Field::new(&topo, 0.0f32);
+        let mut s: [Field<f32>; 4] = std::array::from_fn(|_| target.clone());
+        let mut mg = Multigrid::default();
+        let mut run = |pre| {
+            project(
+                &topo,
+                &nb,
+                &cells,
+                &colliders,
+                &mut vel.clone(),
+                &mut target.clone(),
+                &target,
+                &mut s,
+                &mut mg,
+                tol,
+                5000,
+                pre,
+            )
+        };
+        let [j, c, m] = [
+            Preconditioner::Jacobi,
+            Preconditioner::TileCholesky,
+            Preconditioner::Multigrid,
+        ]
+        .map(&mut run);
+        println!(
+            "region ×{scale}: {} tiles, {} unknowns; CG iterations to {tol:.0e}: Jacobi {}, tile Cholesky {}, multigrid {} (residual {:.2e}); multigrid {} bytes ({:.2} per voxel)",
+            topo.len(),
+            m.unknowns,
+            j.iterations,
+            c.iterations,
+            m.iterations,
+            m.residual,
+            mg.bytes(),
+            mg.bytes() as f64 / topo.active_voxels() as f64
+        );
+        assert!(m.residual <= tol && c.residual <= tol && j.residual <= tol);
+        assert!(m.iterations < c.iterations, "{m:?} {c:?}");
+        mg_iterations.push(m.iterations);
+    }
+    // 27× the unknowns: tile Cholesky's count grows like the region's
+    // width; multigrid's barely moves.
+    let (first, last) = (mg_iterations[0], *mg_iterations.last().unwrap());
+    assert!(last <= first + first / 2 + 2, "{mg_iterations:?}");
 }
 
 #[test]
@@ -55,6 +141,7 @@ fn random_velocity_in_an_irregular_region_is_made_divergence_free() {
     let target = p.clone();
     let mut s: [Field<f32>; 4] = std::array::from_fn(|_| p.clone());
     let tol = 1e-4;
+    let mut mg = Multigrid::default();
     let mut vel_jacobi = vel.clone();
     let rj = project(
         &topo,
@@ -65,6 +152,7 @@ fn random_velocity_in_an_irregular_region_is_made_divergence_free() {
         &mut p.clone(),
         &target,
         &mut s,
+        &mut mg,
         tol,
         2000,
         Preconditioner::Jacobi,
@@ -78,6 +166,7 @@ fn random_velocity_in_an_irregular_region_is_made_divergence_free() {
         &mut p,
         &target,
         &mut s,
+        &mut mg,
         tol,
         2000,
         Preconditioner::TileCholesky,

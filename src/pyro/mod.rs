@@ -37,6 +37,7 @@ pub mod combustion;
 pub mod container;
 pub mod fedkiw2001_vorticity;
 pub mod forces;
+pub mod mcadams2010_multigrid;
 pub mod parameters;
 pub mod pcg_projection;
 pub mod selle2008_maccormack;

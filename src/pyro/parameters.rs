@@ -41,6 +41,8 @@ param_enum! {
         TileCholesky = "tile_cholesky",
         /// Diagonal.
         Jacobi = "jacobi",
+        /// Multigrid V-cycle over 2× coarser levels (McAdams et al. 2010, MGPCG).
+        Multigrid = "multigrid",
     }
 }
 

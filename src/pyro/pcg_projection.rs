@@ -18,6 +18,7 @@
 //! ```
 //! use firehair::grid::{Field, Topology, Transform};
 //! use firehair::pyro::pcg_projection::{divergence, project, Cells, Preconditioner};
+//! use firehair::pyro::mcadams2010_multigrid::Multigrid;
 //! use firehair::pyro::voxels::Neighbours;
 //! use glam::{IVec3, Vec3};
 //! let mut topo = Topology::new(Transform::new(0.1, Vec3::ZERO));
@@ -29,13 +30,15 @@
 //! let mut p = Field::new(&topo, 0.0f32);
 //! let target = p.clone();
 //! let mut s: [Field<f32>; 4] = std::array::from_fn(|_| p.clone());
-//! let r = project(&topo, &nb, &cells, &[], &mut vel, &mut p, &target, &mut s, 1e-6, 200, Preconditioner::TileCholesky);
+//! let mut mg = Multigrid::default();
+//! let r = project(&topo, &nb, &cells, &[], &mut vel, &mut p, &target, &mut s, &mut mg, 1e-6, 200, Preconditioner::Multigrid);
 //! assert!(r.residual <= 1e-6 && r.iterations > 0);
 //! ```
 
 use glam::{IVec3, Vec3};
 
 use crate::grid::{offset_to_local, Field, Mask, Topology};
+use crate::pyro::mcadams2010_multigrid::Multigrid;
 pub use crate::pyro::parameters::Preconditioner;
 use crate::pyro::sources::Collider;
 use crate::pyro::voxels::{par_tiles, par_tiles_sum, Neighbours};
@@ -243,7 +246,7 @@ fn gather(x: &Field<f32>, nb: &Neighbours, s: usize, pad: &mut [f32; PAD * PAD *
 
 /// The matrix diagonal per voxel: non-solid neighbours on fluid cells, 0
 /// elsewhere (a fluid cell walled in by solids has no equation: off).
-fn diagonal(topo: &Topology, nb: &Neighbours, cells: &Cells, out: &mut Field<f32>) {
+pub fn diagonal(topo: &Topology, nb: &Neighbours, cells: &Cells, out: &mut Field<f32>) {
     par_tiles(topo, out, |s, _, tile| {
         let fl = &cells.fluid[s];
         let simple = cells.solid[s].is_empty()
@@ -297,7 +300,17 @@ fn apply_dot(nb: &Neighbours, dg: &Field<f32>, x: &Field<f32>, q: &mut Field<f32
 }
 
 /// z = M⁻¹ r, returning r·z.
-fn precondition(dg: &Field<f32>, r: &Field<f32>, z: &mut Field<f32>, kind: Preconditioner) -> f64 {
+fn precondition(
+    nb: &Neighbours,
+    dg: &Field<f32>,
+    r: &Field<f32>,
+    z: &mut Field<f32>,
+    kind: Preconditioner,
+    mg: &mut Multigrid,
+) -> f64 {
+    if kind == Preconditioner::Multigrid {
+        return mg.apply(nb, dg, r, z);
+    }
     par_tiles_sum(z, |s, tile| {
         let (d, rs) = (&dg.tiles()[s], &r.tiles()[s]);
         match kind {
@@ -307,6 +320,7 @@ fn precondition(dg: &Field<f32>, r: &Field<f32>, z: &mut Field<f32>, kind: Preco
                 }
             }
             Preconditioner::TileCholesky => tile_cholesky(d, rs, tile),
+            Preconditioner::Multigrid => unreachable!("handled above"),
         }
         let mut part = 0.0f64;
         for j in 0..64 {
@@ -382,7 +396,8 @@ fn tile_cholesky(dg: &[f32; 512], r: &[f32; 512], z: &mut [f32; 512]) {
 
 /// Projects `vel` so its divergence on fluid cells equals `target` (1/s).
 /// `pressure` warm-starts the solve and holds the result; `scratch` is
-/// (residual, direction, product, diagonal). Stops at relative residual `tolerance`.
+/// (residual, direction, product, diagonal); `mg` holds the multigrid
+/// levels (rebuilt here when used). Stops at relative residual `tolerance`.
 #[allow(clippy::too_many_arguments)]
 pub fn project(
     topo: &Topology,
@@ -393,6 +408,7 @@ pub fn project(
     pressure: &mut Field<f32>,
     target: &Field<f32>,
     scratch: &mut [Field<f32>; 4],
+    mg: &mut Multigrid,
     tolerance: f32,
     max_iterations: u32,
     preconditioner: Preconditioner,
@@ -403,6 +419,9 @@ pub fn project(
     let [r, d, q, dg] = scratch;
     diagonal(topo, nb, cells, dg);
     let dg = &*dg;
+    if preconditioner == Preconditioner::Multigrid {
+        mg.build(topo, nb, cells, dg);
+    }
     // Right-hand side b = (target − div)·dx² into r; pressure is zero off fluid cells.
     let b2 = {
         let v = &*vel;
@@ -436,7 +455,7 @@ pub fn project(
         // r = b − A p (warm start).
         apply_dot(nb, dg, pressure, q);
         let mut rr = sub_scaled_norm(r, q, 1.0);
-        let mut rz = precondition(dg, r, d, preconditioner);
+        let mut rz = precondition(nb, dg, r, d, preconditioner, mg);
         let mut res = rr.sqrt() / b_norm;
         while res > tolerance as f64 && report.iterations < max_iterations {
             let dq = apply_dot(nb, dg, d, q);
@@ -451,7 +470,7 @@ pub fn project(
             if res <= tolerance as f64 {
                 break;
             }
-            let rz_new = precondition(dg, r, q, preconditioner); // z in q
+            let rz_new = precondition(nb, dg, r, q, preconditioner, mg); // z in q
             let beta = (rz_new / rz) as f32;
             rz = rz_new;
             let z = &*q;

@@ -25,6 +25,7 @@ use glam::{IVec3, Vec3};
 use serde::Serialize;
 
 use crate::grid::{offset_to_local, Accessor, Field, Topology};
+use crate::pyro::mcadams2010_multigrid::Multigrid;
 use crate::pyro::pcg_projection::{self, Cells, ProjectionReport};
 use crate::pyro::selle2008_maccormack::{advect_scalar, advect_velocity};
 use crate::pyro::sources::Collider;
@@ -160,6 +161,7 @@ pub struct PyroSolver {
     scratch: [Field<f32>; 4],
     neighbours: Neighbours,
     cells: Cells,
+    multigrid: Multigrid,
     frame: u32,
     substep: u32,
 }
@@ -174,6 +176,7 @@ impl PyroSolver {
             scratch: std::array::from_fn(|_| Field::new(&empty, 0.0)),
             neighbours: Neighbours::default(),
             cells: Cells::default(),
+            multigrid: Multigrid::default(),
             frame: 0,
             substep: 0,
         }
@@ -189,6 +192,7 @@ impl PyroSolver {
         self.scratch.iter().map(|f| f.bytes()).sum::<usize>()
             + self.neighbours.bytes()
             + self.cells.bytes()
+            + self.multigrid.bytes()
     }
 
     /// Largest speed of the state (face vectors), m/s.
@@ -343,6 +347,7 @@ impl PyroSolver {
             &mut state.pressure,
             &state.divergence,
             &mut self.scratch,
+            &mut self.multigrid,
             p.pressure_tolerance,
             p.pressure_max_iterations,
             p.pressure_preconditioner,
