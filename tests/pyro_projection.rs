@@ -23,13 +23,14 @@ fn norm(f: &Field<f32>) -> f64 {
 /// The irregular region of tiles: a (5×4×4)·`scale` block with a
 /// pseudo-random ~30 % of tiles missing, a random velocity in [−1, 1]³ and
 /// a sphere collider (scaled with the region).
-fn irregular(scale: i32) -> (Topology, Field<Vec3>, SphereCollider) {
+fn irregular(scale: i32, holes: bool) -> (Topology, Field<Vec3>, SphereCollider) {
     let mut topo = Topology::new(Transform::new(0.05, Vec3::ZERO));
     let (nx, ny, nz) = (5 * scale, 4 * scale, 4 * scale);
     let tiles: Vec<IVec3> = (0..nx * ny * nz)
         .map(|i| IVec3::new(i % nx, (i / nx) % ny, i / (nx * ny)))
         .filter(|t| {
-            random01(7, (t.x * 16 * scale * scale + t.y * 4 * scale + t.z) as u64) > 0.3
+            !holes
+                || random01(7, (t.x * 16 * scale * scale + t.y * 4 * scale + t.z) as u64) > 0.3
                 || *t == IVec3::new(2, 2, 2) * scale
         })
         .collect();
@@ -54,12 +55,24 @@ fn irregular(scale: i32) -> (Topology, Field<Vec3>, SphereCollider) {
 fn multigrid_needs_fewer_iterations_than_tile_cholesky_and_scales() {
     let tol = 1e-4;
     let mut mg_iterations = Vec::new();
-    for scale in [1, 2, 3] {
-        let (topo, vel, sphere) = irregular(scale);
+    for (scale, holes) in [(1, true), (1, false), (2, false), (4, false)] {
+        let (topo, vel, sphere) = irregular(scale, holes);
         let colliders: [&dyn Collider; 1] = [&sphere];
         let nb = Neighbours::new(&topo);
         let cells = Cells::classify(&topo, &nb, &colliders);
-        let target = Field::new(&topo, 0.0f32);
+        // Gas release in a ball (smooth, like a burning fire): low
+        // frequencies dominate, which block-Jacobi cannot reach quickly.
+        let mut target = Field::new(&topo, 0.0f32);
+        let (c, rad) = (Vec3::new(0.5, 0.6, 0.5) * scale as f32, 0.3 * scale as f32);
+        let coords = topo.coords().to_vec();
+        for (s, t) in target.tiles_mut().iter_mut().enumerate() {
+            for (n, v) in t.iter_mut().enumerate() {
+                let w = topo
+                    .transform
+                    .index_to_world(tile_origin(coords[s]) + offset_to_local(n));
+                *v = (1.0 - (w - c).length() / rad).max(0.0) * 50.0;
+            }
+        }
         let mut s: [Field<f32>; 4] = std::array::from_fn(|_| target.clone());
         let mut mg = Multigrid::default();
         let mut run = |pre| {
@@ -69,7 +82,7 @@ fn multigrid_needs_fewer_iterations_than_tile_cholesky_and_scales() {
                 &cells,
                 &colliders,
                 &mut vel.clone(),
-                &mut target.clone(),
+                &mut Field::new(&topo, 0.0f32),
                 &target,
                 &mut s,
                 &mut mg,
@@ -78,59 +91,35 @@ fn multigrid_needs_fewer_iterations_than_tile_cholesky_and_scales() {
                 pre,
             )
         };
-        let [j, c, m] = [
-            Preconditioner::Jacobi,
-            Preconditioner::TileCholesky,
-            Preconditioner::Multigrid,
-        ]
-        .map(&mut run);
+        // (Jacobi is left out at ×4: hundreds of iterations on 2.5 M unknowns.)
+        let j = (scale < 4).then(|| run(Preconditioner::Jacobi));
+        let [c, m] = [Preconditioner::TileCholesky, Preconditioner::Multigrid].map(&mut run);
         println!(
-            "region ×{scale}: {} tiles, {} unknowns; CG iterations to {tol:.0e}: Jacobi {}, tile Cholesky {}, multigrid {} (residual {:.2e}); multigrid {} bytes ({:.2} per voxel)",
+            "region ×{scale}{}: {} tiles, {} unknowns; CG iterations to {tol:.0e}: Jacobi {}, tile Cholesky {}, multigrid {} (residual {:.2e}); multigrid {} bytes ({:.2} per voxel)",
+            if holes { " with holes" } else { "" },
             topo.len(),
             m.unknowns,
-            j.iterations,
+            j.map_or("-".to_string(), |j| j.iterations.to_string()),
             c.iterations,
             m.iterations,
             m.residual,
             mg.bytes(),
             mg.bytes() as f64 / topo.active_voxels() as f64
         );
-        assert!(m.residual <= tol && c.residual <= tol && j.residual <= tol);
+        assert!(m.residual <= tol && c.residual <= tol);
+        assert!(j.is_none_or(|j| j.residual <= tol && c.iterations < j.iterations));
         assert!(m.iterations < c.iterations, "{m:?} {c:?}");
         mg_iterations.push(m.iterations);
     }
-    // 27× the unknowns: tile Cholesky's count grows like the region's
+    // 64× the unknowns: tile Cholesky's count grows like the region's
     // width; multigrid's barely moves.
-    let (first, last) = (mg_iterations[0], *mg_iterations.last().unwrap());
+    let (first, last) = (mg_iterations[1], *mg_iterations.last().unwrap());
     assert!(last <= first + first / 2 + 2, "{mg_iterations:?}");
 }
 
 #[test]
 fn random_velocity_in_an_irregular_region_is_made_divergence_free() {
-    let mut topo = Topology::new(Transform::new(0.05, Vec3::ZERO));
-    // A 5×4×4 block of tiles with a pseudo-random ~30 % of them missing.
-    let tiles: Vec<IVec3> = (0..80)
-        .map(|i| IVec3::new(i % 5, (i / 5) % 4, i / 20))
-        .filter(|t| {
-            random01(7, (t.x * 16 + t.y * 4 + t.z) as u64) > 0.3 || *t == IVec3::new(2, 2, 2)
-        })
-        .collect();
-    topo.insert_tiles(tiles);
-    let mut vel = Field::new(&topo, Vec3::ZERO);
-    let coords = topo.coords().to_vec();
-    for (s, t) in vel.tiles_mut().iter_mut().enumerate() {
-        for (n, v) in t.iter_mut().enumerate() {
-            let id = ((s * 512 + n) * 3) as u64;
-            *v = Vec3::new(random01(1, id), random01(1, id + 1), random01(1, id + 2)) * 2.0
-                - Vec3::ONE;
-        }
-        let _ = coords[s];
-    }
-    let sphere = SphereCollider {
-        centre: Vec3::splat(0.8),
-        radius: 0.2,
-        velocity: Vec3::new(0.3, 0.0, 0.0),
-    };
+    let (topo, mut vel, sphere) = irregular(1, true);
     let colliders: [&dyn Collider; 1] = [&sphere];
     let nb = Neighbours::new(&topo);
     let cells = Cells::classify(&topo, &nb, &colliders);
