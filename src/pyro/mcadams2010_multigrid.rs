@@ -8,10 +8,13 @@
 //! is, solid if all children are, open air otherwise. Levels 1–3 live
 //! inside the 8³ tiles (4³, 2³ and 1 cell per tile), so they reuse the
 //! tiles' neighbour table and the transfers never leave a tile. Each level
-//! is rediscretised: the 7-point stencil with h doubled, scaled by 2^l to
-//! match the sum-of-children restriction (R = Pᵀ, P = piecewise-constant
-//! injection). Level 3 (one cell per tile) is solved by a fixed number of
-//! symmetric Gauss–Seidel sweeps.
+//! is rediscretised: the 7-point stencil of its own cells, scaled by 3^l for
+//! the sum-of-children restriction (R = Pᵀ, P = piecewise-constant
+//! injection; 2^l would be the consistent h-doubling scale and 4^l the
+//! Galerkin PᵀAP, 3^l measured best, see `KAPPA`). McAdams et al. use
+//! trilinear transfers; piecewise-constant ones keep every transfer inside
+//! a tile. Level 3 (one cell per tile) is solved by a fixed number of
+//! symmetric Gauss–Seidel sweeps (about twice the region's width in tiles).
 //!
 //! Smoothing is damped Jacobi (ω = 2/3), one sweep before and one after
 //! the coarse correction: the pre-sweep from zero is pointwise (ω b / D),
@@ -52,6 +55,17 @@ use crate::pyro::voxels::Neighbours;
 
 /// Jacobi damping.
 const OMEGA: f32 = 2.0 / 3.0;
+/// Growth of the coarse operators' scale per level: 2 rediscretises (h
+/// doubles, children summed), 4 is piecewise-constant Galerkin (PᵀAP). 3
+/// took the fewest CG iterations (14 against 18 for 2 and 15 for 4 on a
+/// 7³-tile block) and keeps the plain V-cycle convergent (~0.5 per cycle).
+const KAPPA: f32 = 3.0;
+
+/// Scale of level `l`'s 7-point stencil.
+#[inline]
+fn level_scale(l: usize) -> f32 {
+    KAPPA.powi(l as i32)
+}
 /// Coarse levels kept inside each tile (4³, 2³, 1).
 const LEVELS: usize = 3;
 
@@ -96,47 +110,20 @@ fn parent(m: usize, n: usize) -> usize {
     at(h, i / 2, j / 2, k / 2)
 }
 
-/// Copies an `m³` block of values (`val(slot, index)`) and the facing
-/// layers of its six neighbour tiles (0 where missing) into a padded
-/// `(m+2)³` array.
-#[inline]
-fn gather(nb: &Neighbours, s: usize, m: usize, val: impl Fn(usize, usize) -> f32, pad: &mut [f32]) {
-    let p = m + 2;
-    let pi = |i: usize, j: usize, k: usize| (i * p + j) * p + k;
-    for i in 0..m {
-        for j in 0..m {
-            for k in 0..m {
-                pad[pi(i + 1, j + 1, k + 1)] = val(s, at(m, i, j, k));
-            }
-        }
+/// The row of M padded cells from `c` (edge `p`) and the sums of their
+/// six neighbours.
+#[inline(always)]
+fn neighbour_rows<const M: usize>(pad: &[f32], p: usize, c: usize) -> [[f32; M]; 2] {
+    let row = |o: usize| -> &[f32] { &pad[o..o + M] };
+    let (xm, xp, ym, yp) = (row(c - p * p), row(c + p * p), row(c - p), row(c + p));
+    let (zm, centre, zp) = (row(c - 1), row(c), row(c + 1));
+    let mut out = [[0.0; M]; 2];
+    for k in 0..M {
+        out[0][k] = centre[k];
+        out[1][k] = xm[k] + xp[k] + ym[k] + yp[k] + zm[k] + zp[k];
     }
-    let ns = nb.of(s);
-    let face = |d: usize, n: usize| {
-        if ns[d] == u32::MAX {
-            0.0
-        } else {
-            val(ns[d] as usize, n)
-        }
-    };
-    let e = m - 1;
-    for a in 0..m {
-        for b in 0..m {
-            pad[pi(m + 1, a + 1, b + 1)] = face(0, at(m, 0, a, b));
-            pad[pi(0, a + 1, b + 1)] = face(1, at(m, e, a, b));
-            pad[pi(a + 1, m + 1, b + 1)] = face(2, at(m, a, 0, b));
-            pad[pi(a + 1, 0, b + 1)] = face(3, at(m, a, e, b));
-            pad[pi(a + 1, b + 1, m + 1)] = face(4, at(m, a, b, 0));
-            pad[pi(a + 1, b + 1, 0)] = face(5, at(m, a, b, e));
-        }
-    }
+    out
 }
-
-/// Sum of the six neighbours of padded cell `c` (edge `p`).
-#[inline]
-fn neighbour_sum(pad: &[f32], p: usize, c: usize) -> f32 {
-    pad[c - p * p] + pad[c + p * p] + pad[c - p] + pad[c + p] + pad[c - 1] + pad[c + 1]
-}
-
 /// Read-only view of one level's vectors, flattened in slot order.
 #[derive(Clone, Copy)]
 struct View<'a> {
@@ -146,91 +133,156 @@ struct View<'a> {
     b: &'a [f32],
 }
 
-impl View<'_> {
-    /// The pre-smoothed value ω b / D (0 off the unknowns).
-    #[inline]
-    fn pre(&self, i: usize) -> f32 {
-        let d = self.diag[i];
-        if d > 0.0 {
-            OMEGA * self.b[i] / d
-        } else {
-            0.0
+/// Padded edge of the largest block (8³ + one layer each side).
+const PADDED: usize = 1000;
+
+/// Fills `pad` ((M+2)³) with `own(n)` over tile `s` and `face(t, n)` over
+/// the facing layers of its six neighbour tiles (0 where missing).
+#[inline(always)]
+fn fill<const M: usize>(
+    nb: &Neighbours,
+    s: usize,
+    own: impl Fn(usize) -> f32,
+    face: impl Fn(usize, usize) -> f32,
+    pad: &mut [f32; PADDED],
+) {
+    let p = M + 2;
+    for i in 0..M {
+        for j in 0..M {
+            let (row, dst) = (at(M, i, j, 0), ((i + 1) * p + j + 1) * p + 1);
+            for k in 0..M {
+                pad[dst + k] = own(row + k);
+            }
+        }
+    }
+    let pi = |i: usize, j: usize, k: usize| (i * p + j) * p + k;
+    let last = M - 1;
+    for (d, &t) in nb.of(s).iter().enumerate() {
+        for a in 0..M {
+            for b in 0..M {
+                let (at_pad, n) = match d {
+                    0 => (pi(M + 1, a + 1, b + 1), at(M, 0, a, b)),
+                    1 => (pi(0, a + 1, b + 1), at(M, last, a, b)),
+                    2 => (pi(a + 1, M + 1, b + 1), at(M, a, 0, b)),
+                    3 => (pi(a + 1, 0, b + 1), at(M, a, last, b)),
+                    4 => (pi(a + 1, b + 1, M + 1), at(M, a, b, 0)),
+                    _ => (pi(a + 1, b + 1, 0), at(M, a, b, last)),
+                };
+                pad[at_pad] = if t == u32::MAX {
+                    0.0
+                } else {
+                    face(t as usize, n)
+                };
+            }
         }
     }
 }
 
-/// Residual b − A z of the pre-smoothed z, summed into each tile's parent block.
-fn restrict(nb: &Neighbours, v: View, out: &mut [f32]) {
-    let (m, c) = (v.m, v.m * v.m * v.m);
-    let h = m / 2;
-    let p = m + 2;
-    out.par_chunks_mut(h * h * h)
+/// ω / D of tile `s` (0 off the unknowns).
+#[inline(always)]
+fn inverse<const M: usize>(v: &View, s: usize, inv: &mut [f32; 512]) {
+    let c = M * M * M;
+    let ds = &v.diag[s * c..(s + 1) * c];
+    for (o, &d) in inv.iter_mut().zip(ds) {
+        *o = if d > 0.0 { OMEGA / d } else { 0.0 };
+    }
+}
+
+/// Pre-smoothing from zero (z = ω b / D, never stored) and the residual
+/// y = b − A z: kept in `y` (M³ per tile) for the post-sweep and summed
+/// into each tile's parent block of `next` (the coarser right-hand side).
+fn restrict<const M: usize>(nb: &Neighbours, v: View, y: &mut [f32], next: &mut [f32]) {
+    debug_assert_eq!(v.m, M);
+    let (c, h, p) = (M * M * M, M / 2, M + 2);
+    y.par_chunks_mut(c)
+        .zip(next.par_chunks_mut(h * h * h))
         .enumerate()
-        .for_each(|(s, o)| {
-            let mut pad = [0.0f32; 1000];
-            gather(nb, s, m, |t, n| v.pre(t * c + n), &mut pad);
-            o.fill(0.0);
-            for i in 0..m {
-                for j in 0..m {
-                    for k in 0..m {
-                        let n = at(m, i, j, k);
-                        let d = v.diag[s * c + n];
-                        if d > 0.0 {
-                            let cc = (((i + 1) * p) + j + 1) * p + k + 1;
-                            let az = d * pad[cc] - v.scale * neighbour_sum(&pad, p, cc);
-                            o[at(h, i / 2, j / 2, k / 2)] += v.b[s * c + n] - az;
+        .for_each_init(
+            || ([0.0f32; PADDED], [0.0f32; 512]),
+            |(pad, inv), (s, (y, o))| {
+                inverse::<M>(&v, s, inv);
+                let (bs, ds) = (&v.b[s * c..(s + 1) * c], &v.diag[s * c..(s + 1) * c]);
+                let face = |t: usize, n: usize| {
+                    let d = v.diag[t * c + n];
+                    if d > 0.0 {
+                        OMEGA * v.b[t * c + n] / d
+                    } else {
+                        0.0
+                    }
+                };
+                fill::<M>(nb, s, |n| bs[n] * inv[n], face, pad);
+                o.fill(0.0);
+                for i in 0..M {
+                    for j in 0..M {
+                        let (row, cc) = (at(M, i, j, 0), ((i + 1) * p + j + 1) * p + 1);
+                        let orow = at(h, i / 2, j / 2, 0);
+                        let nbs = neighbour_rows::<M>(pad, p, cc);
+                        let (ys, bs, ds) =
+                            (&mut y[row..row + M], &bs[row..row + M], &ds[row..row + M]);
+                        let mut res = [0.0f32; 8];
+                        for k in 0..M {
+                            let az = ds[k] * nbs[0][k] - v.scale * nbs[1][k];
+                            res[k] = if ds[k] > 0.0 { bs[k] - az } else { 0.0 };
+                            ys[k] = res[k];
+                        }
+                        for k in 0..M {
+                            o[orow + k / 2] += res[k];
                         }
                     }
                 }
-            }
-        });
+            },
+        );
 }
 
-/// Post-smoothing: one Jacobi sweep from z_mid = pre + P e (e: the
-/// coarse correction, `h³` per tile) into `out` (`m³` per tile), returning
-/// per-tile partial sums of b·z (summed in slot order).
-fn post(nb: &Neighbours, v: View, e: &[f32], out: &mut [f32]) -> f64 {
-    let (m, c) = (v.m, v.m * v.m * v.m);
-    let h = m / 2;
+/// Post-smoothing: one Jacobi sweep from z_mid = ω b / D + P e (e: the
+/// coarse correction, edge M/2 per tile), which expands to
+/// z = P e + ω D⁻¹ (b + y − A P e) with y from [`restrict`]: only the
+/// prolonged correction is read across tiles. Overwrites `yz` (y in, z
+/// out) and returns b·z from per-tile partial sums added in slot order.
+fn post<const M: usize>(nb: &Neighbours, v: View, e: &[f32], yz: &mut [f32]) -> f64 {
+    debug_assert_eq!(v.m, M);
+    let (c, h, p) = (M * M * M, M / 2, M + 2);
     let hc = h * h * h;
-    let p = m + 2;
-    let mid = |t: usize, n: usize| {
-        let d = v.diag[t * c + n];
-        if d > 0.0 {
-            OMEGA * v.b[t * c + n] / d + e[t * hc + parent(m, n)]
-        } else {
-            0.0
-        }
-    };
-    let parts: Vec<f64> = out
+    let parts: Vec<f64> = yz
         .par_chunks_mut(c)
         .enumerate()
-        .map(|(s, o)| {
-            let mut pad = [0.0f32; 1000];
-            gather(nb, s, m, mid, &mut pad);
-            let mut part = 0.0f64;
-            for i in 0..m {
-                for j in 0..m {
-                    let mut row = 0.0f32;
-                    for k in 0..m {
-                        let n = at(m, i, j, k);
-                        let d = v.diag[s * c + n];
-                        let z = if d > 0.0 {
-                            let cc = (((i + 1) * p) + j + 1) * p + k + 1;
-                            let b = v.b[s * c + n];
-                            let az = d * pad[cc] - v.scale * neighbour_sum(&pad, p, cc);
-                            pad[cc] + OMEGA * (b - az) / d
-                        } else {
-                            0.0
-                        };
-                        o[n] = z;
-                        row += z * v.b[s * c + n];
+        .map_init(
+            || ([0.0f32; PADDED], [0.0f32; 512]),
+            |(pad, inv), (s, yz)| {
+                inverse::<M>(&v, s, inv);
+                let (bs, ds) = (&v.b[s * c..(s + 1) * c], &v.diag[s * c..(s + 1) * c]);
+                let es = &e[s * hc..(s + 1) * hc];
+                let own = |n: usize| if ds[n] > 0.0 { es[parent(M, n)] } else { 0.0 };
+                let face = |t: usize, n: usize| {
+                    if v.diag[t * c + n] > 0.0 {
+                        e[t * hc + parent(M, n)]
+                    } else {
+                        0.0
                     }
-                    part += row as f64;
+                };
+                fill::<M>(nb, s, own, face, pad);
+                let mut part = 0.0f64;
+                for i in 0..M {
+                    for j in 0..M {
+                        let (row, cc) = (at(M, i, j, 0), ((i + 1) * p + j + 1) * p + 1);
+                        let mut dot = 0.0f32;
+                        let nbs = neighbour_rows::<M>(pad, p, cc);
+                        let (yz, bs, ds) =
+                            (&mut yz[row..row + M], &bs[row..row + M], &ds[row..row + M]);
+                        let inv = &inv[row..row + M];
+                        for k in 0..M {
+                            let ape = ds[k] * nbs[0][k] - v.scale * nbs[1][k];
+                            // inv = 0 and P e = 0 off the unknowns: z stays 0.
+                            let z = nbs[0][k] + (bs[k] + yz[k] - ape) * inv[k];
+                            yz[k] = z;
+                            dot += z * bs[k];
+                        }
+                        part += dot as f64;
+                    }
                 }
-            }
-            part
-        })
+                part
+            },
+        )
         .collect();
     parts.iter().sum()
 }
@@ -290,7 +342,7 @@ impl Multigrid {
         for (l, level) in self.levels.iter_mut().enumerate() {
             let m = 4 >> l;
             let c = m * m * m;
-            let scale = (2u32 << l) as f32;
+            let scale = level_scale(l + 1);
             let off = offsets[l];
             level.m = m;
             level.diag.resize(tiles * c, 0.0);
@@ -368,39 +420,41 @@ impl Multigrid {
             diag: dg.tiles().as_flattened(),
             b: r.tiles().as_flattened(),
         };
-        restrict(nb, fine, &mut self.levels[0].b);
+        let zs = z.tiles_mut().as_flattened_mut();
+        restrict::<8>(nb, fine, zs, &mut self.levels[0].b);
         for l in 0..LEVELS - 1 {
             let (lo, hi) = self.levels.split_at_mut(l + 1);
-            restrict(nb, view(&lo[l], l), &mut hi[0].b);
+            let Level { m, diag, b, x } = &mut lo[l];
+            let v = View {
+                m: *m,
+                scale: level_scale(l + 1),
+                diag,
+                b,
+            };
+            if l == 0 {
+                restrict::<4>(nb, v, x, &mut hi[0].b);
+            } else {
+                restrict::<2>(nb, v, x, &mut hi[0].b);
+            }
         }
         let last = &mut self.levels[LEVELS - 1];
-        coarsest(nb, last, (1u32 << LEVELS) as f32, self.sweeps);
+        coarsest(nb, last, level_scale(LEVELS), self.sweeps);
         for l in (0..LEVELS - 1).rev() {
             let (lo, hi) = self.levels.split_at_mut(l + 1);
-            let lv = &mut lo[l];
+            let Level { m, diag, b, x } = &mut lo[l];
             let v = View {
-                m: lv.m,
-                scale: (2u32 << l) as f32,
-                diag: &lv.diag,
-                b: &lv.b,
+                m: *m,
+                scale: level_scale(l + 1),
+                diag,
+                b,
             };
-            post(nb, v, &hi[0].x, &mut lv.x);
+            if l == 0 {
+                post::<4>(nb, v, &hi[0].x, x);
+            } else {
+                post::<2>(nb, v, &hi[0].x, x);
+            }
         }
-        post(
-            nb,
-            fine,
-            &self.levels[0].x,
-            z.tiles_mut().as_flattened_mut(),
-        )
-    }
-}
-
-fn view(l: &Level, index: usize) -> View<'_> {
-    View {
-        m: l.m,
-        scale: (2u32 << index) as f32,
-        diag: &l.diag,
-        b: &l.b,
+        post::<8>(nb, fine, &self.levels[0].x, zs)
     }
 }
 
@@ -429,5 +483,171 @@ fn coarsest(nb: &Neighbours, level: &mut Level, scale: f32, sweeps: u32) {
         for s in (0..n).rev() {
             relax(x, s);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::{offset_to_local, Transform};
+    use crate::pyro::pcg_projection::diagonal;
+    use crate::pyro::sources::{Collider, SphereCollider};
+    use crate::tools::noise::random01;
+    use glam::{IVec3, Vec3};
+
+    /// `n³` tiles (a sphere collider in the middle if `solid`), their
+    /// cells, diagonal and a built hierarchy.
+    fn setup(n: i32, solid: bool) -> (Topology, Neighbours, Field<f32>, Multigrid) {
+        let mut topo = Topology::new(Transform::new(0.1, Vec3::ZERO));
+        topo.insert_tiles((0..n * n * n).map(|i| IVec3::new(i % n, (i / n) % n, i / (n * n))));
+        let nb = Neighbours::new(&topo);
+        let sphere = SphereCollider {
+            centre: Vec3::splat(0.4 * n as f32),
+            radius: 0.25 * n as f32,
+            velocity: Vec3::ZERO,
+        };
+        let colliders: Vec<&dyn Collider> = if solid { vec![&sphere] } else { vec![] };
+        let cells = Cells::classify(&topo, &nb, &colliders);
+        let mut dg = Field::new(&topo, 0.0f32);
+        diagonal(&topo, &nb, &cells, &mut dg);
+        let mut mg = Multigrid::default();
+        mg.build(&topo, &nb, &cells, &dg);
+        (topo, nb, dg, mg)
+    }
+
+    /// A x (the level-0 matrix, as the CG applies it), by voxel lookups.
+    fn apply(nb: &Neighbours, dg: &Field<f32>, x: &Field<f32>) -> Field<f32> {
+        let mut out = x.clone();
+        for (s, t) in out.tiles_mut().iter_mut().enumerate() {
+            for (n, o) in t.iter_mut().enumerate() {
+                let d = dg.tiles()[s][n];
+                *o = if d > 0.0 {
+                    let l = offset_to_local(n);
+                    let sum: f32 = (0..6)
+                        .filter_map(|dir| nb.step(s, l, dir))
+                        .map(|(s2, o2)| x.tiles()[s2][o2])
+                        .sum();
+                    d * x.tiles()[s][n] - sum
+                } else {
+                    0.0
+                };
+            }
+        }
+        out
+    }
+
+    fn random(dg: &Field<f32>, seed: u64) -> Field<f32> {
+        let mut f = dg.clone();
+        for (s, t) in f.tiles_mut().iter_mut().enumerate() {
+            for (n, v) in t.iter_mut().enumerate() {
+                let on = dg.tiles()[s][n] > 0.0;
+                *v = if on {
+                    random01(seed, (s * 512 + n) as u64) - 0.5
+                } else {
+                    0.0
+                };
+            }
+        }
+        f
+    }
+
+    fn dot(a: &Field<f32>, b: &Field<f32>) -> f64 {
+        let (a, b) = (a.tiles().as_flattened(), b.tiles().as_flattened());
+        a.iter().zip(b).map(|(&x, &y)| x as f64 * y as f64).sum()
+    }
+
+    #[test]
+    fn parent_index_of_children() {
+        assert_eq!(parent(8, at(8, 7, 7, 7)), at(4, 3, 3, 3));
+        assert_eq!(parent(8, at(8, 2, 5, 1)), at(4, 1, 2, 0));
+        assert_eq!(parent(2, at(2, 1, 0, 1)), 0);
+    }
+
+    #[test]
+    fn one_tile_hierarchy_counts_its_unknowns() {
+        let (_, _, dg, mg) = setup(1, false);
+        // Level 0: the 6³ interior; every 2³ block of the tile holds one of them.
+        assert_eq!(dg.tiles()[0].iter().filter(|&&d| d > 0.0).count(), 216);
+        let counts: Vec<usize> = mg
+            .levels
+            .iter()
+            .map(|l| l.diag.iter().filter(|&&d| d > 0.0).count())
+            .collect();
+        assert_eq!(counts, [64, 8, 1]);
+        // Coarse diagonal: 2^l × six open neighbours (air around the tile).
+        assert_eq!((mg.levels[0].diag[0], mg.levels[2].diag[0]), (12.0, 48.0));
+    }
+
+    #[test]
+    fn v_cycle_iteration_reduces_the_residual_on_one_tile() {
+        let (topo, nb, dg, mut mg) = setup(1, false);
+        let b = random(&dg, 3);
+        let mut x = Field::new(&topo, 0.0f32);
+        let mut z = x.clone();
+        let norm = |f: &Field<f32>| dot(f, f).sqrt();
+        let mut r = b.clone();
+        let r0 = norm(&r);
+        let mut factors = Vec::new();
+        for _ in 0..5 {
+            let before = norm(&r);
+            mg.apply(&nb, &dg, &r, &mut z);
+            for (xs, zs) in x.tiles_mut().iter_mut().zip(z.tiles()) {
+                for (a, &c) in xs.iter_mut().zip(zs) {
+                    *a += c;
+                }
+            }
+            let ax = apply(&nb, &dg, &x);
+            for ((rs, bs), a) in r.tiles_mut().iter_mut().zip(b.tiles()).zip(ax.tiles()) {
+                for ((v, &bb), &aa) in rs.iter_mut().zip(bs).zip(a) {
+                    *v = bb - aa;
+                }
+            }
+            factors.push(norm(&r) / before);
+        }
+        println!("V-cycle residual factors on one tile: {factors:.3?}");
+        assert!(factors.iter().all(|&f| f < 0.6), "{factors:?}");
+        assert!(norm(&r) < 0.02 * r0);
+    }
+
+    #[test]
+    fn preconditioner_is_symmetric_positive_definite() {
+        for solid in [false, true] {
+            let (_, nb, dg, mut mg) = setup(2, solid);
+            let (x, y) = (random(&dg, 1), random(&dg, 2));
+            let (mut mx, mut my) = (x.clone(), y.clone());
+            let xx = mg.apply(&nb, &dg, &x, &mut mx);
+            let yy = mg.apply(&nb, &dg, &y, &mut my);
+            let (a, b) = (dot(&y, &mx), dot(&x, &my));
+            println!("solid {solid}: y·M⁻¹x = {a:.6e}, x·M⁻¹y = {b:.6e}, x·M⁻¹x = {xx:.3e}");
+            assert!((a - b).abs() <= 1e-5 * (xx * yy).sqrt(), "{a} {b}");
+            assert!(xx > 0.0 && yy > 0.0);
+            // Off the unknowns the output stays zero.
+            let off = dg
+                .tiles()
+                .as_flattened()
+                .iter()
+                .zip(mx.tiles().as_flattened());
+            assert!(off.filter(|(&d, _)| d == 0.0).all(|(_, &z)| z == 0.0));
+        }
+    }
+
+    #[test]
+    fn bit_identical_for_one_and_two_threads() {
+        let (_, nb, dg, mg) = setup(3, true);
+        let r = random(&dg, 5);
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let (mut mg, mut z) = (mg.clone(), r.clone());
+                let rz = mg.apply(&nb, &dg, &r, &mut z);
+                (rz, z)
+            })
+        };
+        let ((a, za), (b, zb)) = (run(1), run(2));
+        assert_eq!(a.to_bits(), b.to_bits());
+        assert!(za.tiles() == zb.tiles());
     }
 }

@@ -10,16 +10,18 @@
 //! collocated grid needs a wide stencil or a filter). The cache and the
 //! renderer get cell centres from [`PyroState::cell_centred_vel`].
 //!
-//! Projection: conjugate gradients with a block-Jacobi preconditioner made of
-//! an incomplete Cholesky factor of each tile ([`pcg_projection`]); MGPCG
-//! (McAdams et al. 2010) is the planned next step.
+//! Projection: conjugate gradients ([`pcg_projection`]) preconditioned by a
+//! multigrid V-cycle (MGPCG, McAdams et al. 2010,
+//! [`mcadams2010_multigrid`]) or, selectable, block-Jacobi tile incomplete
+//! Cholesky or Jacobi.
 //!
 //! Memory per active voxel (counted by [`FrameReport::bytes_per_active_voxel`]):
 //! state = vel 12 + density, temperature, fuel, flame, heat, divergence,
 //! pressure 7×4 = 40 bytes; the solver's scratch is four f32 fields (16
 //! bytes) reused by every stage (advection's forward pass and results, the
 //! CG residual/direction/product, the force buffers), plus per-tile masks
-//! and neighbour slots (<0.5 byte/voxel): ≈ 56 bytes, under the 64 target.
+//! and neighbour slots (<0.5 byte/voxel), plus the multigrid's coarse levels
+//! (1.7 byte/voxel): ≈ 61 bytes, under the 64 target.
 //!
 //! ```
 //! use firehair::grid::Transform;

@@ -41,7 +41,8 @@ param_enum! {
         TileCholesky = "tile_cholesky",
         /// Diagonal.
         Jacobi = "jacobi",
-        /// Multigrid V-cycle over 2× coarser levels (McAdams et al. 2010, MGPCG).
+        /// Multigrid V-cycle over 2× coarser levels (MGPCG, McAdams et al. 2010):
+        /// iterations almost independent of the region's size.
         Multigrid = "multigrid",
     }
 }
@@ -126,7 +127,7 @@ parameters! {
         /// Relative residual at which the pressure solve stops.
         pressure_tolerance: f32 = 1e-4, "", 1e-9 => 0.1;
         /// Preconditioner of the pressure solve.
-        pressure_preconditioner: Preconditioner = Preconditioner::TileCholesky, "";
+        pressure_preconditioner: Preconditioner = Preconditioner::Multigrid, "";
         /// Most conjugate-gradient iterations per pressure solve.
         pressure_max_iterations: u32 = 400, "", 1 => 100000;
         /// Fraction of temperature lost per second: T ← T·e^(−cooling·dt).

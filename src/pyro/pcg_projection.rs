@@ -1,8 +1,9 @@
 //! Pressure projection by preconditioned conjugate gradients over the sparse
-//! tiles (a first step toward MGPCG, McAdams, Sifakis & Teran 2010). The
-//! preconditioner is block-Jacobi over tiles with an incomplete Cholesky
-//! factor of each 8³ block ([`Preconditioner::TileCholesky`], default) or
-//! plain Jacobi.
+//! tiles. The preconditioner is a multigrid V-cycle
+//! ([`Preconditioner::Multigrid`], default: MGPCG, McAdams, Sifakis & Teran
+//! 2010, see [`crate::pyro::mcadams2010_multigrid`]), block-Jacobi over
+//! tiles with an incomplete Cholesky factor of each 8³ block
+//! ([`Preconditioner::TileCholesky`]) or plain Jacobi.
 //!
 //! Cells: *fluid* = allocated, outside every collider, with all six
 //! neighbours allocated; *solid* = centre inside a collider; the rest
