@@ -574,8 +574,8 @@ mod tests {
             .map(|l| l.diag.iter().filter(|&&d| d > 0.0).count())
             .collect();
         assert_eq!(counts, [64, 8, 1]);
-        // Coarse diagonal: 2^l × six open neighbours (air around the tile).
-        assert_eq!((mg.levels[0].diag[0], mg.levels[2].diag[0]), (12.0, 48.0));
+        // Coarse diagonal: 3^l × six open neighbours (air around the tile).
+        assert_eq!((mg.levels[0].diag[0], mg.levels[2].diag[0]), (18.0, 162.0));
     }
 
     #[test]
