@@ -4,6 +4,7 @@
 //! Run `cargo test --test pyro_projection -- --nocapture` for the numbers.
 
 use firehair::grid::{offset_to_local, tile_origin, Field, Topology, Transform};
+use firehair::pyro::mcadams2010_multigrid::Multigrid;
 use firehair::pyro::pcg_projection::{divergence, project, Cells, Preconditioner};
 use firehair::pyro::voxels::Neighbours;
 use firehair::pyro::{Collider, PyroParameters, PyroSolver, PyroState, Sources, SphereCollider};
@@ -19,32 +20,106 @@ fn norm(f: &Field<f32>) -> f64 {
         .sqrt()
 }
 
-#[test]
-fn random_velocity_in_an_irregular_region_is_made_divergence_free() {
+/// The irregular region of tiles: a (5×4×4)·`scale` block with a
+/// pseudo-random ~30 % of tiles missing, a random velocity in [−1, 1]³ and
+/// a sphere collider (scaled with the region).
+fn irregular(scale: i32, holes: bool) -> (Topology, Field<Vec3>, SphereCollider) {
     let mut topo = Topology::new(Transform::new(0.05, Vec3::ZERO));
-    // A 5×4×4 block of tiles with a pseudo-random ~30 % of them missing.
-    let tiles: Vec<IVec3> = (0..80)
-        .map(|i| IVec3::new(i % 5, (i / 5) % 4, i / 20))
+    let (nx, ny, nz) = (5 * scale, 4 * scale, 4 * scale);
+    let tiles: Vec<IVec3> = (0..nx * ny * nz)
+        .map(|i| IVec3::new(i % nx, (i / nx) % ny, i / (nx * ny)))
         .filter(|t| {
-            random01(7, (t.x * 16 + t.y * 4 + t.z) as u64) > 0.3 || *t == IVec3::new(2, 2, 2)
+            !holes
+                || random01(7, (t.x * 16 * scale * scale + t.y * 4 * scale + t.z) as u64) > 0.3
+                || *t == IVec3::new(2, 2, 2) * scale
         })
         .collect();
     topo.insert_tiles(tiles);
     let mut vel = Field::new(&topo, Vec3::ZERO);
-    let coords = topo.coords().to_vec();
     for (s, t) in vel.tiles_mut().iter_mut().enumerate() {
         for (n, v) in t.iter_mut().enumerate() {
             let id = ((s * 512 + n) * 3) as u64;
             *v = Vec3::new(random01(1, id), random01(1, id + 1), random01(1, id + 2)) * 2.0
                 - Vec3::ONE;
         }
-        let _ = coords[s];
     }
     let sphere = SphereCollider {
-        centre: Vec3::splat(0.8),
-        radius: 0.2,
+        centre: Vec3::splat(0.8 * scale as f32),
+        radius: 0.2 * scale as f32,
         velocity: Vec3::new(0.3, 0.0, 0.0),
     };
+    (topo, vel, sphere)
+}
+
+#[test]
+fn multigrid_needs_fewer_iterations_than_tile_cholesky_and_scales() {
+    let tol = 1e-4;
+    let mut mg_iterations = Vec::new();
+    for (scale, holes) in [(1, true), (1, false), (2, false), (4, false)] {
+        let (topo, vel, sphere) = irregular(scale, holes);
+        let colliders: [&dyn Collider; 1] = [&sphere];
+        let nb = Neighbours::new(&topo);
+        let cells = Cells::classify(&topo, &nb, &colliders);
+        // Gas release in a ball (smooth, like a burning fire): low
+        // frequencies dominate, which block-Jacobi cannot reach quickly.
+        let mut target = Field::new(&topo, 0.0f32);
+        let (c, rad) = (Vec3::new(0.5, 0.6, 0.5) * scale as f32, 0.3 * scale as f32);
+        let coords = topo.coords().to_vec();
+        for (s, t) in target.tiles_mut().iter_mut().enumerate() {
+            for (n, v) in t.iter_mut().enumerate() {
+                let w = topo
+                    .transform
+                    .index_to_world(tile_origin(coords[s]) + offset_to_local(n));
+                *v = (1.0 - (w - c).length() / rad).max(0.0) * 50.0;
+            }
+        }
+        let mut s: [Field<f32>; 4] = std::array::from_fn(|_| target.clone());
+        let mut mg = Multigrid::default();
+        let mut run = |pre| {
+            project(
+                &topo,
+                &nb,
+                &cells,
+                &colliders,
+                &mut vel.clone(),
+                &mut Field::new(&topo, 0.0f32),
+                &target,
+                &mut s,
+                &mut mg,
+                tol,
+                5000,
+                pre,
+            )
+        };
+        // (Jacobi is left out at ×4: hundreds of iterations on 2.5 M unknowns.)
+        let j = (scale < 4).then(|| run(Preconditioner::Jacobi));
+        let [c, m] = [Preconditioner::TileCholesky, Preconditioner::Multigrid].map(&mut run);
+        println!(
+            "region ×{scale}{}: {} tiles, {} unknowns; CG iterations to {tol:.0e}: Jacobi {}, tile Cholesky {}, multigrid {} (residual {:.2e}); multigrid {} bytes ({:.2} per voxel)",
+            if holes { " with holes" } else { "" },
+            topo.len(),
+            m.unknowns,
+            j.map_or("-".to_string(), |j| j.iterations.to_string()),
+            c.iterations,
+            m.iterations,
+            m.residual,
+            mg.bytes(),
+            mg.bytes() as f64 / topo.active_voxels() as f64
+        );
+        assert!(m.residual <= tol && c.residual <= tol);
+        assert!(j.is_none_or(|j| j.residual <= tol && c.iterations < j.iterations));
+        assert!(m.iterations < c.iterations, "{m:?} {c:?}");
+        mg_iterations.push(m.iterations);
+    }
+    // 64× the unknowns: tile Cholesky's count grows like the region's
+    // width; multigrid's barely moves.
+    let (first, last) = (mg_iterations[1], *mg_iterations.last().unwrap());
+    assert!(last <= first + first / 2 + 2, "{mg_iterations:?}");
+}
+
+#[test]
+fn random_velocity_in_an_irregular_region_is_made_divergence_free() {
+    let (topo, mut vel, sphere) = irregular(1, true);
     let colliders: [&dyn Collider; 1] = [&sphere];
     let nb = Neighbours::new(&topo);
     let cells = Cells::classify(&topo, &nb, &colliders);
@@ -55,6 +130,7 @@ fn random_velocity_in_an_irregular_region_is_made_divergence_free() {
     let target = p.clone();
     let mut s: [Field<f32>; 4] = std::array::from_fn(|_| p.clone());
     let tol = 1e-4;
+    let mut mg = Multigrid::default();
     let mut vel_jacobi = vel.clone();
     let rj = project(
         &topo,
@@ -65,6 +141,7 @@ fn random_velocity_in_an_irregular_region_is_made_divergence_free() {
         &mut p.clone(),
         &target,
         &mut s,
+        &mut mg,
         tol,
         2000,
         Preconditioner::Jacobi,
@@ -78,6 +155,7 @@ fn random_velocity_in_an_irregular_region_is_made_divergence_free() {
         &mut p,
         &target,
         &mut s,
+        &mut mg,
         tol,
         2000,
         Preconditioner::TileCholesky,
