@@ -188,15 +188,7 @@ fn combine_modes_come_from_the_scene() {
     let b = Scene::builtin();
     assert_eq!(b.control.samples, 1000);
     assert_eq!(b.fuel.mode, FuelMode::Segments);
-    // The scene file repeats the declared defaults except the emission
-    // rates, which it raises for its fast-cooling look; keep the rest in step.
-    let rates = FuelParameters {
-        fuel: b.fuel.fuel,
-        temperature: b.fuel.temperature,
-        density: b.fuel.density,
-        ..FuelParameters::default()
-    };
-    assert_eq!(b.fuel, rates);
-    assert!(b.fuel.temperature > FuelParameters::default().temperature);
+    // The scene file repeats the declared defaults; keep them in step.
+    assert_eq!(b.fuel, FuelParameters::default());
     assert_eq!(b.control, firehair::control::ControlParameters::default());
 }

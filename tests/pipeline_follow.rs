@@ -31,6 +31,11 @@ samples = 200
 [pyro]
 voxel_size = 0.03
 max_active_voxels = 400000
+# A strongly buoyant, lightly damped fire, so that without the control field
+# the flames clearly rise off the head.
+buoyancy_lift = 2.0
+drag = 0.1
+cooling = 0.6
 "#;
 
 /// Value-weighted mean height of a scalar grid's active voxels, and the total weight.

@@ -17,6 +17,10 @@ fn params() -> PyroParameters {
         ignition_temperature: 0.0,
         flame_lifespan: 0.05,
         activation_threshold: 0.02,
+        // A buoyant, lightly damped fire that spreads and thins out as it dies.
+        buoyancy_lift: 2.0,
+        drag: 0.1,
+        temperature_output: 0.3,
         ..Default::default()
     }
 }

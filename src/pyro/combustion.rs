@@ -77,7 +77,10 @@ mod tests {
 
     #[test]
     fn burning_follows_the_exponential_law_and_releases_products() {
-        let p = PyroParameters::default();
+        let p = PyroParameters {
+            soot: 0.1,
+            ..Default::default()
+        };
         let mut s = PyroState::new(Transform::new(0.1, Vec3::ZERO));
         s.insert_tiles([IVec3::ZERO]);
         s.fuel.fill(1.0);

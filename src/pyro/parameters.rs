@@ -87,19 +87,19 @@ parameters! {
         /// Temperature above which fuel burns.
         ignition_temperature: f32 = 0.1, "", 0.0 => 1000.0;
         /// Fraction of the fuel that burns per second where it is hot enough: fuel ← fuel·e^(−burn_rate·dt).
-        burn_rate: f32 = 0.9, "1/s", 0.0 => 1000.0;
+        burn_rate: f32 = 4.0, "1/s", 0.0 => 1000.0;
         /// Fraction of the burned fuel left in the fuel field (unburned).
         fuel_inefficiency: f32 = 0.0, "", 0.0 => 1.0;
         /// Temperature added per unit of burned fuel.
-        temperature_output: f32 = 0.3, "", 0.0 => 1000.0;
+        temperature_output: f32 = 1.5, "", 0.0 => 1000.0;
         /// Expansion (divergence target, 1/s) per unit of fuel burned per second.
         gas_release: f32 = 1.0, "", 0.0 => 1000.0;
         /// Smoke density added per unit of burned fuel.
-        soot: f32 = 0.1, "", 0.0 => 1000.0;
+        soot: f32 = 0.0, "", 0.0 => 1000.0;
         /// Time for the flame (and heat) to fall to 1/e once burning stops.
-        flame_lifespan: f32 = 0.25, "s", 0.001 => 100.0;
+        flame_lifespan: f32 = 0.15, "s", 0.001 => 100.0;
         /// Upward acceleration per unit of temperature above ambient.
-        buoyancy_lift: f32 = 2.0, "m/s²", -1000.0 => 1000.0;
+        buoyancy_lift: f32 = 0.5, "m/s²", -1000.0 => 1000.0;
         /// Downward acceleration per unit of smoke density.
         smoke_weight: f32 = 0.0, "m/s²", -1000.0 => 1000.0;
         /// Temperature of the surrounding air.
@@ -121,7 +121,7 @@ parameters! {
         /// Temperature below which shredding stretches the velocity along the gradient (squashes above).
         shred_threshold: f32 = 0.5, "", -1000.0 => 1000.0;
         /// Fraction of the velocity removed per second: v ← v·e^(−drag·dt).
-        drag: f32 = 0.1, "1/s", 0.0 => 1000.0;
+        drag: f32 = 3.0, "1/s", 0.0 => 1000.0;
         /// Kinematic viscosity (explicit diffusion of velocity).
         viscosity: f32 = 0.0, "m²/s", 0.0 => 10.0;
         /// Relative residual at which the pressure solve stops.
@@ -131,7 +131,7 @@ parameters! {
         /// Most conjugate-gradient iterations per pressure solve.
         pressure_max_iterations: u32 = 400, "", 1 => 100000;
         /// Fraction of temperature lost per second: T ← T·e^(−cooling·dt).
-        cooling: f32 = 0.6, "1/s", 0.0 => 1000.0;
+        cooling: f32 = 5.0, "1/s", 0.0 => 1000.0;
         /// Local-contrast sharpening of density and flame (total kept), per substep.
         sharpening: f32 = 0.0, "", 0.0 => 1.0;
         /// Value of density, flame, fuel or temperature that keeps a tile alive.

@@ -28,11 +28,11 @@ parameters! {
         /// Cylinder radius profile from root (u = 0) to tip (u = 1).
         radius_ramp: Ramp = Ramp::new(Interpolation::Linear, vec![(0.0, 1.0), (1.0, 0.5)]), "", 0.0 => 100.0;
         /// Fuel emitted inside the cylinders at full strength.
-        fuel: f32 = 10.0, "1/s", 0.0 => 1e6;
+        fuel: f32 = 20.0, "1/s", 0.0 => 1e6;
         /// Temperature emitted inside the cylinders at full strength.
-        temperature: f32 = 20.0, "1/s", 0.0 => 1e6;
+        temperature: f32 = 40.0, "1/s", 0.0 => 1e6;
         /// Smoke density emitted inside the cylinders at full strength.
-        density: f32 = 2.0, "1/s", 0.0 => 1e6;
+        density: f32 = 0.1, "1/s", 0.0 => 1e6;
         /// Weight of the strand's velocity written as the source velocity.
         velocity_scale: f32 = 1.0, "", 0.0 => 100.0;
         /// Strength of the animated noise that breaks up the emission (0 = uniform).
