@@ -30,7 +30,7 @@ parameters! {
         /// Fuel emitted inside the cylinders at full strength.
         fuel: f32 = 20.0, "1/s", 0.0 => 1e6;
         /// Temperature emitted inside the cylinders at full strength.
-        temperature: f32 = 40.0, "1/s", 0.0 => 1e6;
+        temperature: f32 = 15.0, "1/s", 0.0 => 1e6;
         /// Smoke density emitted inside the cylinders at full strength.
         density: f32 = 0.1, "1/s", 0.0 => 1e6;
         /// Weight of the strand's velocity written as the source velocity.
