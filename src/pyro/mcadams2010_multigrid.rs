@@ -86,6 +86,22 @@ struct Level {
     x: Vec<f32>,
 }
 
+impl Level {
+    /// The level's operator and right-hand side (read) beside its solution (written).
+    fn split(&mut self, scale: f32) -> (View<'_>, &mut Vec<f32>) {
+        let Level { m, diag, b, x } = self;
+        (
+            View {
+                m: *m,
+                scale,
+                diag,
+                b,
+            },
+            x,
+        )
+    }
+}
+
 /// The multigrid preconditioner: coarse levels of the current cells.
 /// Owns only scratch; rebuild with [`Multigrid::build`] whenever the
 /// topology or the cells change.
@@ -424,13 +440,7 @@ impl Multigrid {
         restrict::<8>(nb, fine, zs, &mut self.levels[0].b);
         for l in 0..LEVELS - 1 {
             let (lo, hi) = self.levels.split_at_mut(l + 1);
-            let Level { m, diag, b, x } = &mut lo[l];
-            let v = View {
-                m: *m,
-                scale: level_scale(l + 1),
-                diag,
-                b,
-            };
+            let (v, x) = lo[l].split(level_scale(l + 1));
             if l == 0 {
                 restrict::<4>(nb, v, x, &mut hi[0].b);
             } else {
@@ -441,13 +451,7 @@ impl Multigrid {
         coarsest(nb, last, level_scale(LEVELS), self.sweeps);
         for l in (0..LEVELS - 1).rev() {
             let (lo, hi) = self.levels.split_at_mut(l + 1);
-            let Level { m, diag, b, x } = &mut lo[l];
-            let v = View {
-                m: *m,
-                scale: level_scale(l + 1),
-                diag,
-                b,
-            };
+            let (v, x) = lo[l].split(level_scale(l + 1));
             if l == 0 {
                 post::<4>(nb, v, &hi[0].x, x);
             } else {

@@ -195,6 +195,21 @@ fn ring_empty(ring: &TileRing<'_>, empty: &[bool]) -> bool {
     })
 }
 
+/// Fills the output tiles of sources with nothing to carry (`live` false)
+/// with the background; `None` when no source is live.
+fn clear_dead<L: Lattice>(
+    tiles: &mut [&mut crate::grid::field::Tile<f32>],
+    srcs: &[&L],
+    live: Vec<bool>,
+) -> Option<Vec<bool>> {
+    for (f, t) in tiles.iter_mut().enumerate() {
+        if !live[f] {
+            t.fill(srcs[f].background());
+        }
+    }
+    live.contains(&true).then_some(live)
+}
+
 /// Advects a group of lattices that share one backtrace (all scalars, or
 /// one velocity component): the forward pass into `fwd`, then (MacCormack)
 /// the corrected value into `out`; semi-Lagrangian writes `out` directly.
@@ -227,15 +242,9 @@ fn advect_group<'a, L: Lattice>(
     };
     par_tiles_many(topo, first, |slot, origin, tiles| {
         let ring = TileRing::new(topo, topo.coords()[slot]);
-        let live = live(&ring);
-        for (f, t) in tiles.iter_mut().enumerate() {
-            if !live[f] {
-                t.fill(srcs[f].background());
-            }
-        }
-        if !live.contains(&true) {
+        let Some(live) = clear_dead(tiles, srcs, live(&ring)) else {
             return;
-        }
+        };
         let vb = Block::gather(&ring, vel);
         for n in 0..512 {
             let l = offset_to_local(n);
@@ -254,15 +263,9 @@ fn advect_group<'a, L: Lattice>(
     let fwd: Vec<&Field<f32>> = fwd.iter().map(|f| &**f).collect();
     par_tiles_many(topo, out, |slot, origin, tiles| {
         let ring = TileRing::new(topo, topo.coords()[slot]);
-        let live = live(&ring);
-        for (f, t) in tiles.iter_mut().enumerate() {
-            if !live[f] {
-                t.fill(srcs[f].background());
-            }
-        }
-        if !live.contains(&true) {
+        let Some(live) = clear_dead(tiles, srcs, live(&ring)) else {
             return;
-        }
+        };
         let vb = Block::gather(&ring, vel);
         for n in 0..512 {
             let l = offset_to_local(n);
