@@ -1,5 +1,8 @@
-//! A smooth blob carried across the domain by a uniform flow: MacCormack
-//! (Selle et al. 2008) keeps its mass and peak, and beats semi-Lagrangian.
+//! A smooth blob carried across the domain by a uniform flow, and a quarter
+//! turn by a solid-body rotation: MacCormack (Selle et al. 2008) keeps its
+//! mass and peak; it beats semi-Lagrangian on the peak in both flows and on
+//! mass in the rotation (in a uniform flow trilinear semi-Lagrangian is
+//! itself conservative, so there MacCormack only has to stay within 2 %).
 //! Run `cargo test --test pyro_advection -- --nocapture` for the numbers.
 
 use firehair::grid::{offset_to_local, tile_origin, Field, Topology, Transform};
@@ -62,5 +65,66 @@ fn maccormack_keeps_mass_and_peak_and_beats_semi_lagrangian() {
     assert!(
         peak(pr) < peak(ps),
         "peak: revert {pr} vs semi-Lagrangian {ps}"
+    );
+}
+
+/// The blob carried a quarter turn around the region's axis by a solid-body
+/// rotation (divergence-free but not uniform: trilinear semi-Lagrangian is
+/// no longer conservative here, its weights per source voxel do not sum to
+/// one). Returns (mass before, peak before, mass after, peak after).
+fn rotate(scheme: Scheme) -> (f64, f32, f64, f32) {
+    let mut topo = Topology::new(Transform::new(1.0, Vec3::ZERO));
+    // 48 × 48 × 16 voxels; the rotation axis is z through the centre.
+    topo.insert_tiles((0..6 * 6 * 2).map(|i| IVec3::new(i % 6, (i / 6) % 6, i / 36)));
+    let axis = Vec3::new(24.0, 24.0, 0.0);
+    let omega = std::f32::consts::FRAC_PI_2 / 60.0; // a quarter turn in 60 steps
+    let mut vel = Field::new(&topo, Vec3::ZERO);
+    let mut d = Field::new(&topo, 0.0f32);
+    let coords = topo.coords().to_vec();
+    let centre = Vec3::new(36.0, 24.0, 8.0);
+    for (s, &c) in coords.iter().enumerate() {
+        for n in 0..512 {
+            let ijk = tile_origin(c) + offset_to_local(n);
+            let p = ijk.as_vec3();
+            // MAC faces: component a lives at ijk − ½eₐ.
+            let fx = p - Vec3::X * 0.5 - axis;
+            let fy = p - Vec3::Y * 0.5 - axis;
+            vel.tiles_mut()[s][n] = Vec3::new(-omega * fx.y, omega * fy.x, 0.0);
+            let r2 = (p - centre).length_squared();
+            d.tiles_mut()[s][n] = (-r2 / (2.0 * SIGMA * SIGMA)).exp();
+        }
+    }
+    let (m0, p0) = (d.sum(), d.min_max().unwrap().1);
+    let mut out = d.clone();
+    let mut tmp = d.clone();
+    for _ in 0..60 {
+        advect_scalar(&topo, &vel, &d, &mut out, &mut tmp, 1.0, scheme);
+        std::mem::swap(&mut d, &mut out);
+    }
+    (m0, p0, d.sum(), d.min_max().unwrap().1)
+}
+
+#[test]
+fn in_a_rotating_flow_maccormack_beats_semi_lagrangian_on_mass_and_peak() {
+    let (m0, p0, mm, pm) = rotate(Scheme::MacCormack);
+    let (_, _, ms, ps) = rotate(Scheme::SemiLagrangian);
+    let mass = |m: f64| (m - m0).abs() / m0;
+    let peak = |p: f32| (p0 - p) / p0;
+    println!(
+        "quarter turn of solid-body rotation: MacCormack mass error {:.3}%, peak loss {:.2}%; semi-Lagrangian mass error {:.3}%, peak loss {:.2}%",
+        100.0 * mass(mm),
+        100.0 * peak(pm),
+        100.0 * mass(ms),
+        100.0 * peak(ps)
+    );
+    assert!(mass(mm) < 0.02, "MacCormack mass {}", mass(mm));
+    assert!(peak(pm).abs() < 0.10, "MacCormack peak {}", peak(pm));
+    assert!(
+        mass(mm) < mass(ms),
+        "mass: MacCormack {mm} vs semi-Lagrangian {ms}"
+    );
+    assert!(
+        peak(pm) < peak(ps),
+        "peak: MacCormack {pm} vs semi-Lagrangian {ps}"
     );
 }
