@@ -59,16 +59,6 @@ impl<'a> TileRing<'a> {
         }
     }
 
-    /// The topology.
-    pub fn topology(&self) -> &'a Topology {
-        self.topo
-    }
-
-    /// Index-space origin of the centre tile.
-    pub fn origin(&self) -> IVec3 {
-        crate::grid::tile_origin(self.centre)
-    }
-
     /// Slot of the tile at offset `d` (each axis −1..=1) from the centre.
     #[inline(always)]
     pub fn neighbour(&self, d: IVec3) -> Option<usize> {
@@ -117,15 +107,6 @@ impl<'a> TileRing<'a> {
             }
         }
         out
-    }
-
-    /// Value of `f` at voxel `ijk` (background outside the tiles).
-    #[inline]
-    pub fn get<T: GridValue>(&self, f: &Field<T>, ijk: IVec3) -> T {
-        match self.slot(ijk) {
-            Some(s) => f.tiles()[s][voxel_offset(ijk)],
-            None => f.background,
-        }
     }
 }
 
@@ -188,6 +169,13 @@ impl<T: GridValue> Block<T> {
     #[inline]
     pub fn at(&self, index: usize) -> T {
         self.data[index]
+    }
+
+    /// Mean of the voxel at block index `i` and its neighbour along −eₐ:
+    /// a cell-centred field at the MAC face `i − ½eₐ`.
+    #[inline]
+    pub fn face(&self, i: usize, a: usize) -> T {
+        (self.data[i] + self.data[i - STRIDE[a]]) * 0.5
     }
 }
 

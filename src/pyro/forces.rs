@@ -27,7 +27,7 @@ use glam::{IVec3, Vec3};
 use crate::grid::block::{block_index, Block, TileRing, STRIDE};
 use crate::grid::{offset_to_local, Accessor, Field, Topology};
 use crate::pyro::state::block_centre_velocity;
-use crate::pyro::voxels::{par_tiles, par_tiles_many};
+use crate::pyro::voxels::{par_tiles, par_tiles_many, set_components};
 use crate::pyro::{PyroParameters, PyroState};
 use crate::tools::noise::{curl, random01};
 
@@ -111,8 +111,7 @@ pub fn apply(p: &PyroParameters, state: &mut PyroState, scratch: &mut [Field<f32
         for (n, v) in tile.iter_mut().enumerate() {
             let i = block_index(offset_to_local(n));
             for a in 0..3 {
-                let f = 0.5 * (fb[a].at(i) + fb[a].at(i - STRIDE[a]));
-                v[a] = (v[a] + dt * f) * drag;
+                v[a] = (v[a] + dt * fb[a].face(i, a)) * drag;
             }
         }
     });
@@ -143,10 +142,6 @@ fn diffuse(topo: &Topology, vel: &mut Field<Vec3>, scratch: &mut [Field<f32>; 4]
             });
         }
         let [sx, sy, sz, _] = &*scratch;
-        par_tiles(topo, vel, |s, _, tile| {
-            for (n, v) in tile.iter_mut().enumerate() {
-                *v = Vec3::new(sx.tiles()[s][n], sy.tiles()[s][n], sz.tiles()[s][n]);
-            }
-        });
+        set_components(topo, vel, [sx, sy, sz]);
     }
 }

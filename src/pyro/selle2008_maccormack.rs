@@ -34,7 +34,8 @@ use glam::{IVec3, Vec3};
 use crate::grid::block::{block_index, Block, TileRing, STRIDE};
 use crate::grid::field::Tile;
 use crate::grid::{offset_to_local, voxel_offset, Field, Topology};
-use crate::pyro::voxels::par_tiles_many;
+use crate::pyro::state::block_centre_velocity;
+use crate::pyro::voxels::{par_tiles_many, set_components};
 
 pub use crate::pyro::parameters::Scheme;
 
@@ -158,11 +159,7 @@ impl Stencil {
 fn lattice_velocity(b: &Block<Vec3>, i: usize, axis: Option<usize>) -> Vec3 {
     let c = b.at(i);
     match axis {
-        None => Vec3::new(
-            0.5 * (c.x + b.at(i + STRIDE[0]).x),
-            0.5 * (c.y + b.at(i + STRIDE[1]).y),
-            0.5 * (c.z + b.at(i + STRIDE[2]).z),
-        ),
+        None => block_centre_velocity(b, i),
         Some(a) => {
             let back = i - STRIDE[a];
             let mut out = Vec3::ZERO;
@@ -402,15 +399,7 @@ pub fn advect_velocity(
         );
     }
     let [_, ox, oy, oz] = &*scratch;
-    crate::pyro::voxels::par_tiles(topo, vel, |slot, _, tile| {
-        for (n, v) in tile.iter_mut().enumerate() {
-            *v = Vec3::new(
-                ox.tiles()[slot][n],
-                oy.tiles()[slot][n],
-                oz.tiles()[slot][n],
-            );
-        }
-    });
+    set_components(topo, vel, [ox, oy, oz]);
 }
 
 #[cfg(test)]

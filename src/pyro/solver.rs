@@ -30,12 +30,11 @@ use crate::pyro::pcg_projection::{self, Cells, ProjectionReport};
 use crate::pyro::selle2008_maccormack::{advect_scalars, advect_velocity};
 use crate::pyro::sources::{Collider, SourceSampler};
 use crate::pyro::state::fit;
-use crate::pyro::voxels::{par_tiles, tile_max, Neighbours};
+use crate::pyro::voxels::{par_tiles, set_components, tile_max, Neighbours};
 use crate::pyro::{
     combustion, container, fedkiw2001_vorticity, forces, shaping, GuideMode, PyroParameters,
     PyroState, SourceMode, Sources,
 };
-use crate::tools::sample::trilinear;
 
 /// Why the pyro run stopped.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -497,7 +496,6 @@ fn apply_control(
     }
     let gain = p.ratio * dt / p.control_time;
     let topo = &state.topo;
-    let (pt, st) = (topo.transform, src.topo.transform);
     let weight = src.control_weight.as_ref();
     match p.guide_mode {
         GuideMode::Add => par_tiles(topo, &mut state.vel, |slot, origin, tile| {
@@ -521,19 +519,21 @@ fn apply_control(
             for (a, out) in [sx, sy, sz].into_iter().enumerate() {
                 par_tiles(topo, out, |slot, origin, tile| {
                     let mut va = Accessor::new(topo, vel);
-                    let mut ca = Accessor::new(&src.topo, cv);
-                    let mut wa = weight.map(|w| Accessor::new(&src.topo, w));
+                    let tc = topo.coords()[slot];
+                    let mut ca = SourceSampler::new(&src.topo, cv, topo.transform, tc);
+                    let mut wa =
+                        weight.map(|w| SourceSampler::new(&src.topo, w, topo.transform, tc));
                     let overlaps = tile_overlaps(topo, origin, bbox);
                     for (n, o) in tile.iter_mut().enumerate() {
                         *o = vel.tiles()[slot][n][a];
                         if !overlaps {
                             continue;
                         }
-                        let fi = (origin + offset_to_local(n)).as_vec3() - Vec3::AXES[a] * 0.5;
-                        let q = st.world_to_index(pt.index_to_world_f(fi));
-                        let w = wa.as_mut().map_or(1.0, |wa| trilinear(wa, q));
+                        let l = offset_to_local(n);
+                        let fi = (origin + l).as_vec3() - Vec3::AXES[a] * 0.5;
+                        let w = wa.as_mut().map_or(1.0, |wa| wa.face(l, a));
                         let u = crate::tools::sample::staggered(&mut va, fi);
-                        let c = trilinear(&mut ca, q);
+                        let c = ca.face(l, a);
                         if let (Some(uh), Some(ch)) = (u.try_normalize(), c.try_normalize()) {
                             let t = (gain * w).clamp(0.0, 1.0);
                             let dir = uh.lerp(ch, t).try_normalize().unwrap_or(uh);
@@ -543,11 +543,7 @@ fn apply_control(
                 });
             }
             let [sx, sy, sz, _] = &*scratch;
-            par_tiles(topo, &mut state.vel, |s, _, tile| {
-                for (n, v) in tile.iter_mut().enumerate() {
-                    *v = Vec3::new(sx.tiles()[s][n], sy.tiles()[s][n], sz.tiles()[s][n]);
-                }
-            });
+            set_components(topo, &mut state.vel, [sx, sy, sz]);
         }
     }
 }

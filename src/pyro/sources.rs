@@ -18,7 +18,7 @@ use glam::{IVec3, Vec3};
 
 pub use crate::scene::source_mode::SourceMode;
 
-use crate::grid::block::{block_index, Block, TileRing, STRIDE};
+use crate::grid::block::{block_index, Block, TileRing};
 use crate::grid::{Accessor, Field, GridValue, Topology, Transform};
 use crate::tools::activate::segment_distance;
 
@@ -113,10 +113,7 @@ impl<'a, T: GridValue> SourceSampler<'a, T> {
     #[inline]
     pub fn face(&mut self, l: IVec3, a: usize) -> T {
         match self {
-            Self::Aligned(b) => {
-                let i = block_index(l);
-                (b.at(i) + b.at(i - STRIDE[a])) * 0.5
-            }
+            Self::Aligned(b) => b.face(block_index(l), a),
             Self::Resampled {
                 acc,
                 pyro,

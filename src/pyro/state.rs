@@ -90,8 +90,9 @@ impl PyroState {
         ]
     }
 
-    fn scalars_mut(&mut self) -> [&mut Field<f32>; 7] {
-        [
+    /// The topology beside every scalar field (writable), in [`SCALAR_NAMES`] order.
+    fn scalars_mut(&mut self) -> (&Topology, [&mut Field<f32>; 7]) {
+        let fields = [
             &mut self.density,
             &mut self.temperature,
             &mut self.fuel,
@@ -99,7 +100,8 @@ impl PyroState {
             &mut self.heat,
             &mut self.divergence,
             &mut self.pressure,
-        ]
+        ];
+        (&self.topo, fields)
     }
 
     /// Allocates tiles (fully active) and grows every field; returns how many were new.
@@ -115,7 +117,7 @@ impl PyroState {
         let remap = self.topo.retain(keep);
         self.vel.remap(&remap);
         fit(&mut self.vel);
-        for f in self.scalars_mut() {
+        for f in self.scalars_mut().1 {
             f.remap(&remap);
             fit(f);
         }
@@ -123,18 +125,10 @@ impl PyroState {
     }
 
     fn resize_fields(&mut self) {
-        let topo = &self.topo;
-        self.vel.resize(topo);
+        self.vel.resize(&self.topo);
         fit(&mut self.vel);
-        for f in [
-            &mut self.density,
-            &mut self.temperature,
-            &mut self.fuel,
-            &mut self.flame,
-            &mut self.heat,
-            &mut self.divergence,
-            &mut self.pressure,
-        ] {
+        let (topo, fields) = self.scalars_mut();
+        for f in fields {
             f.resize(topo);
             fit(f);
         }

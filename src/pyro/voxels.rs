@@ -53,6 +53,16 @@ pub fn par_tiles_many<T: GridValue>(
         .for_each(|(s, row)| f(s, tile_origin(coords[s]), row));
 }
 
+/// Writes the three component fields `[x, y, z]` into the vector field `v`.
+pub fn set_components(topo: &Topology, v: &mut Field<glam::Vec3>, [x, y, z]: [&Field<f32>; 3]) {
+    par_tiles(topo, v, |s, _, tile| {
+        let (x, y, z) = (&x.tiles()[s], &y.tiles()[s], &z.tiles()[s]);
+        for (n, v) in tile.iter_mut().enumerate() {
+            *v = glam::Vec3::new(x[n], y[n], z[n]);
+        }
+    });
+}
+
 /// Per-tile partial sums combined serially in slot order (deterministic).
 pub fn tile_sums(topo: &Topology, f: impl Fn(usize, IVec3) -> f64 + Sync + Send) -> f64 {
     let parts: Vec<f64> = topo
@@ -143,6 +153,3 @@ impl Neighbours {
         Some((s, crate::grid::voxel_offset(q)))
     }
 }
-
-/// The 3×3×3 tiles around one tile (the grid's [`TileRing`]).
-pub use crate::grid::block::TileRing as Ring;
