@@ -1,7 +1,7 @@
 //! The dynamically resizing container: before each substep the pyro region
 //! becomes the tiles where density, flame, fuel or temperature exceed
 //! `activation_threshold`, plus the tiles every source touches, dilated by
-//! `padding_tiles` and by how far the flow can travel this substep; tiles
+//! `padding` voxels and by how far the flow can travel this substep; tiles
 //! outside that set are retired. Growth is limited to a world box and a
 //! budget of active voxels (error or clamp).
 //!
@@ -15,60 +15,110 @@
 //! s.insert_tiles([IVec3::ZERO]);
 //! s.density.fill(1.0);
 //! let wanted = plan(&p, &s, &Sources::empty(s.topo.transform), 0.0).unwrap();
-//! assert_eq!(wanted.len(), 27); // one tile, padded by one tile
+//! assert_eq!(wanted.len(), 27); // one full tile, padded by 4 voxels: its 26 neighbours join
 //! ```
 
 use glam::{IVec3, Vec3};
 
-use crate::grid::{tile_origin, Field, Topology, TILE_DIM, TILE_VOXELS};
-use crate::pyro::{BudgetMode, PyroParameters, PyroState, Sources};
-use crate::tools::dilate::dilate_tiles;
-use crate::tools::prune::tiles_above;
+use crate::grid::{
+    offset_to_local, tile_of, tile_origin, Field, GridValue, Topology, TILE_DIM, TILE_VOXELS,
+};
+use crate::pyro::{BudgetMode, PyroParameters, PyroSolver, PyroState, Sources};
 
 /// The container would exceed its budget: (voxels needed, budget).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OverBudget(pub u64, pub u64);
 
-/// Pyro tiles covering the world box of every source tile holding a value
-/// above `threshold`.
-fn source_tiles(sources: &Sources, topo: &Topology, threshold: f32) -> Vec<IVec3> {
-    let n = sources.topo.len();
-    let mut live = vec![false; n];
-    let mut mark = |f: &Option<Field<f32>>| {
-        if let Some(f) = f {
-            for (l, k) in live.iter_mut().zip(tiles_above(&[f], threshold)) {
-                *l |= k;
-            }
-        }
-    };
-    mark(&sources.fuel);
-    mark(&sources.temperature);
-    mark(&sources.density);
-    if let Some(v) = &sources.vel {
-        for (l, m) in live.iter_mut().zip(v.tile_magnitudes()) {
-            *l |= m > threshold;
-        }
-    }
-    let st = sources.topo.transform;
-    let pt = topo.transform;
-    let mut out = Vec::new();
-    for (s, &c) in sources.topo.coords().iter().enumerate() {
-        if !live[s] {
-            continue;
-        }
-        let lo = st.index_to_world(tile_origin(c));
-        let hi = st.index_to_world(tile_origin(c) + IVec3::splat(TILE_DIM - 1));
-        let a = crate::grid::tile_of(pt.world_to_index(lo).floor().as_ivec3());
-        let b = crate::grid::tile_of(pt.world_to_index(hi).ceil().as_ivec3());
-        for x in a.x..=b.x {
-            for y in a.y..=b.y {
-                for z in a.z..=b.z {
-                    out.push(IVec3::new(x, y, z));
+/// A box of voxels, inclusive corners, pyro index space.
+type VoxelBox = (IVec3, IVec3);
+
+/// Per tile of `fields` (all on one topology): the local bounds (inclusive)
+/// of the voxels whose magnitude exceeds `threshold` in any field.
+fn live_bounds<T: GridValue>(fields: &[&Field<T>], threshold: f32) -> Vec<Option<VoxelBox>> {
+    use rayon::prelude::*;
+    let n = fields.first().map_or(0, |f| f.len());
+    (0..n)
+        .into_par_iter()
+        .map(|s| {
+            let mut b: Option<VoxelBox> = None;
+            for f in fields {
+                for (k, v) in f.tiles()[s].iter().enumerate() {
+                    if v.magnitude() > threshold {
+                        let l = offset_to_local(k);
+                        b = Some(b.map_or((l, l), |(lo, hi)| (lo.min(l), hi.max(l))));
+                    }
                 }
             }
+            b
+        })
+        .collect()
+}
+
+/// Voxel boxes (pyro index space) of the live voxels of `topo`'s tiles,
+/// each with how many voxels its tile's fastest flow travels in `dt`.
+fn field_boxes(state: &PyroState, threshold: f32, dt: f32) -> Vec<(VoxelBox, i32)> {
+    let topo = &state.topo;
+    let fields = [
+        &state.density,
+        &state.flame,
+        &state.fuel,
+        &state.temperature,
+    ];
+    let bounds = live_bounds(&fields, threshold);
+    let speeds = state.vel.tile_magnitudes();
+    let k = dt / topo.transform.voxel_size;
+    topo.coords()
+        .iter()
+        .zip(bounds)
+        .zip(speeds)
+        .filter_map(|((&c, b), u)| {
+            let (lo, hi) = b?;
+            Some((
+                (tile_origin(c) + lo, tile_origin(c) + hi),
+                travel_voxels(u * k),
+            ))
+        })
+        .collect()
+}
+
+/// Whole voxels covering a travel of `v` voxels (0 for none, capped).
+fn travel_voxels(v: f32) -> i32 {
+    v.ceil().clamp(0.0, 512.0) as i32
+}
+
+/// Voxel boxes (pyro index space) covering every source voxel above
+/// `threshold`, per source tile.
+fn source_boxes(sources: &Sources, topo: &Topology, threshold: f32) -> Vec<VoxelBox> {
+    let scalars: Vec<&Field<f32>> = [&sources.fuel, &sources.temperature, &sources.density]
+        .into_iter()
+        .flatten()
+        .collect();
+    let mut bounds = if scalars.is_empty() {
+        vec![None; sources.topo.len()]
+    } else {
+        live_bounds(&scalars, threshold)
+    };
+    if let Some(v) = &sources.vel {
+        for (b, vb) in bounds.iter_mut().zip(live_bounds(&[v], threshold)) {
+            *b = match (*b, vb) {
+                (Some((a, c)), Some((d, e))) => Some((a.min(d), c.max(e))),
+                (x, y) => x.or(y),
+            };
         }
     }
-    out
+    let (st, pt) = (sources.topo.transform, topo.transform);
+    sources
+        .topo
+        .coords()
+        .iter()
+        .zip(bounds)
+        .filter_map(|(&c, b)| {
+            let (lo, hi) = b?;
+            let lo = pt.world_to_index(st.index_to_world(tile_origin(c) + lo));
+            let hi = pt.world_to_index(st.index_to_world(tile_origin(c) + hi));
+            Some((lo.floor().as_ivec3(), hi.ceil().as_ivec3()))
+        })
+        .collect()
 }
 
 /// Whether any voxel centre of tile `c` lies in the world box.
@@ -79,56 +129,54 @@ fn in_bbox(p: &PyroParameters, topo: &Topology, c: IVec3) -> bool {
     lo.cmple(p.bbox_max).all() && hi.cmpge(p.bbox_min).all()
 }
 
-/// The tiles the container should hold for a substep in which the flow can
-/// travel `travel` metres.
+/// The tiles the container should hold for a substep of `dt` seconds: every
+/// tile within `padding` voxels, plus how far the local flow travels in
+/// `dt`, of a live voxel or a source voxel.
 pub fn plan(
     p: &PyroParameters,
     state: &PyroState,
     sources: &Sources,
-    travel: f32,
+    dt: f32,
 ) -> Result<Topology, OverBudget> {
     let topo = &state.topo;
-    let live = tiles_above(
-        &[
-            &state.density,
-            &state.flame,
-            &state.fuel,
-            &state.temperature,
-        ],
-        p.activation_threshold,
+    let mut boxes = field_boxes(state, p.activation_threshold, dt);
+    // Sources sit where the strands move fastest: they take the fastest travel.
+    let fastest = travel_voxels(PyroSolver::max_speed(state) * dt / topo.transform.voxel_size);
+    boxes.extend(
+        source_boxes(sources, topo, p.activation_threshold)
+            .into_iter()
+            .map(|b| (b, fastest)),
     );
-    let mut seeds: Vec<IVec3> = topo
-        .coords()
-        .iter()
-        .zip(&live)
-        .filter(|(_, &l)| l)
-        .map(|(&c, _)| c)
-        .collect();
-    seeds.extend(source_tiles(sources, topo, p.activation_threshold));
-    // The padding already holds whatever travels less than its width, so
-    // only whole tiles of travel beyond it add padding (hugs the fire).
-    let pad_len = p.padding_tiles as f32 * TILE_DIM as f32 * topo.transform.voxel_size;
-    let travel_tiles = ((travel - pad_len) / (TILE_DIM as f32 * topo.transform.voxel_size))
-        .ceil()
-        .clamp(0.0, 64.0) as u32;
-    let build = |pad: u32| {
+    // Voxel-exact padding: a tile joins only when a live voxel lies within
+    // reach of it, so the region hugs the fire instead of growing a whole
+    // tile ring around every live tile.
+    let build = |padded: bool| {
         let mut t = Topology::new(topo.transform);
-        t.insert_tiles(seeds.iter().copied());
-        if pad > 0 && !t.is_empty() {
-            dilate_tiles(&mut t, pad);
+        for &((lo, hi), travel) in &boxes {
+            let reach = if padded { p.padding as i32 + travel } else { 0 };
+            let (a, b) = (
+                tile_of(lo - IVec3::splat(reach)),
+                tile_of(hi + IVec3::splat(reach)),
+            );
+            t.insert_tiles(
+                (a.x..=b.x)
+                    .flat_map(|x| {
+                        (a.y..=b.y).flat_map(move |y| (a.z..=b.z).map(move |z| IVec3::new(x, y, z)))
+                    })
+                    .filter(|&c| in_bbox(p, topo, c)),
+            );
         }
-        t.retain(|_, c| in_bbox(p, topo, c));
         t
     };
     let budget = p.max_active_voxels;
-    let wanted = build(p.padding_tiles + travel_tiles);
+    let wanted = build(true);
     if wanted.allocated_voxels() <= budget {
         return Ok(wanted);
     }
     if p.budget_mode == BudgetMode::Error {
         return Err(OverBudget(wanted.allocated_voxels(), budget));
     }
-    let bare = build(0);
+    let bare = build(false);
     if bare.allocated_voxels() <= budget {
         return Ok(bare);
     }
@@ -187,4 +235,59 @@ pub fn centroid(topo: &Topology, f: &Field<f32>) -> Option<Vec3> {
         }
     }
     (m > 0.0).then(|| Vec3::new((c[0] / m) as f32, (c[1] / m) as f32, (c[2] / m) as f32))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Transform;
+
+    fn one_voxel(at: IVec3, speed: f32) -> PyroState {
+        let mut s = PyroState::new(Transform::new(0.1, Vec3::ZERO));
+        s.insert_tiles([IVec3::ZERO]);
+        s.temperature.set(&s.topo, at, 1.0);
+        s.vel.fill(Vec3::new(speed, 0.0, 0.0));
+        s
+    }
+
+    fn params(padding: u32) -> PyroParameters {
+        PyroParameters {
+            voxel_size: 0.1,
+            padding,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn padding_pulls_in_only_the_tiles_within_reach_of_a_live_voxel() {
+        let none = Sources::empty(Transform::new(0.1, Vec3::ZERO));
+        // Centre of the tile: 2 voxels of padding stay inside it.
+        let s = one_voxel(IVec3::splat(4), 0.0);
+        assert_eq!(plan(&params(2), &s, &none, 0.1).unwrap().len(), 1);
+        // Next to the +x face: the +x neighbour joins, nothing else.
+        let s = one_voxel(IVec3::new(6, 4, 4), 0.0);
+        let t = plan(&params(2), &s, &none, 0.1).unwrap();
+        assert_eq!(t.coords(), &[IVec3::ZERO, IVec3::X]);
+        // From voxel 4, 4 voxels reach the high neighbours (8) but not the
+        // low ones (−1): 2×2×2 tiles. 5 voxels reach both: 27.
+        let s = one_voxel(IVec3::splat(4), 0.0);
+        assert_eq!(plan(&params(4), &s, &none, 0.1).unwrap().len(), 8);
+        assert_eq!(plan(&params(5), &s, &none, 0.1).unwrap().len(), 27);
+    }
+
+    #[test]
+    fn the_local_flow_adds_its_travel_to_the_padding() {
+        let none = Sources::empty(Transform::new(0.1, Vec3::ZERO));
+        // 2 m/s for 0.1 s over 0.1 m voxels: 2 voxels of travel, plus 2 of
+        // padding reach the high neighbours from voxel 4: 2×2×2 tiles.
+        let s = one_voxel(IVec3::splat(4), 2.0);
+        assert_eq!(plan(&params(2), &s, &none, 0.1).unwrap().len(), 8);
+        // 1.5 voxels of travel rounds up to 2: the same.
+        let s = one_voxel(IVec3::splat(4), 1.5);
+        assert_eq!(plan(&params(2), &s, &none, 0.1).unwrap().len(), 8);
+        // Half a voxel of travel: 3 voxels of reach stay in the tile on the low side
+        // (voxel 4 - 3 = 1) and the high side (4 + 3 = 7).
+        let s = one_voxel(IVec3::splat(4), 0.5);
+        assert_eq!(plan(&params(2), &s, &none, 0.1).unwrap().len(), 1);
+    }
 }

@@ -136,8 +136,9 @@ parameters! {
         sharpening: f32 = 0.0, "", 0.0 => 1.0;
         /// Value of density, flame, fuel or temperature that keeps a tile alive.
         activation_threshold: f32 = 1e-3, "", 0.0 => 1000.0;
-        /// Tiles of padding around live tiles and sources (plus how far the flow travels).
-        padding_tiles: u32 = 1, "tiles", 0 => 8;
+        /// Voxels of padding around live voxels and sources, on top of how far the local
+        /// flow travels in the substep (which the padding never has to cover).
+        padding: u32 = 2, "voxels", 0 => 64;
         /// Lower corner of the world box the container may grow in.
         bbox_min: Vec3 = Vec3::splat(-10.0), "m";
         /// Upper corner of the world box the container may grow in.

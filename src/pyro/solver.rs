@@ -278,9 +278,8 @@ impl PyroSolver {
 
         // 0. Container: activate around matter and sources, retire dead tiles.
         if self.resize_container {
-            let travel = Self::max_speed(state) * dt;
             let wanted =
-                container::plan(&p, state, sources, travel).map_err(|e| PyroError::Budget {
+                container::plan(&p, state, sources, dt).map_err(|e| PyroError::Budget {
                     needed: e.0,
                     budget: e.1,
                     frame: self.frame,
