@@ -33,7 +33,8 @@ def run(cmd, **kw):
 
 
 def peak_rss_of(cmd):
-    """Runs cmd, returning (stdout text, wall seconds, peak RSS bytes of that child alone)."""
+    """Runs cmd, returning (stdout text, wall seconds, peak RSS bytes of that child alone,
+    CPU seconds (user + system) of that child)."""
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     out = proc.stdout.read()
@@ -41,7 +42,7 @@ def peak_rss_of(cmd):
     wall = time.perf_counter() - t0
     if status != 0:
         sys.exit(f"{cmd[0]} failed with status {status}")
-    return out, wall, usage.ru_maxrss * 1024
+    return out, wall, usage.ru_maxrss * 1024, usage.ru_utime + usage.ru_stime
 
 
 def dir_bytes(path, suffix=""):
@@ -72,7 +73,7 @@ def main():
            "--set", f"pyro.voxel_size={args.voxel_size}", "--set", "groom.strands=30"]
     if args.scene:
         cmd.insert(2, args.scene)
-    _, fh_wall, fh_peak = peak_rss_of(cmd)
+    _, fh_wall, fh_peak, fh_cpu = peak_rss_of(cmd)
     log = [json.loads(l) for l in open(os.path.join(fh_out, "firehair.log.jsonl"))]
     fh_frames = {r["frame"]: r["seconds"] for r in log if "frame" in r}
     fh_bytes = dir_bytes(fh_out, ".vdb")
@@ -82,7 +83,7 @@ def main():
                  "-P", os.path.join(HERE, "mantaflow_fire.py"), "--",
                  "--strands", strands, "--voxel-size", str(args.voxel_size),
                  "--frames", str(args.frames), "--cache", manta_cache]
-    out, manta_wall, _ = peak_rss_of(manta_cmd)
+    out, manta_wall, _, manta_cpu = peak_rss_of(manta_cmd)
     manta = [json.loads(l) for l in out.splitlines() if l.startswith("{")]
     manta_frames = {r["frame"]: r["seconds"] for r in manta if "frame" in r}
     summary = next(r for r in manta if r.get("summary"))
@@ -97,6 +98,14 @@ def main():
     peak_fh = fh_peak
     print(f"\nmean per frame : firehair {fh_mean:.3f} s, mantaflow {manta_mean:.3f} s, "
           f"ratio {manta_mean / max(fh_mean, 1e-9):.1f}x faster")
+    tail = common[len(common) // 2:]
+    if tail:
+        fh_tail = sum(fh_frames[f] for f in tail) / len(tail)
+        manta_tail = sum(manta_frames[f] for f in tail) / len(tail)
+        print(f"second half    : frames {tail[0]}-{tail[-1]}: firehair {fh_tail:.3f} s, mantaflow {manta_tail:.3f} s, "
+              f"ratio {manta_tail / max(fh_tail, 1e-9):.1f}x faster")
+    print(f"whole process  : firehair {fh_wall:.1f} s wall, {fh_cpu:.1f} s CPU ({fh_cpu / max(fh_wall, 1e-9):.2f} cores); "
+          f"mantaflow {manta_wall:.1f} s wall, {manta_cpu:.1f} s CPU ({manta_cpu / max(manta_wall, 1e-9):.2f} cores)")
     print(f"peak memory    : firehair {peak_fh / 2**20:.0f} MiB, mantaflow {summary['peak_rss_bytes'] / 2**20:.0f} MiB, "
           f"ratio {peak_fh / max(summary['peak_rss_bytes'], 1):.2f}")
     print(f"cache bytes    : firehair {fh_bytes / 2**20:.1f} MiB, mantaflow {summary['cache_bytes'] / 2**20:.1f} MiB, "

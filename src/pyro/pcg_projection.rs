@@ -464,8 +464,7 @@ pub fn project(
                 break;
             }
             let alpha = (rz / dq) as f32;
-            add_scaled(topo, pressure, d, alpha);
-            rr = sub_scaled_norm(r, q, alpha);
+            rr = update_solution(pressure, r, d, q, alpha);
             report.iterations += 1;
             res = rr.sqrt() / b_norm;
             if res <= tolerance as f64 {
@@ -487,12 +486,38 @@ pub fn project(
     report
 }
 
-fn add_scaled(topo: &Topology, x: &mut Field<f32>, d: &Field<f32>, a: f32) {
-    par_tiles(topo, x, |s, _, tile| {
-        for (v, &w) in tile.iter_mut().zip(d.tiles()[s].iter()) {
-            *v += a * w;
-        }
-    });
+/// The CG update in one pass: x += a·d and r −= a·q, returning r·r
+/// (per-tile sums added in slot order).
+fn update_solution(
+    x: &mut Field<f32>,
+    r: &mut Field<f32>,
+    d: &Field<f32>,
+    q: &Field<f32>,
+    a: f32,
+) -> f64 {
+    use rayon::prelude::*;
+    let parts: Vec<f64> = x
+        .tiles_mut()
+        .par_iter_mut()
+        .zip(r.tiles_mut().par_iter_mut())
+        .enumerate()
+        .map(|(s, (xs, rs))| {
+            let (ds, qs) = (&d.tiles()[s], &q.tiles()[s]);
+            let mut part = 0.0f64;
+            for j in 0..64 {
+                let mut row = 0.0f32;
+                for k in 0..8 {
+                    let n = j * 8 + k;
+                    xs[n] += a * ds[n];
+                    rs[n] -= a * qs[n];
+                    row += rs[n] * rs[n];
+                }
+                part += row as f64;
+            }
+            part
+        })
+        .collect();
+    parts.iter().sum()
 }
 
 /// r −= a·q, returning r·r.
