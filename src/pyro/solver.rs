@@ -213,10 +213,16 @@ impl PyroSolver {
     ) -> Result<FrameReport, PyroError> {
         let p = &self.params;
         let dx = state.topo.transform.voxel_size;
+        // The control pulls the fire toward the strands' velocity (drag keeps
+        // it from summing up frame after frame), so the faster of the two
+        // sets the CFL, as Mantaflow takes its step from the current speed.
         let control_speed = sources.control_vel.as_ref().map_or(0.0, |c| {
-            c.tile_magnitudes().into_iter().fold(0.0, f32::max) * 3f32.sqrt()
+            c.tiles()
+                .iter()
+                .flat_map(|t| t.iter())
+                .fold(0.0f32, |m, u| m.max(u.length()))
         });
-        let speed = Self::max_speed(state) + p.ratio * control_speed * frame_dt / p.control_time;
+        let speed = Self::max_speed(state).max(p.ratio * control_speed);
         let (lo, hi) = (p.min_substeps.min(p.max_substeps), p.max_substeps);
         let wanted = if speed > 0.0 {
             (frame_dt * speed / (p.cfl * dx)).ceil() as u32
