@@ -75,9 +75,10 @@ parameters! {
         control_time: f32 = 1.0 / 24.0, "s", 0.001 => 10.0;
         /// Advection scheme of every field.
         advection: Scheme = Scheme::MacCormack, "";
-        /// CFL number: the largest distance in voxels a value travels per substep. 4 as in
-        /// Mantaflow (Blender's default): MacCormack backtraces stay accurate over a few
-        /// voxels and every stage is unconditionally stable, so more substeps buy little.
+        /// CFL number: the largest distance in voxels a value travels per substep, at the
+        /// faster of the fire's and the control field's top speed. 4 as in Mantaflow
+        /// (Blender's default): MacCormack backtraces stay accurate over a few voxels and
+        /// every stage is unconditionally stable, so more substeps buy little.
         cfl: f32 = 4.0, "voxels", 0.05 => 20.0;
         /// Fewest substeps per frame.
         min_substeps: u32 = 1, "", 1 => 100;
@@ -136,8 +137,8 @@ parameters! {
         sharpening: f32 = 0.0, "", 0.0 => 1.0;
         /// Value of density, flame, fuel or temperature that keeps a tile alive.
         activation_threshold: f32 = 1e-3, "", 0.0 => 1000.0;
-        /// Voxels of padding around live voxels and sources, on top of how far the local
-        /// flow travels in the substep (which the padding never has to cover).
+        /// Voxels of padding around live voxels and sources, added to how far the local
+        /// flow travels in the substep.
         padding: u32 = 2, "voxels", 0 => 64;
         /// Lower corner of the world box the container may grow in.
         bbox_min: Vec3 = Vec3::splat(-10.0), "m";
