@@ -116,47 +116,74 @@ pub struct Block<T: GridValue> {
     data: Box<[T; BLOCK_LEN]>,
 }
 
+/// Copies `N` values of `tile` from leaf offset `from` into `row`, or the
+/// background where the tile is missing (`N` constant: no memcpy call).
+#[inline(always)]
+fn segment<T: GridValue, const N: usize>(
+    row: &mut [T],
+    tile: Option<&[T; 512]>,
+    from: usize,
+    background: T,
+) {
+    let row: &mut [T; N] = (&mut row[..N]).try_into().expect("segment length");
+    match tile {
+        Some(t) => row.copy_from_slice(&t[from..from + N]),
+        None => *row = [background; N],
+    }
+}
+
 impl<T: GridValue> Block<T> {
+    /// A block holding `v` everywhere, to be [`refill`](Self::refill)ed.
+    pub fn filled(v: T) -> Self {
+        Self {
+            data: Box::new([v; BLOCK_LEN]),
+        }
+    }
+
     /// Copies the centre tile of `ring` and its halo from `f`.
     pub fn gather(ring: &TileRing<'_>, f: &Field<T>) -> Self {
-        let mut b = Self {
-            data: Box::new([f.background; BLOCK_LEN]),
-        };
+        let mut b = Self::filled(f.background);
         b.refill(ring, f);
         b
     }
 
     /// Overwrites this block with the centre tile of `ring` of `f`.
     pub fn refill(&mut self, ring: &TileRing<'_>, f: &Field<T>) {
-        // Per axis: (local start, source start, length) for tile offsets −1, 0, +1.
-        const SPAN: [(i32, i32, i32); 3] = [(-HALO, 8 - HALO, HALO), (0, 0, 8), (8, 0, HALO)];
-        for dx in -1..=1i32 {
-            for dy in -1..=1i32 {
-                for dz in -1..=1i32 {
-                    let (sx, sy, sz) = (
-                        SPAN[(dx + 1) as usize],
-                        SPAN[(dy + 1) as usize],
-                        SPAN[(dz + 1) as usize],
-                    );
-                    let tile = ring
-                        .neighbour(IVec3::new(dx, dy, dz))
-                        .map(|s| &f.tiles()[s]);
-                    for i in 0..sx.2 {
-                        for j in 0..sy.2 {
-                            let at = block_index(IVec3::new(sx.0 + i, sy.0 + j, sz.0));
-                            let row = &mut self.data[at..at + sz.2 as usize];
-                            match tile {
-                                Some(t) => {
-                                    let from = voxel_offset(IVec3::new(sx.1 + i, sy.1 + j, sz.1));
-                                    row.copy_from_slice(&t[from..from + sz.2 as usize]);
-                                }
-                                None => row.fill(f.background),
-                            }
-                        }
-                    }
-                }
+        const H: usize = HALO as usize;
+        // Block coordinate along one axis → (ring offset index 0..3, coordinate in that tile).
+        let split = |c: usize| -> (usize, i32) {
+            let l = c as i32 - HALO;
+            ((l >> 3) as usize + 1, l & 7)
+        };
+        let tiles = f.tiles();
+        let bg = f.background;
+        for x in 0..EDGE {
+            let (tx, lx) = split(x);
+            for y in 0..EDGE {
+                let (ty, ly) = split(y);
+                let ring_row = &ring.slots[tx * 9 + ty * 3..][..3];
+                let [lo, mid, hi] = [0, 1, 2]
+                    .map(|z| (ring_row[z] != u32::MAX).then(|| &tiles[ring_row[z] as usize]));
+                let at = (x * EDGE + y) * EDGE;
+                let row = &mut self.data[at..at + EDGE];
+                let from = voxel_offset(IVec3::new(lx, ly, 0));
+                segment::<T, H>(row, lo, from + 8 - H, bg);
+                segment::<T, 8>(&mut row[H..], mid, from, bg);
+                segment::<T, H>(&mut row[H + 8..], hi, from, bg);
             }
         }
+    }
+
+    /// All entries, in [`block_index`] order.
+    #[inline]
+    pub fn values(&self) -> &[T; BLOCK_LEN] {
+        &self.data
+    }
+
+    /// All entries, writable, in [`block_index`] order.
+    #[inline]
+    pub fn values_mut(&mut self) -> &mut [T; BLOCK_LEN] {
+        &mut self.data
     }
 
     /// Value at local coordinate `l` (each axis in −HALO..8+HALO).

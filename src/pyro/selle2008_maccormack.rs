@@ -31,19 +31,25 @@
 
 use glam::{IVec3, Vec3};
 
-use crate::grid::block::{block_index, Block, TileRing, STRIDE};
+use crate::grid::block::{block_index, Block, TileRing, EDGE, HALO, STRIDE};
 use crate::grid::field::Tile;
 use crate::grid::{offset_to_local, voxel_offset, Field, Topology};
 use crate::pyro::state::block_centre_velocity;
-use crate::pyro::voxels::{par_tiles_many, set_components};
+use crate::pyro::voxels::{par_tiles_many_init, set_components};
 
 pub use crate::pyro::parameters::Scheme;
+
+/// Most lattices advected along one backtrace at a time.
+const MAX_GROUP: usize = 4;
 
 /// A scalar lattice read by tile slot and leaf offset: a scalar field or
 /// one component of the MAC velocity.
 trait Lattice: Sync {
     fn at(&self, slot: usize, offset: usize) -> f32;
     fn background(&self) -> f32;
+    /// Fills `out` with the padded block of the centre tile of `ring`;
+    /// `vb` is the velocity block of that tile, already gathered.
+    fn fill(&self, ring: &TileRing<'_>, vb: &Block<Vec3>, out: &mut Block<f32>);
 }
 
 impl Lattice for Field<f32> {
@@ -54,6 +60,9 @@ impl Lattice for Field<f32> {
     #[inline]
     fn background(&self) -> f32 {
         self.background
+    }
+    fn fill(&self, ring: &TileRing<'_>, _: &Block<Vec3>, out: &mut Block<f32>) {
+        out.refill(ring, self);
     }
 }
 
@@ -69,6 +78,13 @@ impl Lattice for Component<'_> {
     fn background(&self) -> f32 {
         self.0.background[self.1]
     }
+    /// `vb` is a block of this very field, so the component is copied out
+    /// of it instead of gathered again.
+    fn fill(&self, _: &TileRing<'_>, vb: &Block<Vec3>, out: &mut Block<f32>) {
+        for (o, v) in out.values_mut().iter_mut().zip(vb.values().iter()) {
+            *o = v[self.1];
+        }
+    }
 }
 
 /// ⌊x⌋ without a libm call.
@@ -78,21 +94,19 @@ fn floor_i(x: f32) -> i32 {
     t - (x < t as f32) as i32
 }
 
-/// The eight lattice corners around a sample point and their trilinear
-/// weights, found once and read for every field advected along the same
-/// backtrace.
-struct Stencil {
-    slot: [u32; 8],
-    offset: [u16; 8],
+/// The cell around a sample point: its lower corner and the trilinear
+/// weights of its eight corners in (x, y, z) bit order.
+struct Cell {
+    base: IVec3,
     weight: [f32; 8],
 }
 
-impl Stencil {
-    /// The stencil of lattice position `q` (index space).
+impl Cell {
+    /// The cell of lattice position `q` (index space, or tile-local).
     #[inline(always)]
-    fn new(ring: &TileRing<'_>, q: Vec3) -> Self {
-        let b = IVec3::new(floor_i(q.x), floor_i(q.y), floor_i(q.z));
-        let f = q - b.as_vec3();
+    fn new(q: Vec3) -> Self {
+        let base = IVec3::new(floor_i(q.x), floor_i(q.y), floor_i(q.z));
+        let f = q - base.as_vec3();
         let g = Vec3::ONE - f;
         let weight = [
             g.x * g.y * g.z,
@@ -104,6 +118,80 @@ impl Stencil {
             f.x * f.y * g.z,
             f.x * f.y * f.z,
         ];
+        Self { base, weight }
+    }
+}
+
+/// Trilinear value of corner values `c` (one summation order for every path).
+#[inline(always)]
+fn dot(w: &[f32; 8], c: &[f32; 8]) -> f32 {
+    (0..8).map(|n| w[n] * c[n]).sum()
+}
+
+/// Minimum and maximum of eight corner values.
+#[inline(always)]
+fn range(c: &[f32; 8]) -> (f32, f32) {
+    c.iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        })
+}
+
+/// Block-index distance of each cell corner from the lower one.
+const CORNER: [usize; 8] = {
+    let [x, y, _] = STRIDE;
+    [0, 1, y, y + 1, x, x + 1, x + y, x + y + 1]
+};
+/// Entries from a cell's lower corner to its upper one, inclusive.
+const CELL_SPAN: usize = CORNER[7] + 1;
+
+/// Where the eight corners of a cell are read: from the padded blocks
+/// (the cell lies inside them: the common case) or tile by tile.
+enum Corners {
+    Block(usize),
+    Ring(Stencil),
+}
+
+impl Corners {
+    /// Corners of tile-local `cell` of the tile at `origin`.
+    #[inline(always)]
+    fn new(ring: &TileRing<'_>, origin: IVec3, cell: &Cell) -> Self {
+        // Lower corner in −HALO..=8+HALO−2 on every axis (negative wraps high).
+        let inside = |c: i32| (c.wrapping_add(HALO) as u32) <= (EDGE - 2) as u32;
+        let b = cell.base;
+        if inside(b.x) && inside(b.y) && inside(b.z) {
+            Self::Block(block_index(b))
+        } else {
+            Self::Ring(Stencil::new(ring, origin + b))
+        }
+    }
+
+    /// The corner values, from `block` (the padded block of `lattice`) or
+    /// from `lattice` itself.
+    #[inline(always)]
+    fn read<L: Lattice>(&self, block: &Block<f32>, lattice: &L) -> [f32; 8] {
+        match self {
+            Self::Block(base) => {
+                let w: &[f32; CELL_SPAN] = block.values()[*base..*base + CELL_SPAN]
+                    .try_into()
+                    .expect("cell span");
+                CORNER.map(|c| w[c])
+            }
+            Self::Ring(st) => st.corners(lattice),
+        }
+    }
+}
+
+/// Tile slots and leaf offsets of the eight corners of a cell.
+struct Stencil {
+    slot: [u32; 8],
+    offset: [u16; 8],
+}
+
+impl Stencil {
+    /// The stencil of the cell with lower corner `b` (index space).
+    #[inline]
+    fn new(ring: &TileRing<'_>, b: IVec3) -> Self {
         let mut offset = [0u16; 8];
         let slot = if (b & IVec3::splat(7)).cmplt(IVec3::splat(7)).all() {
             // The whole cell lies in one tile: one lookup.
@@ -119,34 +207,18 @@ impl Stencil {
             }
             ring.corner_slots(b)
         };
-        Self {
-            slot,
-            offset,
-            weight,
-        }
+        Self { slot, offset }
     }
 
+    /// The eight corner values (background where a tile is missing).
     #[inline]
-    fn corner<L: Lattice>(&self, l: &L, n: usize) -> f32 {
-        if self.slot[n] == u32::MAX {
-            l.background()
-        } else {
-            l.at(self.slot[n] as usize, self.offset[n] as usize)
-        }
-    }
-
-    /// Trilinear value.
-    #[inline]
-    fn value<L: Lattice>(&self, l: &L) -> f32 {
-        (0..8).map(|n| self.weight[n] * self.corner(l, n)).sum()
-    }
-
-    /// Minimum and maximum of the eight corners.
-    #[inline]
-    fn range<L: Lattice>(&self, l: &L) -> (f32, f32) {
-        (0..8).fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), n| {
-            let c = self.corner(l, n);
-            (lo.min(c), hi.max(c))
+    fn corners<L: Lattice>(&self, l: &L) -> [f32; 8] {
+        std::array::from_fn(|n| {
+            if self.slot[n] == u32::MAX {
+                l.background()
+            } else {
+                l.at(self.slot[n] as usize, self.offset[n] as usize)
+            }
         })
     }
 }
@@ -193,18 +265,36 @@ fn ring_empty(ring: &TileRing<'_>, empty: &[bool]) -> bool {
 }
 
 /// Fills the output tiles of sources with nothing to carry (`live` false)
-/// with the background; `None` when no source is live.
+/// with the background; whether any source is live.
 fn clear_dead<L: Lattice>(
     tiles: &mut [&mut crate::grid::field::Tile<f32>],
     srcs: &[&L],
-    live: Vec<bool>,
-) -> Option<Vec<bool>> {
+    live: &[bool; MAX_GROUP],
+) -> bool {
     for (f, t) in tiles.iter_mut().enumerate() {
         if !live[f] {
             t.fill(srcs[f].background());
         }
     }
-    live.contains(&true).then_some(live)
+    live.contains(&true)
+}
+
+/// One thread's padded blocks: the velocity, each source and (MacCormack
+/// correction) each forward result.
+struct Scratch {
+    vel: Block<Vec3>,
+    src: Vec<Block<f32>>,
+    fwd: Vec<Block<f32>>,
+}
+
+impl Scratch {
+    fn new(m: usize) -> Self {
+        Self {
+            vel: Block::filled(Vec3::ZERO),
+            src: (0..m).map(|_| Block::filled(0.0)).collect(),
+            fwd: Vec::new(),
+        }
+    }
 }
 
 /// Advects a group of lattices that share one backtrace (all scalars, or
@@ -213,6 +303,11 @@ fn clear_dead<L: Lattice>(
 /// `empty` marks tiles of each source holding only the background; a tile
 /// whose whole ring is empty stays empty (the backtrace stays inside the
 /// ring when `reach` < 7 voxels), so its sampling is skipped.
+///
+/// Per tile each live source is copied into a padded block once; a cell
+/// whose corners lie in the block reads them there, any other one through
+/// a [`Stencil`]: the same values, summed in the same order, so the result
+/// does not depend on which path ran.
 #[allow(clippy::too_many_arguments)]
 fn advect_group<'a, L: Lattice>(
     topo: &Topology,
@@ -226,30 +321,35 @@ fn advect_group<'a, L: Lattice>(
     scheme: Scheme,
 ) {
     let m = srcs.len();
+    assert!(m <= MAX_GROUP, "at most {MAX_GROUP} lattices per group");
     // Which sources a tile must sample.
-    let live = |ring: &TileRing<'_>| -> Vec<bool> {
-        (0..m)
-            .map(|f| empty.map_or(true, |e| !ring_empty(ring, &e[f])))
-            .collect()
+    let live = |ring: &TileRing<'_>| -> [bool; MAX_GROUP] {
+        std::array::from_fn(|f| f < m && empty.map_or(true, |e| !ring_empty(ring, &e[f])))
     };
     let first: &mut [&'a mut Field<f32>] = if scheme == Scheme::SemiLagrangian {
         &mut *out
     } else {
         &mut *fwd
     };
-    par_tiles_many(topo, first, |slot, origin, tiles| {
+    let init = || Scratch::new(m);
+    par_tiles_many_init(topo, first, init, |scr, slot, origin, tiles| {
         let ring = TileRing::new(topo, topo.coords()[slot]);
-        let Some(live) = clear_dead(tiles, srcs, live(&ring)) else {
+        let live = live(&ring);
+        if !clear_dead(tiles, srcs, &live) {
             return;
-        };
-        let vb = Block::gather(&ring, vel);
+        }
+        scr.vel.refill(&ring, vel);
+        for f in (0..m).filter(|&f| live[f]) {
+            srcs[f].fill(&ring, &scr.vel, &mut scr.src[f]);
+        }
         for n in 0..512 {
             let l = offset_to_local(n);
-            let v = lattice_velocity(&vb, block_index(l), axis);
-            let st = Stencil::new(&ring, (origin + l).as_vec3() - k * v);
+            let v = lattice_velocity(&scr.vel, block_index(l), axis);
+            let cell = Cell::new(l.as_vec3() - k * v);
+            let at = Corners::new(&ring, origin, &cell);
             for (f, t) in tiles.iter_mut().enumerate() {
                 if live[f] {
-                    t[n] = st.value(srcs[f]);
+                    t[n] = dot(&cell.weight, &at.read(&scr.src[f], srcs[f]));
                 }
             }
         }
@@ -258,25 +358,40 @@ fn advect_group<'a, L: Lattice>(
         return;
     }
     let fwd: Vec<&Field<f32>> = fwd.iter().map(|f| &**f).collect();
-    par_tiles_many(topo, out, |slot, origin, tiles| {
+    let init = || {
+        let mut s = Scratch::new(m);
+        s.fwd = (0..m).map(|_| Block::filled(0.0)).collect();
+        s
+    };
+    par_tiles_many_init(topo, out, init, |scr, slot, origin, tiles| {
         let ring = TileRing::new(topo, topo.coords()[slot]);
-        let Some(live) = clear_dead(tiles, srcs, live(&ring)) else {
+        let live = live(&ring);
+        if !clear_dead(tiles, srcs, &live) {
             return;
-        };
-        let vb = Block::gather(&ring, vel);
+        }
+        scr.vel.refill(&ring, vel);
+        for f in (0..m).filter(|&f| live[f]) {
+            srcs[f].fill(&ring, &scr.vel, &mut scr.src[f]);
+            scr.fwd[f].refill(&ring, fwd[f]);
+        }
         for n in 0..512 {
             let l = offset_to_local(n);
-            let v = k * lattice_velocity(&vb, block_index(l), axis);
-            let p = (origin + l).as_vec3();
-            let (back, ahead) = (Stencil::new(&ring, p - v), Stencil::new(&ring, p + v));
+            let i = block_index(l);
+            let v = k * lattice_velocity(&scr.vel, i, axis);
+            let p = l.as_vec3();
+            let (back, ahead) = (Cell::new(p - v), Cell::new(p + v));
+            let (at_back, at_ahead) = (
+                Corners::new(&ring, origin, &back),
+                Corners::new(&ring, origin, &ahead),
+            );
             for (f, t) in tiles.iter_mut().enumerate() {
                 if !live[f] {
                     continue;
                 }
-                let hat = fwd[f].tiles()[slot][n];
-                let (lo, hi) = back.range(srcs[f]);
-                let again = ahead.value(fwd[f]);
-                let corrected = hat + 0.5 * (srcs[f].at(slot, n) - again);
+                let hat = scr.fwd[f].at(i);
+                let (lo, hi) = range(&at_back.read(&scr.src[f], srcs[f]));
+                let again = dot(&ahead.weight, &at_ahead.read(&scr.fwd[f], fwd[f]));
+                let corrected = hat + 0.5 * (scr.src[f].at(i) - again);
                 t[n] = if scheme == Scheme::MacCormackRevert {
                     if corrected < lo || corrected > hi {
                         hat
@@ -435,14 +550,51 @@ mod tests {
             Vec3::new(7.5, 15.2, 7.9),
             Vec3::new(15.9, 7.01, 12.4),
         ] {
-            let st = Stencil::new(&ring, q);
+            let cell = Cell::new(q);
+            let got = dot(&cell.weight, &Stencil::new(&ring, cell.base).corners(&f));
             let want = 0.5 * q.x - 0.25 * q.y + 2.0 * q.z;
-            assert!(
-                (st.value(&f) - want).abs() < 1e-4,
-                "{q}: {} vs {want}",
-                st.value(&f)
-            );
-            assert!((st.weight.iter().sum::<f32>() - 1.0).abs() < 1e-6);
+            assert!((got - want).abs() < 1e-4, "{q}: {got} vs {want}");
+            assert!((cell.weight.iter().sum::<f32>() - 1.0).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn block_corners_equal_ring_corners() {
+        let topo = region();
+        let mut f = Field::new(&topo, -3.0f32);
+        for (s, c) in topo.coords().to_vec().into_iter().enumerate() {
+            for n in 0..512 {
+                let p = crate::grid::tile_origin(c) + offset_to_local(n);
+                f.tiles_mut()[s][n] = (p.x * 1000 + p.y * 37 + p.z) as f32;
+            }
+        }
+        // Tile (0, 2, 1): some ring tiles are missing (background).
+        for centre in [IVec3::ONE, IVec3::new(0, 2, 1)] {
+            let ring = TileRing::new(&topo, centre);
+            let origin = crate::grid::tile_origin(centre);
+            let vb = Block::filled(Vec3::ZERO);
+            let mut b = Block::filled(0.0);
+            f.fill(&ring, &vb, &mut b);
+            let mut fast = 0;
+            for x in -HALO - 1..8 + HALO {
+                for y in -HALO - 1..8 + HALO {
+                    for z in -HALO - 1..8 + HALO {
+                        let base = IVec3::new(x, y, z);
+                        let at = Corners::new(
+                            &ring,
+                            origin,
+                            &Cell {
+                                base,
+                                weight: [0.0; 8],
+                            },
+                        );
+                        fast += matches!(at, Corners::Block(_)) as usize;
+                        let want = Stencil::new(&ring, origin + base).corners(&f);
+                        assert_eq!(at.read(&b, &f), want, "{base}");
+                    }
+                }
+            }
+            assert_eq!(fast, (EDGE - 1).pow(3));
         }
     }
 

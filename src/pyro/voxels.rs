@@ -39,6 +39,17 @@ pub fn par_tiles_many<T: GridValue>(
     outs: &mut [&mut Field<T>],
     f: impl Fn(usize, IVec3, &mut [&mut Tile<T>]) + Sync + Send,
 ) {
+    par_tiles_many_init(topo, outs, || (), |_, s, o, t| f(s, o, t));
+}
+
+/// [`par_tiles_many`] with scratch `S` made by `init` once per rayon job
+/// (not per tile) and handed to `f` first.
+pub fn par_tiles_many_init<T: GridValue, S>(
+    topo: &Topology,
+    outs: &mut [&mut Field<T>],
+    init: impl Fn() -> S + Sync + Send,
+    f: impl Fn(&mut S, usize, IVec3, &mut [&mut Tile<T>]) + Sync + Send,
+) {
     let coords = topo.coords();
     let mut rows: Vec<Vec<&mut Tile<T>>> = (0..coords.len())
         .map(|_| Vec::with_capacity(outs.len()))
@@ -50,7 +61,9 @@ pub fn par_tiles_many<T: GridValue>(
     }
     rows.par_iter_mut()
         .enumerate()
-        .for_each(|(s, row)| f(s, tile_origin(coords[s]), row));
+        .for_each_init(init, |scratch, (s, row)| {
+            f(scratch, s, tile_origin(coords[s]), row)
+        });
 }
 
 /// Writes the three component fields `[x, y, z]` into the vector field `v`.
