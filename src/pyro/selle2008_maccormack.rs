@@ -146,30 +146,33 @@ const CORNER: [usize; 8] = {
 const CELL_SPAN: usize = CORNER[7] + 1;
 
 /// Where the eight corners of a cell are read: from the padded blocks
-/// (the cell lies inside them: the common case) or tile by tile.
+/// (the cell lies inside them: the common case) or tile by tile through a
+/// [`Stencil`] of the cell with this lower corner (index space), made per
+/// read: the rare case stays small.
+#[derive(Clone, Copy)]
 enum Corners {
     Block(usize),
-    Ring(Stencil),
+    Ring(IVec3),
 }
 
 impl Corners {
     /// Corners of tile-local `cell` of the tile at `origin`.
     #[inline(always)]
-    fn new(ring: &TileRing<'_>, origin: IVec3, cell: &Cell) -> Self {
+    fn new(origin: IVec3, cell: &Cell) -> Self {
         // Lower corner in −HALO..=8+HALO−2 on every axis (negative wraps high).
         let inside = |c: i32| (c.wrapping_add(HALO) as u32) <= (EDGE - 2) as u32;
         let b = cell.base;
         if inside(b.x) && inside(b.y) && inside(b.z) {
             Self::Block(block_index(b))
         } else {
-            Self::Ring(Stencil::new(ring, origin + b))
+            Self::Ring(origin + b)
         }
     }
 
     /// The corner values, from `block` (the padded block of `lattice`) or
     /// from `lattice` itself.
     #[inline(always)]
-    fn read<L: Lattice>(&self, block: &Block<f32>, lattice: &L) -> [f32; 8] {
+    fn read<L: Lattice>(&self, ring: &TileRing<'_>, block: &Block<f32>, lattice: &L) -> [f32; 8] {
         match self {
             Self::Block(base) => {
                 let w: &[f32; CELL_SPAN] = block.values()[*base..*base + CELL_SPAN]
@@ -177,7 +180,7 @@ impl Corners {
                     .expect("cell span");
                 CORNER.map(|c| w[c])
             }
-            Self::Ring(st) => st.corners(lattice),
+            Self::Ring(b) => Stencil::new(ring, *b).corners(lattice),
         }
     }
 }
@@ -346,10 +349,10 @@ fn advect_group<'a, L: Lattice>(
             let l = offset_to_local(n);
             let v = lattice_velocity(&scr.vel, block_index(l), axis);
             let cell = Cell::new(l.as_vec3() - k * v);
-            let at = Corners::new(&ring, origin, &cell);
+            let at = Corners::new(origin, &cell);
             for (f, t) in tiles.iter_mut().enumerate() {
                 if live[f] {
-                    t[n] = dot(&cell.weight, &at.read(&scr.src[f], srcs[f]));
+                    t[n] = dot(&cell.weight, &at.read(&ring, &scr.src[f], srcs[f]));
                 }
             }
         }
@@ -380,17 +383,14 @@ fn advect_group<'a, L: Lattice>(
             let v = k * lattice_velocity(&scr.vel, i, axis);
             let p = l.as_vec3();
             let (back, ahead) = (Cell::new(p - v), Cell::new(p + v));
-            let (at_back, at_ahead) = (
-                Corners::new(&ring, origin, &back),
-                Corners::new(&ring, origin, &ahead),
-            );
+            let (at_back, at_ahead) = (Corners::new(origin, &back), Corners::new(origin, &ahead));
             for (f, t) in tiles.iter_mut().enumerate() {
                 if !live[f] {
                     continue;
                 }
                 let hat = scr.fwd[f].at(i);
-                let (lo, hi) = range(&at_back.read(&scr.src[f], srcs[f]));
-                let again = dot(&ahead.weight, &at_ahead.read(&scr.fwd[f], fwd[f]));
+                let (lo, hi) = range(&at_back.read(&ring, &scr.src[f], srcs[f]));
+                let again = dot(&ahead.weight, &at_ahead.read(&ring, &scr.fwd[f], fwd[f]));
                 let corrected = hat + 0.5 * (scr.src[f].at(i) - again);
                 t[n] = if scheme == Scheme::MacCormackRevert {
                     if corrected < lo || corrected > hi {
@@ -581,7 +581,6 @@ mod tests {
                     for z in -HALO - 1..8 + HALO {
                         let base = IVec3::new(x, y, z);
                         let at = Corners::new(
-                            &ring,
                             origin,
                             &Cell {
                                 base,
@@ -590,7 +589,7 @@ mod tests {
                         );
                         fast += matches!(at, Corners::Block(_)) as usize;
                         let want = Stencil::new(&ring, origin + base).corners(&f);
-                        assert_eq!(at.read(&b, &f), want, "{base}");
+                        assert_eq!(at.read(&ring, &b, &f), want, "{base}");
                     }
                 }
             }
