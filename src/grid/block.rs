@@ -127,7 +127,10 @@ fn segment<T: GridValue, const N: usize>(
 ) {
     let row: &mut [T; N] = (&mut row[..N]).try_into().expect("segment length");
     match tile {
-        Some(t) => row.copy_from_slice(&t[from..from + N]),
+        Some(t) => {
+            let src: &[T; N] = t[from..from + N].try_into().expect("segment length");
+            *row = *src;
+        }
         None => *row = [background; N],
     }
 }
@@ -135,8 +138,12 @@ fn segment<T: GridValue, const N: usize>(
 impl<T: GridValue> Block<T> {
     /// A block holding `v` everywhere, to be [`refill`](Self::refill)ed.
     pub fn filled(v: T) -> Self {
+        // Built on the heap: `Box::new([v; N])` would copy it from the stack.
+        let data = vec![v; BLOCK_LEN].into_boxed_slice();
         Self {
-            data: Box::new([v; BLOCK_LEN]),
+            data: data
+                .try_into()
+                .unwrap_or_else(|_| unreachable!("block length")),
         }
     }
 
