@@ -128,12 +128,13 @@ fn dot(w: &[f32; 8], c: &[f32; 8]) -> f32 {
     (0..8).map(|n| w[n] * c[n]).sum()
 }
 
-/// Minimum and maximum of eight corner values.
+/// Minimum and maximum of eight corner values, NaN ignored like
+/// `f32::min` (the running bounds never turn NaN) but with one compare each.
 #[inline(always)]
 fn range(c: &[f32; 8]) -> (f32, f32) {
     c.iter()
         .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v))
+            (if v < lo { v } else { lo }, if v > hi { v } else { hi })
         })
 }
 
