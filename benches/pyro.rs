@@ -1,9 +1,11 @@
 //! Pyro solver benches, reported per active voxel (criterion throughput in
 //! elements = active voxels): MacCormack advection of one scalar and of the
-//! MAC velocity, the pressure projection, and one full substep.
+//! MAC velocity, the padded-block gather they use per tile, the pressure
+//! projection, and one full substep.
 //! Run `cargo bench --bench pyro`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use firehair::grid::block::{Block, TileRing};
 use firehair::grid::{offset_to_local, tile_origin, Field, Transform};
 use firehair::pyro::mcadams2010_multigrid::Multigrid;
 use firehair::pyro::pcg_projection::{project, Cells, Preconditioner};
@@ -74,6 +76,17 @@ fn benches(c: &mut Criterion) {
                 1.0,
                 Scheme::MacCormack,
             )
+        })
+    });
+    g.bench_function("block_refill_velocity", |b| {
+        // One padded velocity block per tile, as each advection pass does.
+        let s = base.clone();
+        let mut block = Block::filled(Vec3::ZERO);
+        b.iter(|| {
+            for &c in s.topo.coords() {
+                block.refill(&TileRing::new(&s.topo, c), &s.vel);
+                std::hint::black_box(&block);
+            }
         })
     });
     g.bench_function("advect_velocity_maccormack", |b| {
