@@ -13,10 +13,10 @@
 
 use glam::{IVec3, Vec3};
 
-use crate::grid::block::{block_index, Block, TileRing, STRIDE};
+use crate::grid::block::{block_index, Block, TileRing, BLOCK_LEN, STRIDE};
 use crate::grid::{offset_to_local, Field, Topology};
 use crate::pyro::state::block_centre_velocity;
-use crate::pyro::voxels::{par_tiles, par_tiles_many};
+use crate::pyro::voxels::{par_tiles_init, par_tiles_many_init};
 
 /// Force from the gradient of |ω| and ω itself, with strength ε and voxel size dx.
 #[inline]
@@ -43,44 +43,56 @@ pub fn confine(
     let inv2dx = 0.5 / dx;
     let [wx, wy, wz, _] = scratch;
     // ω = ∇ × u by central differences of the cell-centred velocity.
-    par_tiles_many(topo, &mut [wx, wy, wz], |slot, _, out| {
-        let ring = TileRing::new(topo, topo.coords()[slot]);
-        let vb = Block::gather(&ring, vel);
-        let c = |i: usize| block_centre_velocity(&vb, i);
-        let [sx, sy, sz] = STRIDE;
-        #[allow(clippy::needless_range_loop)] // n indexes three outputs and the inputs
-        for n in 0..512 {
-            let i = block_index(offset_to_local(n));
-            out[0][n] = ((c(i + sy).z - c(i - sy).z) - (c(i + sz).y - c(i - sz).y)) * inv2dx;
-            out[1][n] = ((c(i + sz).x - c(i - sz).x) - (c(i + sx).z - c(i - sx).z)) * inv2dx;
-            out[2][n] = ((c(i + sx).y - c(i - sx).y) - (c(i + sy).x - c(i - sy).x)) * inv2dx;
-        }
-    });
+    par_tiles_many_init(
+        topo,
+        &mut [wx, wy, wz],
+        || Block::filled(Vec3::ZERO),
+        |vb, slot, _, out| {
+            vb.refill(&TileRing::new(topo, topo.coords()[slot]), vel);
+            let c = |i: usize| block_centre_velocity(vb, i);
+            let [sx, sy, sz] = STRIDE;
+            #[allow(clippy::needless_range_loop)] // n indexes three outputs and the inputs
+            for n in 0..512 {
+                let i = block_index(offset_to_local(n));
+                out[0][n] = ((c(i + sy).z - c(i - sy).z) - (c(i + sz).y - c(i - sz).y)) * inv2dx;
+                out[1][n] = ((c(i + sz).x - c(i - sz).x) - (c(i + sx).z - c(i - sx).z)) * inv2dx;
+                out[2][n] = ((c(i + sx).y - c(i - sx).y) - (c(i + sy).x - c(i - sy).x)) * inv2dx;
+            }
+        },
+    );
     let [wx, wy, wz, _] = &*scratch;
-    par_tiles(topo, vel, |slot, _, tile| {
+    // The centre force on the 9³ voxels from local −1 to 7: each face
+    // averages the two centres beside it.
+    const E: usize = 9;
+    const FS: [usize; 3] = [E * E, E, 1];
+    let init = || {
+        let wb: [Block<f32>; 3] = std::array::from_fn(|_| Block::filled(0.0));
+        (wb, vec![0.0f32; BLOCK_LEN], vec![Vec3::ZERO; E * E * E])
+    };
+    par_tiles_init(topo, vel, init, |(wb, mag, force), slot, _, tile| {
         let ring = TileRing::new(topo, topo.coords()[slot]);
-        let wb = [wx, wy, wz].map(|f| Block::gather(&ring, f));
+        for (b, f) in wb.iter_mut().zip([wx, wy, wz]) {
+            b.refill(&ring, f);
+        }
         let w = |i: usize| Vec3::new(wb[0].at(i), wb[1].at(i), wb[2].at(i));
-        // The centre force on the 9³ voxels from local −1 to 7: each face
-        // averages the two centres beside it.
-        const E: usize = 9;
-        let mut force = vec![Vec3::ZERO; E * E * E];
+        // |ω| once per block entry, not once per stencil that reads it.
+        for (i, m) in mag.iter_mut().enumerate() {
+            *m = w(i).length();
+        }
         for x in 0..E {
             for y in 0..E {
                 for z in 0..E {
                     let l = IVec3::new(x as i32, y as i32, z as i32) - IVec3::ONE;
                     let i = block_index(l);
-                    let m = |j: usize| w(j).length();
                     let g = Vec3::new(
-                        m(i + STRIDE[0]) - m(i - STRIDE[0]),
-                        m(i + STRIDE[1]) - m(i - STRIDE[1]),
-                        m(i + STRIDE[2]) - m(i - STRIDE[2]),
+                        mag[i + STRIDE[0]] - mag[i - STRIDE[0]],
+                        mag[i + STRIDE[1]] - mag[i - STRIDE[1]],
+                        mag[i + STRIDE[2]] - mag[i - STRIDE[2]],
                     );
                     force[(x * E + y) * E + z] = confinement_force(g, w(i), eps, dx);
                 }
             }
         }
-        const FS: [usize; 3] = [E * E, E, 1];
         for (n, v) in tile.iter_mut().enumerate() {
             let l = offset_to_local(n) + IVec3::ONE;
             let j = (l.x as usize * E + l.y as usize) * E + l.z as usize;

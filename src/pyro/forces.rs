@@ -27,7 +27,7 @@ use glam::{IVec3, Vec3};
 use crate::grid::block::{block_index, Block, TileRing, STRIDE};
 use crate::grid::{offset_to_local, Accessor, Field, Topology};
 use crate::pyro::state::block_centre_velocity;
-use crate::pyro::voxels::{par_tiles, par_tiles_many, set_components};
+use crate::pyro::voxels::{par_tiles, par_tiles_init, par_tiles_many_init, set_components};
 use crate::pyro::{PyroParameters, PyroState};
 use crate::tools::noise::{curl, random01};
 
@@ -62,52 +62,64 @@ pub fn apply(p: &PyroParameters, state: &mut PyroState, scratch: &mut [Field<f32
         let [fx, fy, fz, _] = scratch;
         let (vel, temp, dens) = (&state.vel, &state.temperature, &state.density);
         // One pass computes each voxel's force vector once, into three fields.
-        par_tiles_many(topo, &mut [fx, fy, fz], |slot, origin, out| {
-            let ring = TileRing::new(topo, topo.coords()[slot]);
-            let shred = (p.shredding > 0.0)
-                .then(|| (Block::gather(&ring, temp), Block::gather(&ring, vel)));
-            #[allow(clippy::needless_range_loop)] // n indexes three outputs and the inputs
-            for n in 0..512 {
-                let l = offset_to_local(n);
-                let ijk = origin + l;
-                let tv = temp.tiles()[slot][n];
-                let mut f = up
-                    * (p.buoyancy_lift * (tv - p.ambient_temperature)
-                        - p.smoke_weight * dens.tiles()[slot][n]);
-                let fire = tv.clamp(0.0, 1.0);
-                if p.turbulence > 0.0 && fire > 0.0 {
-                    let w = t.index_to_world(ijk);
-                    f += p.turbulence * fire * curl(w, time, p.turbulence_frequency, p.seed);
-                }
-                if p.disturbance > 0.0 && fire > 0.0 {
-                    f += p.disturbance
-                        * fire
-                        * disturbance_at(ijk, p.disturbance_block, step, p.seed);
-                }
-                if let Some((tb, vb)) = &shred {
-                    let i = block_index(l);
-                    let g = Vec3::new(
-                        tb.at(i + STRIDE[0]) - tb.at(i - STRIDE[0]),
-                        tb.at(i + STRIDE[1]) - tb.at(i - STRIDE[1]),
-                        tb.at(i + STRIDE[2]) - tb.at(i - STRIDE[2]),
-                    );
-                    if let Some(nrm) = g.try_normalize() {
-                        let u = block_centre_velocity(vb, i);
-                        let sign = if tv < p.shred_threshold { 1.0 } else { -1.0 };
-                        f += sign * p.shredding * u.dot(nrm) * nrm;
+        let init = || (Block::filled(0.0f32), Block::filled(Vec3::ZERO));
+        par_tiles_many_init(
+            topo,
+            &mut [fx, fy, fz],
+            init,
+            |blocks, slot, origin, out| {
+                let shred = (p.shredding > 0.0).then(|| {
+                    let ring = TileRing::new(topo, topo.coords()[slot]);
+                    blocks.0.refill(&ring, temp);
+                    blocks.1.refill(&ring, vel);
+                    &*blocks
+                });
+                #[allow(clippy::needless_range_loop)] // n indexes three outputs and the inputs
+                for n in 0..512 {
+                    let l = offset_to_local(n);
+                    let ijk = origin + l;
+                    let tv = temp.tiles()[slot][n];
+                    let mut f = up
+                        * (p.buoyancy_lift * (tv - p.ambient_temperature)
+                            - p.smoke_weight * dens.tiles()[slot][n]);
+                    let fire = tv.clamp(0.0, 1.0);
+                    if p.turbulence > 0.0 && fire > 0.0 {
+                        let w = t.index_to_world(ijk);
+                        f += p.turbulence * fire * curl(w, time, p.turbulence_frequency, p.seed);
                     }
+                    if p.disturbance > 0.0 && fire > 0.0 {
+                        f += p.disturbance
+                            * fire
+                            * disturbance_at(ijk, p.disturbance_block, step, p.seed);
+                    }
+                    if let Some((tb, vb)) = &shred {
+                        let i = block_index(l);
+                        let g = Vec3::new(
+                            tb.at(i + STRIDE[0]) - tb.at(i - STRIDE[0]),
+                            tb.at(i + STRIDE[1]) - tb.at(i - STRIDE[1]),
+                            tb.at(i + STRIDE[2]) - tb.at(i - STRIDE[2]),
+                        );
+                        if let Some(nrm) = g.try_normalize() {
+                            let u = block_centre_velocity(vb, i);
+                            let sign = if tv < p.shred_threshold { 1.0 } else { -1.0 };
+                            f += sign * p.shredding * u.dot(nrm) * nrm;
+                        }
+                    }
+                    out[0][n] = f.x;
+                    out[1][n] = f.y;
+                    out[2][n] = f.z;
                 }
-                out[0][n] = f.x;
-                out[1][n] = f.y;
-                out[2][n] = f.z;
-            }
-        });
+            },
+        );
     }
     let [fx, fy, fz, _] = &*scratch;
     let drag = (-p.drag * dt).exp();
-    par_tiles(topo, &mut state.vel, |slot, _, tile| {
+    let init = || -> [Block<f32>; 3] { std::array::from_fn(|_| Block::filled(0.0)) };
+    par_tiles_init(topo, &mut state.vel, init, |fb, slot, _, tile| {
         let ring = TileRing::new(topo, topo.coords()[slot]);
-        let fb = [fx, fy, fz].map(|f| Block::gather(&ring, f));
+        for (b, f) in fb.iter_mut().zip([fx, fy, fz]) {
+            b.refill(&ring, f);
+        }
         for (n, v) in tile.iter_mut().enumerate() {
             let i = block_index(offset_to_local(n));
             for a in 0..3 {

@@ -400,7 +400,9 @@ fn advect_group<'a, L: Lattice>(
                         corrected
                     }
                 } else {
-                    corrected.clamp(lo, hi)
+                    // max/min, not clamp: with non-finite corners (caught after
+                    // the substep) lo > hi would make clamp panic.
+                    corrected.max(lo).min(hi)
                 };
             }
         }

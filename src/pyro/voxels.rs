@@ -31,6 +31,23 @@ pub fn par_tiles<T: GridValue>(
         .for_each(|(s, t)| f(s, tile_origin(coords[s]), t));
 }
 
+/// [`par_tiles`] with scratch `S` made by `init` once per rayon job (not
+/// per tile) and handed to `f` first.
+pub fn par_tiles_init<T: GridValue, S>(
+    topo: &Topology,
+    out: &mut Field<T>,
+    init: impl Fn() -> S + Sync + Send,
+    f: impl Fn(&mut S, usize, IVec3, &mut Tile<T>) + Sync + Send,
+) {
+    let coords = topo.coords();
+    out.tiles_mut()
+        .par_iter_mut()
+        .enumerate()
+        .for_each_init(init, |scratch, (s, t)| {
+            f(scratch, s, tile_origin(coords[s]), t)
+        });
+}
+
 /// Runs `f(slot, tile origin, tiles)` over every tile in parallel, with
 /// that tile of each field of `outs` (in order) writable: one pass that
 /// writes several fields computes their shared inputs once.
