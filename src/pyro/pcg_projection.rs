@@ -86,7 +86,15 @@ impl Cells {
             .par_iter()
             .map(|&c| {
                 let mut m = Mask::EMPTY;
-                if !colliders.is_empty() {
+                // Signed distances are Lipschitz-1: a tile whose centre is
+                // farther from every collider than its corner voxels holds
+                // no solid voxel.
+                let centre = t.index_to_world(crate::grid::tile_origin(c)) + Vec3::splat(3.5 * t.voxel_size);
+                let half_diagonal = 3.5 * 3f32.sqrt() * t.voxel_size;
+                let near = colliders
+                    .iter()
+                    .any(|k| k.signed_distance(centre) <= half_diagonal);
+                if near {
                     for n in 0..512 {
                         let ijk = crate::grid::tile_origin(c) + offset_to_local(n);
                         if inside(colliders, t.index_to_world(ijk)).is_some() {
@@ -101,9 +109,13 @@ impl Cells {
             .into_par_iter()
             .map(|s| {
                 let mut m = Mask::EMPTY;
+                // With all six face neighbours allocated, every non-solid voxel has its six.
+                let enclosed = nb.of(s).iter().all(|&t| t != u32::MAX);
                 for n in 0..512 {
                     let l = offset_to_local(n);
-                    if !solid[s].get(n) && (0..6).all(|d| nb.step(s, l, d).is_some()) {
+                    if !solid[s].get(n)
+                        && (enclosed || (0..6).all(|d| nb.step(s, l, d).is_some()))
+                    {
                         m.set(n, true);
                     }
                 }

@@ -152,7 +152,10 @@ impl Sources {
 /// A solid the fire flows around: a signed distance (negative inside) and
 /// the solid's velocity, in world space.
 pub trait Collider: Sync {
-    /// Signed distance to the surface (m), negative inside.
+    /// Signed distance to the surface (m), negative inside. It must not
+    /// change faster than the point moves (|d(p) − d(q)| ≤ |p − q|, true of
+    /// exact distances and of conservative bounds): the solver skips whole
+    /// tiles far from every collider on that promise.
     fn signed_distance(&self, p: Vec3) -> f32;
     /// Velocity of the solid at `p` (m/s).
     fn velocity(&self, p: Vec3) -> Vec3;
