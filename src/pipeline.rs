@@ -29,6 +29,7 @@ use crate::grid::{Field, Topology, Transform};
 use crate::hair::character::Collider as CharacterCollider;
 use crate::hair::{HairError, HairSimulation};
 use crate::io::vdb::{self, FileOptions, GridToWrite, VdbError};
+use crate::io::write_behind::WriteBehind;
 use crate::progress::{Progress, ProgressMode};
 use crate::pyro::{self, FrameReport, PyroError, PyroSolver, PyroState, Sources};
 use crate::render::{self, RenderError, Volume};
@@ -104,7 +105,7 @@ pub struct RunSummary {
 
 /// One line of the run log.
 #[derive(Debug, Clone, Serialize)]
-struct LogLine<'a> {
+struct LogLine {
     frame: u32,
     /// Wall time of the whole frame, s.
     seconds: f64,
@@ -119,7 +120,33 @@ struct LogLine<'a> {
     cache_bytes: u64,
     bytes_per_active_voxel: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pyro: Option<&'a FrameReport>,
+    pyro: Option<FrameReport>,
+}
+
+/// Writes a finished frame's log line (its cache file is on disk, `bytes`
+/// long) and reports it.
+fn emit_line(
+    log: &mut std::fs::File,
+    log_path: &Path,
+    progress: &mut Progress,
+    summary: &mut RunSummary,
+    mut line: LogLine,
+    bytes: u64,
+) -> Result<(), PipelineError> {
+    line.cache_bytes = bytes;
+    summary.cache_bytes += bytes;
+    let json = serde_json::to_string(&line).unwrap_or_default();
+    writeln!(log, "{json}").map_err(|e| io_err(log_path, e))?;
+    let status = match &line.pyro {
+        Some(r) => format!(
+            "{} substeps, {} voxels, {:.1} B/voxel, {:.2} s",
+            r.substeps, r.active_voxels, r.bytes_per_active_voxel, line.seconds
+        ),
+        None => format!("hair {:.2} s", line.seconds),
+    };
+    progress.frame_done(line.frame, &status);
+    summary.frames += 1;
+    Ok(())
 }
 
 /// The resident and peak resident memory of this process, bytes (Linux; 0 elsewhere).
@@ -258,85 +285,125 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     let mut state = PyroState::new(transform);
     let mut summary = RunSummary::default();
 
-    for frame in o.frame_start..=o.frame_end {
-        let frame_start = Instant::now();
-        let t = hair.frame_time(frame) + frame_dt;
-        let clock = Instant::now();
-        let hair_frame = hair.advance_to(t)?.clone();
-        hair.write_frame(out, frame)?;
-        let hair_seconds = clock.elapsed().as_secs_f64();
-
-        let mut line = LogLine {
-            frame,
-            seconds: 0.0,
-            hair_seconds,
-            control_seconds: 0.0,
-            fuel_seconds: 0.0,
-            cache_seconds: 0.0,
-            render_seconds: 0.0,
-            control_voxels: 0,
-            fuel_voxels: 0,
-            rss_bytes: 0,
-            cache_bytes: 0,
-            bytes_per_active_voxel: 0.0,
-            pyro: None,
-        };
-        let report;
-        if !opts.hair_only {
+    // Each frame's cache is written on a background thread while the next
+    // frame simulates; its log line follows when the file is on disk.
+    let mut cache = WriteBehind::default();
+    let mut pending: Option<LogLine> = None;
+    let outcome = (|| -> Result<(), PipelineError> {
+        for frame in o.frame_start..=o.frame_end {
+            let frame_start = Instant::now();
+            let t = hair.frame_time(frame) + frame_dt;
             let clock = Instant::now();
-            let control = control_builder.build(&hair_frame, &scene.control, transform, t);
-            line.control_seconds = clock.elapsed().as_secs_f64();
-            let clock = Instant::now();
-            let fuel = fuel_builder.build(&hair_frame, &scene.fuel, transform, t);
-            line.fuel_seconds = clock.elapsed().as_secs_f64();
-            line.control_voxels = control.topo.active_voxels();
-            line.fuel_voxels = fuel.topo.active_voxels();
+            let hair_frame = hair.advance_to(t)?.clone();
+            hair.write_frame(out, frame)?;
+            let hair_seconds = clock.elapsed().as_secs_f64();
 
-            let sources = pyro_sources(scene, &control, &fuel);
-            let colliders = hair.character().colliders(t);
-            let refs: Vec<&dyn pyro::Collider> =
-                colliders.iter().map(|c| c as &dyn pyro::Collider).collect();
-            report = solver.advance_frame(&mut state, &sources, &refs, frame, frame_dt)?;
-            drop(sources);
-
-            let clock = Instant::now();
-            let vel = state.cell_centred_vel();
-            let grids = cache_grids(scene, &state, &vel, &control, &fuel);
-            let path = out.join(o.frame_file(frame));
-            let mut options = FileOptions::new(frame, o.fps, &hash);
-            options.compression = o.compression;
-            vdb::write(&path, &grids, &options)?;
-            line.cache_bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
-            summary.cache_bytes += line.cache_bytes;
-            line.cache_seconds = clock.elapsed().as_secs_f64();
-
-            if opts.render {
+            let mut line = LogLine {
+                frame,
+                seconds: 0.0,
+                hair_seconds,
+                control_seconds: 0.0,
+                fuel_seconds: 0.0,
+                cache_seconds: 0.0,
+                render_seconds: 0.0,
+                control_voxels: 0,
+                fuel_voxels: 0,
+                rss_bytes: 0,
+                cache_bytes: 0,
+                bytes_per_active_voxel: 0.0,
+                pyro: None,
+            };
+            let report;
+            if !opts.hair_only {
                 let clock = Instant::now();
-                let img = render::render(&preview_volume(&state), &scene.render)?;
-                let stem = format!("{name}.{frame:04}");
-                render::cache::write_images(&img, &render_dir, &stem)?;
-                line.render_seconds = clock.elapsed().as_secs_f64();
+                let control = control_builder.build(&hair_frame, &scene.control, transform, t);
+                line.control_seconds = clock.elapsed().as_secs_f64();
+                let clock = Instant::now();
+                let fuel = fuel_builder.build(&hair_frame, &scene.fuel, transform, t);
+                line.fuel_seconds = clock.elapsed().as_secs_f64();
+                line.control_voxels = control.topo.active_voxels();
+                line.fuel_voxels = fuel.topo.active_voxels();
+
+                let sources = pyro_sources(scene, &control, &fuel);
+                let colliders = hair.character().colliders(t);
+                let refs: Vec<&dyn pyro::Collider> =
+                    colliders.iter().map(|c| c as &dyn pyro::Collider).collect();
+                report = solver.advance_frame(&mut state, &sources, &refs, frame, frame_dt)?;
+                drop(sources);
+
+                let clock = Instant::now();
+                let vel = state.cell_centred_vel();
+                let grids = cache_grids(scene, &state, &vel, &control, &fuel);
+                let path = out.join(o.frame_file(frame));
+                let mut options = FileOptions::new(frame, o.fps, &hash);
+                options.compression = o.compression;
+                let file = vdb::prepare(&path, &grids, &options)?;
+                drop(grids);
+                // The previous frame's file finishes while this one was simulated.
+                if let Some(written) = cache.submit(file)? {
+                    if let Some(prev) = pending.take() {
+                        emit_line(
+                            &mut log,
+                            &log_path,
+                            &mut progress,
+                            &mut summary,
+                            prev,
+                            written.bytes,
+                        )?;
+                    }
+                }
+                line.cache_seconds = clock.elapsed().as_secs_f64();
+
+                if opts.render {
+                    let clock = Instant::now();
+                    let img = render::render(&preview_volume(&state), &scene.render)?;
+                    let stem = format!("{name}.{frame:04}");
+                    render::cache::write_images(&img, &render_dir, &stem)?;
+                    line.render_seconds = clock.elapsed().as_secs_f64();
+                }
+                line.bytes_per_active_voxel = report.bytes_per_active_voxel;
+                summary.max_active_voxels = summary.max_active_voxels.max(report.active_voxels);
+                line.pyro = Some(report);
             }
-            line.bytes_per_active_voxel = report.bytes_per_active_voxel;
-            summary.max_active_voxels = summary.max_active_voxels.max(report.active_voxels);
-            line.pyro = Some(&report);
+            let (rss, peak) = memory_usage();
+            line.rss_bytes = rss;
+            summary.peak_rss_bytes = summary.peak_rss_bytes.max(peak);
+            line.seconds = frame_start.elapsed().as_secs_f64();
+            if line.pyro.is_some() {
+                // Logged once its cache file is on disk.
+                pending = Some(line);
+            } else {
+                emit_line(&mut log, &log_path, &mut progress, &mut summary, line, 0)?;
+            }
         }
-        let (rss, peak) = memory_usage();
-        line.rss_bytes = rss;
-        summary.peak_rss_bytes = summary.peak_rss_bytes.max(peak);
-        line.seconds = frame_start.elapsed().as_secs_f64();
-        let json = serde_json::to_string(&line).unwrap_or_default();
-        writeln!(log, "{json}").map_err(|e| io_err(&log_path, e))?;
-        let status = match line.pyro {
-            Some(r) => format!(
-                "{} substeps, {} voxels, {:.1} B/voxel, {:.2} s",
-                r.substeps, r.active_voxels, r.bytes_per_active_voxel, line.seconds
-            ),
-            None => format!("hair {:.2} s", line.seconds),
-        };
-        progress.frame_done(frame, &status);
-        summary.frames += 1;
+        Ok(())
+    })();
+    // The last file in flight (also after a failed frame: the frames before
+    // it are complete and logged, nothing is left half-written).
+    let clock = Instant::now();
+    let last = cache.wait();
+    if let Some(mut line) = pending.take() {
+        let wait = clock.elapsed().as_secs_f64();
+        line.cache_seconds += wait;
+        line.seconds += wait;
+        let bytes = last
+            .as_ref()
+            .ok()
+            .and_then(|w| w.as_ref())
+            .map_or(0, |w| w.bytes);
+        if last.is_ok() {
+            emit_line(
+                &mut log,
+                &log_path,
+                &mut progress,
+                &mut summary,
+                line,
+                bytes,
+            )?;
+        }
     }
+    outcome?;
+    last?;
     summary.seconds = start.elapsed().as_secs_f64();
     progress.finish(&format!(
         "simulated {} frame(s) in {:.1} s into {}; peak memory {:.0} MiB",

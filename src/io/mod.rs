@@ -4,3 +4,4 @@
 pub mod atomic;
 pub mod obj;
 pub mod vdb;
+pub mod write_behind;

@@ -89,7 +89,8 @@ impl Cells {
                 // Signed distances are Lipschitz-1: a tile whose centre is
                 // farther from every collider than its corner voxels holds
                 // no solid voxel.
-                let centre = t.index_to_world(crate::grid::tile_origin(c)) + Vec3::splat(3.5 * t.voxel_size);
+                let centre =
+                    t.index_to_world(crate::grid::tile_origin(c)) + Vec3::splat(3.5 * t.voxel_size);
                 let half_diagonal = 3.5 * 3f32.sqrt() * t.voxel_size;
                 let near = colliders
                     .iter()
@@ -113,8 +114,7 @@ impl Cells {
                 let enclosed = nb.of(s).iter().all(|&t| t != u32::MAX);
                 for n in 0..512 {
                     let l = offset_to_local(n);
-                    if !solid[s].get(n)
-                        && (enclosed || (0..6).all(|d| nb.step(s, l, d).is_some()))
+                    if !solid[s].get(n) && (enclosed || (0..6).all(|d| nb.step(s, l, d).is_some()))
                     {
                         m.set(n, true);
                     }

@@ -400,9 +400,15 @@ fn advect_group<'a, L: Lattice>(
                         corrected
                     }
                 } else {
-                    // max/min, not clamp: with non-finite corners (caught after
-                    // the substep) lo > hi would make clamp panic.
-                    corrected.max(lo).min(hi)
+                    // clamp without its lo ≤ hi assertion (all-NaN corners give
+                    // lo > hi); a NaN stays NaN so the substep's check catches it.
+                    if corrected < lo {
+                        lo
+                    } else if corrected > hi {
+                        hi
+                    } else {
+                        corrected
+                    }
                 };
             }
         }

@@ -52,7 +52,10 @@ use serde::Serialize;
 
 pub use inspect::{inspect, FileReport, GridReport};
 pub use read::{read, Leaf, Leaves, VdbFile, VdbGrid};
-pub use write::{write, write_with, FileOptions, GridData, GridToWrite, RESERVED_FILE_KEYS};
+pub use write::{
+    prepare, write, write_with, FileOptions, GridData, GridToWrite, PreparedFile,
+    RESERVED_FILE_KEYS,
+};
 
 #[cfg(doc)]
 use crate::grid::{Field, Topology};

@@ -15,7 +15,7 @@
 //! assert!(!path.exists());
 //! ```
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use openvdb_sys as sys;
@@ -195,6 +195,54 @@ pub fn write_with(
     options: &FileOptions,
     before_rename: impl FnOnce() -> Result<(), String>,
 ) -> Result<(), VdbError> {
+    prepare(path, grids, options)?.commit_with(before_rename)
+}
+
+/// A file checked and converted to OpenVDB grids in memory, not yet on
+/// disk: [`prepare`] copies the values, so the fields can change (the next
+/// frame can simulate) while another thread [`commit`](PreparedFile::commit)s it.
+pub struct PreparedFile {
+    path: PathBuf,
+    writer: Writer,
+    // The C side shares the grids; keep our handles alive until written.
+    _grids: Vec<Grid>,
+    flags: u32,
+}
+
+// SAFETY: a PreparedFile owns its OpenVDB writer and grids alone (nothing
+// else holds their handles), so moving it to another thread moves every
+// access with it; OpenVDB objects are safe to use from any one thread.
+unsafe impl Send for PreparedFile {}
+
+impl PreparedFile {
+    /// Where [`commit`](Self::commit) writes.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Writes the file atomically (temporary file, sync, rename).
+    pub fn commit(self) -> Result<(), VdbError> {
+        self.commit_with(|| Ok(()))
+    }
+
+    /// As [`commit`](Self::commit), with a hook before the rename.
+    pub fn commit_with(
+        self,
+        before_rename: impl FnOnce() -> Result<(), String>,
+    ) -> Result<(), VdbError> {
+        let (writer, flags) = (&self.writer, self.flags);
+        write_atomic_with(&self.path, |tmp| writer.write(tmp, flags), before_rename)?;
+        Ok(())
+    }
+}
+
+/// Checks `grids` (nothing is written if a value is refused) and copies
+/// them, with the file metadata, into OpenVDB grids for [`PreparedFile::commit`].
+pub fn prepare(
+    path: &Path,
+    grids: &[GridToWrite],
+    options: &FileOptions,
+) -> Result<PreparedFile, VdbError> {
     let fail = |reason: String| {
         VdbError::Write(WriteError {
             path: path.to_path_buf(),
@@ -203,7 +251,6 @@ pub fn write_with(
     };
     validate(path, grids, options)?;
     let mut writer = Writer::new().map_err(fail)?;
-    // The C side shares the grids; keep our handles alive until written.
     let mut built = Vec::with_capacity(grids.len());
     for g in grids {
         let grid = build(g).map_err(|reason| VdbError::Grid {
@@ -216,9 +263,12 @@ pub fn write_with(
     for (k, v) in options.entries() {
         writer.meta().set(&k, &v).map_err(fail)?;
     }
-    let flags = compression_flags(options.compression);
-    write_atomic_with(path, |tmp| writer.write(tmp, flags), before_rename)?;
-    Ok(())
+    Ok(PreparedFile {
+        path: path.to_path_buf(),
+        writer,
+        _grids: built,
+        flags: compression_flags(options.compression),
+    })
 }
 
 /// Refuses, before anything is written, what OpenVDB would store wrongly.
