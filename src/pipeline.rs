@@ -340,7 +340,10 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                 let file = vdb::prepare(&path, &grids, &options)?;
                 drop(grids);
                 // The previous frame's file finishes while this one was simulated.
-                if let Some(written) = cache.submit(file)? {
+                let done = cache.submit(file).inspect_err(|_| {
+                    pending = None; // its file failed: never logged as written
+                })?;
+                if let Some(written) = done {
                     if let Some(prev) = pending.take() {
                         emit_line(
                             &mut log,

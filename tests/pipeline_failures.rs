@@ -1,7 +1,8 @@
 //! A failed run names the problem and leaves no half-written `.vdb`: an
 //! output path that is a file, unstable hair caught by the hair stage's
 //! guard, a NaN handed to the cache writer, and a bad scene on the command
-//! line (exit code 2, one error line).
+//! line (exit code 2, one error line); a run failing mid-shot keeps the
+//! frames before it whole and logged.
 
 use std::path::{Path, PathBuf};
 
@@ -108,5 +109,60 @@ fn binary_rejects_a_bad_scene_with_exit_code_2_and_one_line() {
     assert_eq!(lines.len(), 1, "{err}");
     assert!(lines[0].contains("pyro.voxel_size"), "{err}");
     assert!(vdb_files(&dir.join("out")).is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A run that fails mid-shot (the container outgrows its budget, near frame 6)
+/// keeps every earlier frame whole and logged, with the frame's file on
+/// disk for every log line, although each file was written in the
+/// background while the next frame simulated; nothing temporary is left.
+#[test]
+fn a_run_failing_mid_shot_keeps_the_finished_frames_whole_and_logged() {
+    let dir = temp("midshot");
+    let scene = coarse(&["output.frame_end=8", "pyro.max_active_voxels=40000"]);
+    let mut opts = SimulateOptions::new(&dir);
+    opts.progress = ProgressMode::Quiet;
+    let err = simulate(&scene, &opts).unwrap_err();
+    let msg = err.to_string();
+    println!("mid-shot failure: {msg}");
+    let failed: u64 = msg
+        .split("frame ")
+        .nth(1)
+        .and_then(|t| t.split(|c: char| !c.is_ascii_digit()).next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("names the frame: {msg}"));
+    assert!((3..=8).contains(&failed), "fails mid-shot: {msg}");
+    let mut files = vdb_files(&dir);
+    files.sort();
+    let names: Vec<String> = files
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    let want: Vec<String> = (1..failed)
+        .map(|f| format!("firehair.{f:04}.vdb"))
+        .collect();
+    assert_eq!(
+        names, want,
+        "only the whole frames before {failed}, no temporary files"
+    );
+    let log = std::fs::read_to_string(dir.join("firehair.log.jsonl")).unwrap();
+    let logged: Vec<u64> = log
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .map(|v| {
+            let f = v["frame"].as_u64().unwrap();
+            let path = dir.join(format!("firehair.{f:04}.vdb"));
+            assert_eq!(
+                v["cache_bytes"].as_u64().unwrap(),
+                std::fs::metadata(&path).unwrap().len(),
+                "frame {f}: logged size is the file's"
+            );
+            f
+        })
+        .collect();
+    assert_eq!(logged, (1..failed).collect::<Vec<_>>());
+    for f in &files {
+        vdb::read(f).unwrap();
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
