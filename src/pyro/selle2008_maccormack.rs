@@ -301,9 +301,42 @@ impl Scratch {
     }
 }
 
-/// Advects a group of lattices that share one backtrace (all scalars, or
-/// one velocity component): the forward pass into `fwd`, then (MacCormack)
-/// the corrected value into `out`; semi-Lagrangian writes `out` directly.
+/// Advects a group of lattices: the backward pass into `fwd`, then
+/// (MacCormack) the corrected value into `out`; semi-Lagrangian writes
+/// `out` directly. See [`backward`] and [`correct`].
+#[allow(clippy::too_many_arguments)]
+fn advect_group<'a, L: Lattice>(
+    topo: &Topology,
+    vel: &Field<Vec3>,
+    srcs: &[&L],
+    axes: &[Option<usize>],
+    fwd: &mut [&'a mut Field<f32>],
+    out: &mut [&'a mut Field<f32>],
+    empty: Option<&[Vec<bool>]>,
+    k: f32,
+    scheme: Scheme,
+) {
+    if scheme == Scheme::SemiLagrangian {
+        backward(topo, vel, srcs, axes, out, empty, k);
+        return;
+    }
+    backward(topo, vel, srcs, axes, fwd, empty, k);
+    let fwd: Vec<&Field<f32>> = fwd.iter().map(|f| &**f).collect();
+    correct(topo, vel, srcs, axes, &fwd, out, empty, k, scheme);
+}
+
+/// Which sources a tile must sample (`empty`: see [`backward`]).
+#[inline]
+fn live_sources(ring: &TileRing<'_>, m: usize, empty: Option<&[Vec<bool>]>) -> [bool; MAX_GROUP] {
+    std::array::from_fn(|f| f < m && empty.map_or(true, |e| !ring_empty(ring, &e[f])))
+}
+
+/// Semi-Lagrangian pass: each lattice `srcs[f]` (velocity lattice
+/// `axes[f]`: cell centres or one MAC face) sampled at its backtrace into
+/// `out[f]`. Consecutive lattices on the same axis share one backtrace
+/// (all scalars); the three velocity components each take their own but
+/// share the tile loop and the velocity block.
+///
 /// `empty` marks tiles of each source holding only the background; a tile
 /// whose whole ring is empty stays empty (the backtrace stays inside the
 /// ring when `reach` < 7 voxels), so its sampling is skipped.
@@ -312,33 +345,22 @@ impl Scratch {
 /// whose corners lie in the block reads them there, any other one through
 /// a [`Stencil`]: the same values, summed in the same order, so the result
 /// does not depend on which path ran.
-#[allow(clippy::too_many_arguments)]
-fn advect_group<'a, L: Lattice>(
+fn backward<L: Lattice>(
     topo: &Topology,
     vel: &Field<Vec3>,
     srcs: &[&L],
-    axis: Option<usize>,
-    fwd: &mut [&'a mut Field<f32>],
-    out: &mut [&'a mut Field<f32>],
+    axes: &[Option<usize>],
+    out: &mut [&mut Field<f32>],
     empty: Option<&[Vec<bool>]>,
     k: f32,
-    scheme: Scheme,
 ) {
     let m = srcs.len();
     assert!(m <= MAX_GROUP, "at most {MAX_GROUP} lattices per group");
-    // Which sources a tile must sample.
-    let live = |ring: &TileRing<'_>| -> [bool; MAX_GROUP] {
-        std::array::from_fn(|f| f < m && empty.map_or(true, |e| !ring_empty(ring, &e[f])))
-    };
-    let first: &mut [&'a mut Field<f32>] = if scheme == Scheme::SemiLagrangian {
-        &mut *out
-    } else {
-        &mut *fwd
-    };
+    assert_eq!(axes.len(), m);
     let init = || Scratch::new(m);
-    par_tiles_many_init(topo, first, init, |scr, slot, origin, tiles| {
+    par_tiles_many_init(topo, out, init, |scr, slot, origin, tiles| {
         let ring = TileRing::new(topo, topo.coords()[slot]);
-        let live = live(&ring);
+        let live = live_sources(&ring, m, empty);
         if !clear_dead(tiles, srcs, &live) {
             return;
         }
@@ -348,20 +370,42 @@ fn advect_group<'a, L: Lattice>(
         }
         for n in 0..512 {
             let l = offset_to_local(n);
-            let v = lattice_velocity(&scr.vel, block_index(l), axis);
-            let cell = Cell::new(l.as_vec3() - k * v);
-            let at = Corners::new(origin, &cell);
+            let i = block_index(l);
+            let mut cell = None;
             for (f, t) in tiles.iter_mut().enumerate() {
-                if live[f] {
-                    t[n] = dot(&cell.weight, &at.read(&ring, &scr.src[f], srcs[f]));
+                if !live[f] {
+                    continue;
                 }
+                // The backtrace of this lattice's axis, made once per voxel.
+                if cell.as_ref().map_or(true, |c: &(_, _, _)| c.0 != axes[f]) {
+                    let v = lattice_velocity(&scr.vel, i, axes[f]);
+                    let c = Cell::new(l.as_vec3() - k * v);
+                    cell = Some((axes[f], Corners::new(origin, &c), c));
+                }
+                let (_, at, c) = cell.as_ref().expect("cell");
+                t[n] = dot(&c.weight, &at.read(&ring, &scr.src[f], srcs[f]));
             }
         }
     });
-    if scheme == Scheme::SemiLagrangian {
-        return;
-    }
-    let fwd: Vec<&Field<f32>> = fwd.iter().map(|f| &**f).collect();
+}
+
+/// MacCormack pass: the forward trace of `fwd[f]` corrects it, limited to
+/// the range of the backtrace corners of `srcs[f]`, into `out[f]`.
+#[allow(clippy::too_many_arguments)]
+fn correct<L: Lattice>(
+    topo: &Topology,
+    vel: &Field<Vec3>,
+    srcs: &[&L],
+    axes: &[Option<usize>],
+    fwd: &[&Field<f32>],
+    out: &mut [&mut Field<f32>],
+    empty: Option<&[Vec<bool>]>,
+    k: f32,
+    scheme: Scheme,
+) {
+    let m = srcs.len();
+    assert!(m <= MAX_GROUP, "at most {MAX_GROUP} lattices per group");
+    assert_eq!(axes.len(), m);
     let init = || {
         let mut s = Scratch::new(m);
         s.fwd = (0..m).map(|_| Block::filled(0.0)).collect();
@@ -369,7 +413,7 @@ fn advect_group<'a, L: Lattice>(
     };
     par_tiles_many_init(topo, out, init, |scr, slot, origin, tiles| {
         let ring = TileRing::new(topo, topo.coords()[slot]);
-        let live = live(&ring);
+        let live = live_sources(&ring, m, empty);
         if !clear_dead(tiles, srcs, &live) {
             return;
         }
@@ -381,14 +425,19 @@ fn advect_group<'a, L: Lattice>(
         for n in 0..512 {
             let l = offset_to_local(n);
             let i = block_index(l);
-            let v = k * lattice_velocity(&scr.vel, i, axis);
-            let p = l.as_vec3();
-            let (back, ahead) = (Cell::new(p - v), Cell::new(p + v));
-            let (at_back, at_ahead) = (Corners::new(origin, &back), Corners::new(origin, &ahead));
+            let mut cells = None;
             for (f, t) in tiles.iter_mut().enumerate() {
                 if !live[f] {
                     continue;
                 }
+                if cells.as_ref().map_or(true, |c: &(_, _, _)| c.0 != axes[f]) {
+                    let v = k * lattice_velocity(&scr.vel, i, axes[f]);
+                    let p = l.as_vec3();
+                    let (back, ahead) = (Cell::new(p - v), Cell::new(p + v));
+                    let at = (Corners::new(origin, &back), Corners::new(origin, &ahead));
+                    cells = Some((axes[f], at, ahead));
+                }
+                let (_, (at_back, at_ahead), ahead) = cells.as_ref().expect("cells");
                 let hat = scr.fwd[f].at(i);
                 let (lo, hi) = range(&at_back.read(&ring, &scr.src[f], srcs[f]));
                 let again = dot(&ahead.weight, &at_ahead.read(&ring, &scr.fwd[f], fwd[f]));
@@ -436,7 +485,7 @@ pub fn advect_scalar(
         topo,
         vel,
         &[src],
-        None,
+        &[None],
         &mut [tmp],
         &mut [out],
         empty.as_deref(),
@@ -480,7 +529,7 @@ pub fn advect_scalars(
                 topo,
                 vel,
                 &srcs,
-                None,
+                &[None; MAX_GROUP][..n],
                 &mut fwd,
                 &mut out,
                 empty.as_deref(),
@@ -494,7 +543,10 @@ pub fn advect_scalars(
     }
 }
 
-/// Advects the MAC velocity by itself; needs four scratch fields.
+/// Advects the MAC velocity by itself; needs four scratch fields. The
+/// backward pass takes all three components at once (one tile loop, one
+/// velocity block); the correction takes one at a time, each writing into
+/// the scratch field the previous one no longer needs.
 pub fn advect_velocity(
     topo: &Topology,
     vel: &mut Field<Vec3>,
@@ -502,22 +554,31 @@ pub fn advect_velocity(
     k: f32,
     scheme: Scheme,
 ) {
-    let [fwd, ox, oy, oz] = scratch;
-    for (a, out) in [ox, oy, oz].into_iter().enumerate() {
-        advect_group(
-            topo,
-            vel,
-            &[&Component(vel, a)],
-            Some(a),
-            &mut [&mut *fwd],
-            &mut [out],
-            None,
-            k,
-            scheme,
-        );
+    let axes = [Some(0), Some(1), Some(2)];
+    {
+        let v = &*vel;
+        let comps = [Component(v, 0), Component(v, 1), Component(v, 2)];
+        let srcs: Vec<&Component<'_>> = comps.iter().collect();
+        let [s0, s1, s2, s3] = &mut *scratch;
+        backward(topo, v, &srcs, &axes, &mut [s0, s1, &mut *s2], None, k);
+        if scheme != Scheme::SemiLagrangian {
+            // x: s0 → s3, y: s1 → s0, z: s2 → s1.
+            let c = |a: usize, fwd: &Field<f32>, out: &mut Field<f32>| {
+                let r = a..a + 1;
+                correct(topo, v, &srcs[r.clone()], &axes[r], &[fwd], &mut [out], None, k, scheme)
+            };
+            c(0, s0, s3);
+            c(1, s1, s0);
+            c(2, s2, s1);
+        }
     }
-    let [_, ox, oy, oz] = &*scratch;
-    set_components(topo, vel, [ox, oy, oz]);
+    let [s0, s1, s2, s3] = &*scratch;
+    let out = if scheme == Scheme::SemiLagrangian {
+        [s0, s1, s2]
+    } else {
+        [s3, s0, s1]
+    };
+    set_components(topo, vel, out);
 }
 
 #[cfg(test)]
