@@ -495,8 +495,11 @@ pub fn advect_scalar(
 }
 
 /// Advects several cell-centred scalars in place, sharing each voxel's
-/// backtrace between them (two at a time: each needs two of the four
-/// scratch fields; four at a time for semi-Lagrangian).
+/// backtrace between them. Semi-Lagrangian takes four at a time (one
+/// scratch field each). MacCormack takes three at a time through the
+/// backward pass (three scratch fields), then corrects the first into the
+/// fourth; swapped into place it frees its old field, so the other two are
+/// corrected together; fewer than three go as one group (two fields each).
 pub fn advect_scalars(
     topo: &Topology,
     vel: &Field<Vec3>,
@@ -509,36 +512,79 @@ pub fn advect_scalars(
     let per = if scheme == Scheme::SemiLagrangian {
         4
     } else {
-        2
+        3
     };
     for group in fields.chunks_mut(per) {
         let n = group.len();
         let empty: Option<Vec<Vec<bool>>> =
             skip.then(|| group.iter().map(|f| empty_tiles(f)).collect());
-        let [a, b, c, d] = &mut *scratch;
-        let (mut fwd, mut out): (Vec<&mut Field<f32>>, Vec<&mut Field<f32>>) = if per == 4 {
-            (Vec::new(), vec![a, b, c, d])
-        } else {
-            (vec![a, b], vec![c, d])
-        };
-        fwd.truncate(n.min(fwd.len()));
-        out.truncate(n);
-        {
+        let empty = empty.as_deref();
+        let axes = [None; MAX_GROUP];
+        let [s0, s1, s2, s3] = &mut *scratch;
+        if scheme == Scheme::SemiLagrangian {
             let srcs: Vec<&Field<f32>> = group.iter().map(|f| &**f).collect();
+            let mut out = vec![s0, s1, s2, s3];
+            out.truncate(n);
+            backward(topo, vel, &srcs, &axes[..n], &mut out, empty, k);
+            for (f, o) in group.iter_mut().zip(out) {
+                std::mem::swap(*f, o);
+            }
+        } else if n == 3 {
+            let [a, b, c] = group else {
+                unreachable!("three fields")
+            };
+            {
+                let srcs: [&Field<f32>; 3] = [a, b, c];
+                backward(topo, vel, &srcs, &axes[..3], &mut [s0, s1, s2], empty, k);
+                let e = |r: std::ops::Range<usize>| empty.map(|e| &e[r]);
+                correct(
+                    topo,
+                    vel,
+                    &srcs[..1],
+                    &axes[..1],
+                    &[s0],
+                    &mut [s3],
+                    e(0..1),
+                    k,
+                    scheme,
+                );
+            }
+            std::mem::swap(*a, s3);
+            // s3 now holds the old `a`: free, as is `s0` (its forward result).
+            let srcs: [&Field<f32>; 2] = [b, c];
+            let e = empty.map(|e| &e[1..]);
+            correct(
+                topo,
+                vel,
+                &srcs,
+                &axes[..2],
+                &[s1, s2],
+                &mut [s0, s3],
+                e,
+                k,
+                scheme,
+            );
+            std::mem::swap(*b, s0);
+            std::mem::swap(*c, s3);
+        } else {
+            let srcs: Vec<&Field<f32>> = group.iter().map(|f| &**f).collect();
+            let (mut fwd, mut out) = (vec![s0, s1], vec![s2, s3]);
+            fwd.truncate(n);
+            out.truncate(n);
             advect_group(
                 topo,
                 vel,
                 &srcs,
-                &[None; MAX_GROUP][..n],
+                &axes[..n],
                 &mut fwd,
                 &mut out,
-                empty.as_deref(),
+                empty,
                 k,
                 scheme,
             );
-        }
-        for (f, o) in group.iter_mut().zip(out) {
-            std::mem::swap(*f, o);
+            for (f, o) in group.iter_mut().zip(out) {
+                std::mem::swap(*f, o);
+            }
         }
     }
 }
@@ -565,7 +611,17 @@ pub fn advect_velocity(
             // x: s0 → s3, y: s1 → s0, z: s2 → s1.
             let c = |a: usize, fwd: &Field<f32>, out: &mut Field<f32>| {
                 let r = a..a + 1;
-                correct(topo, v, &srcs[r.clone()], &axes[r], &[fwd], &mut [out], None, k, scheme)
+                correct(
+                    topo,
+                    v,
+                    &srcs[r.clone()],
+                    &axes[r],
+                    &[fwd],
+                    &mut [out],
+                    None,
+                    k,
+                    scheme,
+                )
             };
             c(0, s0, s3);
             c(1, s1, s0);
