@@ -108,6 +108,8 @@ impl Level {
 #[derive(Debug, Clone, Default)]
 pub struct Multigrid {
     levels: Vec<Level>,
+    /// Level-0 diagonal as bytes (see [`Multigrid::set_level0`]).
+    diag0: Vec<[u8; 512]>,
     /// Symmetric Gauss–Seidel sweeps on the coarsest level.
     sweeps: u32,
 }
@@ -140,12 +142,13 @@ fn neighbour_rows<const M: usize>(pad: &[f32], p: usize, c: usize) -> [[f32; M];
     }
     out
 }
-/// Read-only view of one level's vectors, flattened in slot order.
+/// Read-only view of one level's vectors, flattened in slot order. The
+/// diagonal is bytes on level 0 (small integers) and f32 on the coarse levels.
 #[derive(Clone, Copy)]
-struct View<'a> {
+struct View<'a, D = f32> {
     m: usize,
     scale: f32,
-    diag: &'a [f32],
+    diag: &'a [D],
     b: &'a [f32],
 }
 
@@ -196,18 +199,24 @@ fn fill<const M: usize>(
 
 /// ω / D of tile `s` (0 off the unknowns).
 #[inline(always)]
-fn inverse<const M: usize>(v: &View, s: usize, inv: &mut [f32; 512]) {
+fn inverse<const M: usize, D: Diag>(v: &View<D>, s: usize, inv: &mut [f32; 512]) {
     let c = M * M * M;
     let ds = &v.diag[s * c..(s + 1) * c];
     for (o, &d) in inv.iter_mut().zip(ds) {
+        let d: f32 = d.into();
         *o = if d > 0.0 { OMEGA / d } else { 0.0 };
     }
 }
 
+/// A diagonal entry: f32, or u8 for level 0 (exact small integers).
+pub trait Diag: Copy + Into<f32> + Send + Sync {}
+impl Diag for f32 {}
+impl Diag for u8 {}
+
 /// Pre-smoothing from zero (z = ω b / D, never stored) and the residual
 /// y = b − A z: kept in `y` (M³ per tile) for the post-sweep and summed
 /// into each tile's parent block of `next` (the coarser right-hand side).
-fn restrict<const M: usize>(nb: &Neighbours, v: View, y: &mut [f32], next: &mut [f32]) {
+fn restrict<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, y: &mut [f32], next: &mut [f32]) {
     debug_assert_eq!(v.m, M);
     let (c, h, p) = (M * M * M, M / 2, M + 2);
     y.par_chunks_mut(c)
@@ -216,10 +225,10 @@ fn restrict<const M: usize>(nb: &Neighbours, v: View, y: &mut [f32], next: &mut 
         .for_each_init(
             || ([0.0f32; PADDED], [0.0f32; 512]),
             |(pad, inv), (s, (y, o))| {
-                inverse::<M>(&v, s, inv);
+                inverse::<M, _>(&v, s, inv);
                 let (bs, ds) = (&v.b[s * c..(s + 1) * c], &v.diag[s * c..(s + 1) * c]);
                 let face = |t: usize, n: usize| {
-                    let d = v.diag[t * c + n];
+                    let d: f32 = v.diag[t * c + n].into();
                     if d > 0.0 {
                         OMEGA * v.b[t * c + n] / d
                     } else {
@@ -237,8 +246,9 @@ fn restrict<const M: usize>(nb: &Neighbours, v: View, y: &mut [f32], next: &mut 
                             (&mut y[row..row + M], &bs[row..row + M], &ds[row..row + M]);
                         let mut res = [0.0f32; 8];
                         for k in 0..M {
-                            let az = ds[k] * nbs[0][k] - v.scale * nbs[1][k];
-                            res[k] = if ds[k] > 0.0 { bs[k] - az } else { 0.0 };
+                            let d: f32 = ds[k].into();
+                            let az = d * nbs[0][k] - v.scale * nbs[1][k];
+                            res[k] = if d > 0.0 { bs[k] - az } else { 0.0 };
                             ys[k] = res[k];
                         }
                         for k in 0..M {
@@ -255,7 +265,7 @@ fn restrict<const M: usize>(nb: &Neighbours, v: View, y: &mut [f32], next: &mut 
 /// z = P e + ω D⁻¹ (b + y − A P e) with y from [`restrict`]: only the
 /// prolonged correction is read across tiles. Overwrites `yz` (y in, z
 /// out) and returns b·z from per-tile partial sums added in slot order.
-fn post<const M: usize>(nb: &Neighbours, v: View, e: &[f32], yz: &mut [f32]) -> f64 {
+fn post<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, e: &[f32], yz: &mut [f32]) -> f64 {
     debug_assert_eq!(v.m, M);
     let (c, h, p) = (M * M * M, M / 2, M + 2);
     let hc = h * h * h;
@@ -265,12 +275,18 @@ fn post<const M: usize>(nb: &Neighbours, v: View, e: &[f32], yz: &mut [f32]) -> 
         .map_init(
             || ([0.0f32; PADDED], [0.0f32; 512]),
             |(pad, inv), (s, yz)| {
-                inverse::<M>(&v, s, inv);
+                inverse::<M, _>(&v, s, inv);
                 let (bs, ds) = (&v.b[s * c..(s + 1) * c], &v.diag[s * c..(s + 1) * c]);
                 let es = &e[s * hc..(s + 1) * hc];
-                let own = |n: usize| if ds[n] > 0.0 { es[parent(M, n)] } else { 0.0 };
+                let own = |n: usize| {
+                    if Into::<f32>::into(ds[n]) > 0.0 {
+                        es[parent(M, n)]
+                    } else {
+                        0.0
+                    }
+                };
                 let face = |t: usize, n: usize| {
-                    if v.diag[t * c + n] > 0.0 {
+                    if Into::<f32>::into(v.diag[t * c + n]) > 0.0 {
                         e[t * hc + parent(M, n)]
                     } else {
                         0.0
@@ -287,7 +303,8 @@ fn post<const M: usize>(nb: &Neighbours, v: View, e: &[f32], yz: &mut [f32]) -> 
                             (&mut yz[row..row + M], &bs[row..row + M], &ds[row..row + M]);
                         let inv = &inv[row..row + M];
                         for k in 0..M {
-                            let ape = ds[k] * nbs[0][k] - v.scale * nbs[1][k];
+                            let d: f32 = ds[k].into();
+                            let ape = d * nbs[0][k] - v.scale * nbs[1][k];
                             // inv = 0 and P e = 0 off the unknowns: z stays 0.
                             let z = nbs[0][k] + (bs[k] + yz[k] - ape) * inv[k];
                             yz[k] = z;
@@ -410,10 +427,41 @@ impl Multigrid {
 
     /// Bytes held.
     pub fn bytes(&self) -> usize {
-        self.levels
+        let levels: usize = self
+            .levels
             .iter()
             .map(|l| (l.diag.capacity() + l.b.capacity() + l.x.capacity()) * 4)
-            .sum()
+            .sum();
+        levels + self.diag0.capacity() * 512
+    }
+
+    /// Stores the level-0 diagonal `dg` (integers 0..=6, exact as bytes) so
+    /// the solve can reuse `dg`'s memory; read back with [`Multigrid::level0`].
+    pub fn set_level0(&mut self, dg: &Field<f32>) {
+        self.diag0.resize(dg.tiles().len(), [0; 512]);
+        self.diag0.shrink_to(dg.tiles().len());
+        self.diag0
+            .par_iter_mut()
+            .zip(dg.tiles().par_iter())
+            .for_each(|(o, t)| {
+                for (o, &d) in o.iter_mut().zip(t) {
+                    debug_assert!(d == (d as u8) as f32, "diagonal {d} is not a small integer");
+                    *o = d as u8;
+                }
+            });
+    }
+
+    /// The level-0 diagonal stored by [`Multigrid::set_level0`].
+    pub fn level0(&self) -> &[[u8; 512]] {
+        &self.diag0
+    }
+
+    /// [`Multigrid::apply`] with the level-0 diagonal of [`Multigrid::set_level0`].
+    pub fn apply_level0(&mut self, nb: &Neighbours, r: &Field<f32>, z: &mut Field<f32>) -> f64 {
+        let dg = std::mem::take(&mut self.diag0);
+        let rz = self.apply_tiles(nb, &dg, r, z);
+        self.diag0 = dg;
+        rz
     }
 
     /// z = M⁻¹ r (one V-cycle from zero) for the level-0 diagonal `dg`
@@ -426,25 +474,36 @@ impl Multigrid {
         r: &Field<f32>,
         z: &mut Field<f32>,
     ) -> f64 {
-        if self.levels.len() != LEVELS || dg.tiles().is_empty() {
+        self.apply_tiles(nb, dg.tiles(), r, z)
+    }
+
+    /// [`Multigrid::apply`] with the level-0 diagonal as f32 or byte tiles.
+    pub fn apply_tiles<D: Diag>(
+        &mut self,
+        nb: &Neighbours,
+        dg: &[[D; 512]],
+        r: &Field<f32>,
+        z: &mut Field<f32>,
+    ) -> f64 {
+        if self.levels.len() != LEVELS || dg.is_empty() {
             z.fill(0.0);
             return 0.0;
         }
         let fine = View {
             m: 8,
             scale: 1.0,
-            diag: dg.tiles().as_flattened(),
+            diag: dg.as_flattened(),
             b: r.tiles().as_flattened(),
         };
         let zs = z.tiles_mut().as_flattened_mut();
-        restrict::<8>(nb, fine, zs, &mut self.levels[0].b);
+        restrict::<8, _>(nb, fine, zs, &mut self.levels[0].b);
         for l in 0..LEVELS - 1 {
             let (lo, hi) = self.levels.split_at_mut(l + 1);
             let (v, x) = lo[l].split(level_scale(l + 1));
             if l == 0 {
-                restrict::<4>(nb, v, x, &mut hi[0].b);
+                restrict::<4, _>(nb, v, x, &mut hi[0].b);
             } else {
-                restrict::<2>(nb, v, x, &mut hi[0].b);
+                restrict::<2, _>(nb, v, x, &mut hi[0].b);
             }
         }
         let last = &mut self.levels[LEVELS - 1];
@@ -453,12 +512,12 @@ impl Multigrid {
             let (lo, hi) = self.levels.split_at_mut(l + 1);
             let (v, x) = lo[l].split(level_scale(l + 1));
             if l == 0 {
-                post::<4>(nb, v, &hi[0].x, x);
+                post::<4, _>(nb, v, &hi[0].x, x);
             } else {
-                post::<2>(nb, v, &hi[0].x, x);
+                post::<2, _>(nb, v, &hi[0].x, x);
             }
         }
-        post::<8>(nb, fine, &self.levels[0].x, zs)
+        post::<8, _>(nb, fine, &self.levels[0].x, zs)
     }
 }
 

@@ -89,7 +89,8 @@ impl Cells {
                 // Signed distances are Lipschitz-1: a tile whose centre is
                 // farther from every collider than its corner voxels holds
                 // no solid voxel.
-                let centre = t.index_to_world(crate::grid::tile_origin(c)) + Vec3::splat(3.5 * t.voxel_size);
+                let centre =
+                    t.index_to_world(crate::grid::tile_origin(c)) + Vec3::splat(3.5 * t.voxel_size);
                 let half_diagonal = 3.5 * 3f32.sqrt() * t.voxel_size;
                 let near = colliders
                     .iter()
@@ -113,8 +114,7 @@ impl Cells {
                 let enclosed = nb.of(s).iter().all(|&t| t != u32::MAX);
                 for n in 0..512 {
                     let l = offset_to_local(n);
-                    if !solid[s].get(n)
-                        && (enclosed || (0..6).all(|d| nb.step(s, l, d).is_some()))
+                    if !solid[s].get(n) && (enclosed || (0..6).all(|d| nb.step(s, l, d).is_some()))
                     {
                         m.set(n, true);
                     }
@@ -279,60 +279,86 @@ pub fn diagonal(topo: &Topology, nb: &Neighbours, cells: &Cells, out: &mut Field
     });
 }
 
-/// q = A x on cells with an equation (0 elsewhere), returning x·q. Every
-/// CG vector is zero off those cells, so a neighbour's value enters the
-/// sum without checking its kind.
-fn apply_dot(nb: &Neighbours, dg: &Field<f32>, x: &Field<f32>, q: &mut Field<f32>) -> f64 {
-    par_tiles_sum(q, |s, tile| {
-        let mut pad = [0.0f32; PAD * PAD * PAD];
-        gather(x, nb, s, &mut pad);
-        let dgs = &dg.tiles()[s];
-        let mut part = 0.0f64;
-        for i in 0..8 {
-            for j in 0..8 {
-                let mut row = 0.0f32;
-                for k in 0..8 {
-                    let n = i * 64 + j * 8 + k;
-                    let c = pidx(i + 1, j + 1, k + 1);
-                    let sum = pad[c - PAD * PAD]
-                        + pad[c + PAD * PAD]
-                        + pad[c - PAD]
-                        + pad[c + PAD]
-                        + pad[c - 1]
-                        + pad[c + 1];
-                    let d = dgs[n];
-                    let v = if d > 0.0 { d * pad[c] - sum } else { 0.0 };
-                    tile[n] = v;
-                    row += v * pad[c];
+/// q = A x on cells with an equation (0 elsewhere), returning x·q, where
+/// x = z + β·d (x = z when `beta` is `None`) is formed on the fly in the
+/// padded copy (the CG direction update fused into the product; `d` keeps
+/// the old direction, [`update_solution`] stores the new one). Every CG
+/// vector is zero off those cells, so a neighbour's value enters the sum
+/// without checking its kind.
+fn apply_dot(
+    nb: &Neighbours,
+    dg: &[[u8; 512]],
+    z: &Field<f32>,
+    d: Option<(&Field<f32>, f32)>,
+    q: &mut Field<f32>,
+) -> f64 {
+    use rayon::prelude::*;
+    let parts: Vec<f64> = q
+        .tiles_mut()
+        .par_iter_mut()
+        .enumerate()
+        .map_init(
+            || Box::new([[0.0f32; PAD * PAD * PAD]; 2]),
+            |pads, (s, tile)| {
+                let [pad, old] = &mut **pads;
+                gather(z, nb, s, pad);
+                if let Some((d, beta)) = d {
+                    gather(d, nb, s, old);
+                    for (p, &o) in pad.iter_mut().zip(old.iter()) {
+                        *p += beta * o;
+                    }
                 }
-                part += row as f64;
-            }
-        }
-        part
-    })
+                let dgs = &dg[s];
+                let mut part = 0.0f64;
+                for i in 0..8 {
+                    for j in 0..8 {
+                        let mut row = 0.0f32;
+                        for k in 0..8 {
+                            let n = i * 64 + j * 8 + k;
+                            let c = pidx(i + 1, j + 1, k + 1);
+                            let sum = pad[c - PAD * PAD]
+                                + pad[c + PAD * PAD]
+                                + pad[c - PAD]
+                                + pad[c + PAD]
+                                + pad[c - 1]
+                                + pad[c + 1];
+                            let d = dgs[n] as f32;
+                            let v = if d > 0.0 { d * pad[c] - sum } else { 0.0 };
+                            tile[n] = v;
+                            row += v * pad[c];
+                        }
+                        part += row as f64;
+                    }
+                }
+                part
+            },
+        )
+        .collect();
+    parts.iter().sum()
 }
 
 /// z = M⁻¹ r, returning r·z.
 fn precondition(
     nb: &Neighbours,
-    dg: &Field<f32>,
     r: &Field<f32>,
     z: &mut Field<f32>,
     kind: Preconditioner,
     mg: &mut Multigrid,
 ) -> f64 {
     if kind == Preconditioner::Multigrid {
-        return mg.apply(nb, dg, r, z);
+        return mg.apply_level0(nb, r, z);
     }
+    let dg = mg.level0();
     par_tiles_sum(z, |s, tile| {
-        let (d, rs) = (&dg.tiles()[s], &r.tiles()[s]);
+        let rs = &r.tiles()[s];
+        let d: [f32; 512] = dg[s].map(f32::from);
         match kind {
             Preconditioner::Jacobi => {
                 for n in 0..512 {
                     tile[n] = if d[n] > 0.0 { rs[n] / d[n] } else { 0.0 };
                 }
             }
-            Preconditioner::TileCholesky => tile_cholesky(d, rs, tile),
+            Preconditioner::TileCholesky => tile_cholesky(&d, rs, tile),
             Preconditioner::Multigrid => unreachable!("handled above"),
         }
         let mut part = 0.0f64;
@@ -429,19 +455,21 @@ pub fn project(
     let dx = topo.transform.voxel_size;
     let inv_dx = 1.0 / dx;
     enforce_solid_faces(topo, nb, cells, colliders, vel);
-    let [r, d, q, dg] = scratch;
-    diagonal(topo, nb, cells, dg);
-    let dg = &*dg;
+    let [r, d, q, w] = scratch;
+    diagonal(topo, nb, cells, w);
     if preconditioner == Preconditioner::Multigrid {
-        mg.build(topo, nb, cells, dg);
+        mg.build(topo, nb, cells, w);
     }
+    // The diagonal lives on as bytes; its f32 field becomes the product A·d.
+    mg.set_level0(w);
+    let dg = mg.level0();
     // Right-hand side b = (target − div)·dx² into r; pressure is zero off fluid cells.
     let b2 = {
         let v = &*vel;
         par_tiles_sum(r, |s, tile| {
             let mut part = 0.0f64;
             for (n, o) in tile.iter_mut().enumerate() {
-                *o = if dg.tiles()[s][n] > 0.0 {
+                *o = if dg[s][n] > 0 {
                     (target.tiles()[s][n] - div_at(v, nb, s, n, inv_dx)) * dx * dx
                 } else {
                     0.0
@@ -453,7 +481,7 @@ pub fn project(
     };
     par_tiles(topo, pressure, |s, _, tile| {
         for (n, p) in tile.iter_mut().enumerate() {
-            if dg.tiles()[s][n] == 0.0 || !p.is_finite() {
+            if dg[s][n] == 0 || !p.is_finite() {
                 *p = 0.0;
             }
         }
@@ -466,31 +494,29 @@ pub fn project(
     };
     if b_norm > 0.0 {
         // r = b − A p (warm start).
-        apply_dot(nb, dg, pressure, q);
-        let mut rr = sub_scaled_norm(r, q, 1.0);
-        let mut rz = precondition(nb, dg, r, d, preconditioner, mg);
+        apply_dot(nb, dg, pressure, None, w);
+        let mut rr = sub_scaled_norm(r, w, 1.0);
+        // z lives in q, A·(new direction) in w; d holds the previous
+        // direction (none in the first iteration: d = z).
+        let mut rz = precondition(nb, r, q, preconditioner, mg);
         let mut res = rr.sqrt() / b_norm;
+        let mut beta = None;
         while res > tolerance as f64 && report.iterations < max_iterations {
-            let dq = apply_dot(nb, dg, d, q);
+            let dg = mg.level0();
+            let dq = apply_dot(nb, dg, q, beta.map(|b| (&*d, b)), w);
             if dq <= 0.0 {
                 break;
             }
             let alpha = (rz / dq) as f32;
-            rr = update_solution(pressure, r, d, q, alpha);
+            rr = update_solution(pressure, r, d, q, w, alpha, beta);
             report.iterations += 1;
             res = rr.sqrt() / b_norm;
             if res <= tolerance as f64 {
                 break;
             }
-            let rz_new = precondition(nb, dg, r, q, preconditioner, mg); // z in q
-            let beta = (rz_new / rz) as f32;
+            let rz_new = precondition(nb, r, q, preconditioner, mg);
+            beta = Some((rz_new / rz) as f32);
             rz = rz_new;
-            let z = &*q;
-            par_tiles(topo, d, |s, _, tile| {
-                for (v, &w) in tile.iter_mut().zip(z.tiles()[s].iter()) {
-                    *v = w + beta * *v;
-                }
-            });
         }
         report.residual = res as f32;
     }
@@ -498,23 +524,35 @@ pub fn project(
     report
 }
 
-/// The CG update in one pass: x += a·d and r −= a·q, returning r·r
+/// The CG update in one pass: d = z + β·d (d = z when `beta` is `None`,
+/// as [`apply_dot`] formed it), x += a·d and r −= a·q, returning r·r
 /// (per-tile sums added in slot order).
 fn update_solution(
     x: &mut Field<f32>,
     r: &mut Field<f32>,
-    d: &Field<f32>,
+    d: &mut Field<f32>,
+    z: &Field<f32>,
     q: &Field<f32>,
     a: f32,
+    beta: Option<f32>,
 ) -> f64 {
     use rayon::prelude::*;
     let parts: Vec<f64> = x
         .tiles_mut()
         .par_iter_mut()
         .zip(r.tiles_mut().par_iter_mut())
+        .zip(d.tiles_mut().par_iter_mut())
         .enumerate()
-        .map(|(s, (xs, rs))| {
-            let (ds, qs) = (&d.tiles()[s], &q.tiles()[s]);
+        .map(|(s, ((xs, rs), ds))| {
+            let (zs, qs) = (&z.tiles()[s], &q.tiles()[s]);
+            match beta {
+                Some(b) => {
+                    for (v, &w) in ds.iter_mut().zip(zs.iter()) {
+                        *v = w + b * *v;
+                    }
+                }
+                None => ds.copy_from_slice(zs),
+            }
             let mut part = 0.0f64;
             for j in 0..64 {
                 let mut row = 0.0f32;
