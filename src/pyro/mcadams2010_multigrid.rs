@@ -121,7 +121,7 @@ fn at(m: usize, i: usize, j: usize, k: usize) -> usize {
 }
 
 /// Index in the child's parent block (edge m/2) of child cell `n` of an `m³` block.
-#[inline]
+#[cfg(test)]
 fn parent(m: usize, n: usize) -> usize {
     let (i, j, k) = (n / (m * m), (n / m) % m, n % m);
     let h = m / 2;
@@ -155,44 +155,59 @@ struct View<'a, D = f32> {
 /// Padded edge of the largest block (8³ + one layer each side).
 const PADDED: usize = 1000;
 
-/// Fills `pad` ((M+2)³) with `own(n)` over tile `s` and `face(t, n)` over
-/// the facing layers of its six neighbour tiles (0 where missing).
+/// Fills `pad` ((M+2)³) with `own(n, parent)` over tile `s` and
+/// `face(t, n, parent)` over the facing layers of its six neighbour tiles
+/// (0 where missing); `n` is the cell's index in its `M³` block and
+/// `parent` that of its parent in the `(M/2)³` block. One loop per face
+/// (no per-cell branching on the direction).
 #[inline(always)]
 fn fill<const M: usize>(
     nb: &Neighbours,
     s: usize,
-    own: impl Fn(usize) -> f32,
-    face: impl Fn(usize, usize) -> f32,
+    own: impl Fn(usize, usize) -> f32,
+    face: impl Fn(usize, usize, usize) -> f32,
     pad: &mut [f32; PADDED],
 ) {
-    let p = M + 2;
+    let (p, h) = (M + 2, M / 2);
+    let pi = |i: usize, j: usize, k: usize| (i * p + j) * p + k;
     for i in 0..M {
         for j in 0..M {
-            let (row, dst) = (at(M, i, j, 0), ((i + 1) * p + j + 1) * p + 1);
+            let (row, dst) = (at(M, i, j, 0), pi(i + 1, j + 1, 1));
+            let prow = at(h.max(1), i / 2, j / 2, 0);
             for k in 0..M {
-                pad[dst + k] = own(row + k);
+                pad[dst + k] = own(row + k, prow + k / 2);
             }
         }
     }
-    let pi = |i: usize, j: usize, k: usize| (i * p + j) * p + k;
     let last = M - 1;
-    for (d, &t) in nb.of(s).iter().enumerate() {
-        for a in 0..M {
-            for b in 0..M {
-                let (at_pad, n) = match d {
-                    0 => (pi(M + 1, a + 1, b + 1), at(M, 0, a, b)),
-                    1 => (pi(0, a + 1, b + 1), at(M, last, a, b)),
-                    2 => (pi(a + 1, M + 1, b + 1), at(M, a, 0, b)),
-                    3 => (pi(a + 1, 0, b + 1), at(M, a, last, b)),
-                    4 => (pi(a + 1, b + 1, M + 1), at(M, a, b, 0)),
-                    _ => (pi(a + 1, b + 1, 0), at(M, a, b, last)),
-                };
-                pad[at_pad] = if t == u32::MAX {
-                    0.0
-                } else {
-                    face(t as usize, n)
-                };
-            }
+    let ns = nb.of(s);
+    let f = &face;
+    layer::<M>(pad, ns[0], f, |a, b| (pi(M + 1, a + 1, b + 1), [0, a, b]));
+    layer::<M>(pad, ns[1], f, |a, b| (pi(0, a + 1, b + 1), [last, a, b]));
+    layer::<M>(pad, ns[2], f, |a, b| (pi(a + 1, M + 1, b + 1), [a, 0, b]));
+    layer::<M>(pad, ns[3], f, |a, b| (pi(a + 1, 0, b + 1), [a, last, b]));
+    layer::<M>(pad, ns[4], f, |a, b| (pi(a + 1, b + 1, M + 1), [a, b, 0]));
+    layer::<M>(pad, ns[5], f, |a, b| (pi(a + 1, b + 1, 0), [a, b, last]));
+}
+
+/// One face layer of [`fill`] from neighbour tile `t` (`u32::MAX`: none,
+/// zeros); `cell(a, b)` gives the padded index and the neighbour's cell.
+#[inline(always)]
+fn layer<const M: usize>(
+    pad: &mut [f32; PADDED],
+    t: u32,
+    face: &impl Fn(usize, usize, usize) -> f32,
+    cell: impl Fn(usize, usize) -> (usize, [usize; 3]),
+) {
+    let h = (M / 2).max(1);
+    for a in 0..M {
+        for b in 0..M {
+            let (at_pad, [i, j, k]) = cell(a, b);
+            pad[at_pad] = if t == u32::MAX {
+                0.0
+            } else {
+                face(t as usize, at(M, i, j, k), at(h, i / 2, j / 2, k / 2))
+            };
         }
     }
 }
@@ -235,7 +250,7 @@ fn restrict<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, y: &mut [f32],
                         0.0
                     }
                 };
-                fill::<M>(nb, s, |n| bs[n] * inv[n], face, pad);
+                fill::<M>(nb, s, |n, _| bs[n] * inv[n], |t, n, _| face(t, n), pad);
                 o.fill(0.0);
                 for i in 0..M {
                     for j in 0..M {
@@ -278,16 +293,16 @@ fn post<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, e: &[f32], yz: &mu
                 inverse::<M, _>(&v, s, inv);
                 let (bs, ds) = (&v.b[s * c..(s + 1) * c], &v.diag[s * c..(s + 1) * c]);
                 let es = &e[s * hc..(s + 1) * hc];
-                let own = |n: usize| {
+                let own = |n: usize, parent: usize| {
                     if Into::<f32>::into(ds[n]) > 0.0 {
-                        es[parent(M, n)]
+                        es[parent]
                     } else {
                         0.0
                     }
                 };
-                let face = |t: usize, n: usize| {
+                let face = |t: usize, n: usize, parent: usize| {
                     if Into::<f32>::into(v.diag[t * c + n]) > 0.0 {
-                        e[t * hc + parent(M, n)]
+                        e[t * hc + parent]
                     } else {
                         0.0
                     }
