@@ -218,15 +218,41 @@ fn inverse<const M: usize, D: Diag>(v: &View<D>, s: usize, inv: &mut [f32; 512])
     let c = M * M * M;
     let ds = &v.diag[s * c..(s + 1) * c];
     for (o, &d) in inv.iter_mut().zip(ds) {
-        let d: f32 = d.into();
-        *o = if d > 0.0 { OMEGA / d } else { 0.0 };
+        *o = d.omega_inverse();
     }
 }
 
 /// A diagonal entry: f32, or u8 for level 0 (exact small integers).
-pub trait Diag: Copy + Into<f32> + Send + Sync {}
-impl Diag for f32 {}
-impl Diag for u8 {}
+pub trait Diag: Copy + Into<f32> + Send + Sync {
+    /// ω / D (0 where D = 0).
+    fn omega_inverse(self) -> f32;
+}
+impl Diag for f32 {
+    #[inline(always)]
+    fn omega_inverse(self) -> f32 {
+        if self > 0.0 {
+            OMEGA / self
+        } else {
+            0.0
+        }
+    }
+}
+/// ω / D for the level-0 diagonals 0..=6 (the same bits as dividing).
+const OMEGA_INVERSE: [f32; 8] = {
+    let mut t = [0.0; 8];
+    let mut d = 1;
+    while d < 8 {
+        t[d] = OMEGA / d as f32;
+        d += 1;
+    }
+    t
+};
+impl Diag for u8 {
+    #[inline(always)]
+    fn omega_inverse(self) -> f32 {
+        OMEGA_INVERSE[(self & 7) as usize]
+    }
+}
 
 /// Pre-smoothing from zero (z = ω b / D, never stored) and the residual
 /// y = b − A z: kept in `y` (M³ per tile) for the post-sweep and summed
@@ -242,14 +268,7 @@ fn restrict<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, y: &mut [f32],
             |(pad, inv), (s, (y, o))| {
                 inverse::<M, _>(&v, s, inv);
                 let (bs, ds) = (&v.b[s * c..(s + 1) * c], &v.diag[s * c..(s + 1) * c]);
-                let face = |t: usize, n: usize| {
-                    let d: f32 = v.diag[t * c + n].into();
-                    if d > 0.0 {
-                        OMEGA * v.b[t * c + n] / d
-                    } else {
-                        0.0
-                    }
-                };
+                let face = |t: usize, n: usize| v.b[t * c + n] * v.diag[t * c + n].omega_inverse();
                 fill::<M>(nb, s, |n, _| bs[n] * inv[n], |t, n, _| face(t, n), pad);
                 o.fill(0.0);
                 for i in 0..M {

@@ -14,7 +14,10 @@
 //! divergence equals the target (gas release). Matrix: diag = number of
 //! non-solid neighbours, −1 per fluid neighbour (SPD). Every dot product is
 //! a per-tile f64 partial sum combined in slot order: the iterations and
-//! result are bit-identical for any thread count.
+//! result are bit-identical for any thread count. Per iteration the
+//! direction update d = z + βd is folded into the product's padded gather
+//! and into the solution update (no pass of its own); the diagonal is kept
+//! as bytes in the [`Multigrid`] scratch so its f32 field can hold A·d.
 //!
 //! ```
 //! use firehair::grid::{Field, Topology, Transform};
