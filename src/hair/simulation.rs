@@ -258,63 +258,82 @@ impl HairSimulation {
                 to: time,
             });
         }
-        while self.steps_done < target {
-            self.substep()?;
-        }
+        self.substeps(target - self.steps_done)?;
         self.frame = self.snapshot();
         Ok(&self.frame)
     }
 
-    /// One substep of every strand; fails if a strand became unstable.
-    fn substep(&mut self) -> Result<(), HairError> {
+    /// `count` substeps of every strand; fails at the first substep where a
+    /// strand became unstable. Strands only meet the body, never each other,
+    /// so each strand runs all its substeps in one parallel task (one rayon
+    /// pass per call, not two per substep); the body's pose and colliders
+    /// are found once per substep for all strands.
+    fn substeps(&mut self, count: u64) -> Result<(), HairError> {
         let h = self.h;
-        let t1 = ((self.steps_done + 1) as f64 * h) as f32;
-        let colliders = self.character.colliders(t1);
-        let (v0, w0) = self.character.velocity(t1);
-        let pose = self.character.pose(t1);
-        let rot = pose.rotation.as_dquat();
         let p = &self.params;
         let iterations = p.iterations;
-        let base = StepEnv {
-            gravity: p.gravity.as_dvec3(),
-            wind: p.wind.as_dvec3(),
-            drag: p.drag as f64,
-            damping: p.damping as f64,
-            friction: p.friction as f64,
-            colliders: &colliders,
-            root: None,
-            reference: (v0.as_dvec3(), w0.as_dvec3()),
-        };
-        let tr = pose.translation.as_dvec3();
-        self.rods
+        // Per substep: colliders, reference motion and pose at its end.
+        let bodies: Vec<_> = (1..=count)
+            .map(|k| {
+                let t1 = ((self.steps_done + k) as f64 * h) as f32;
+                let (v0, w0) = self.character.velocity(t1);
+                let pose = self.character.pose(t1);
+                (
+                    self.character.colliders(t1),
+                    (v0.as_dvec3(), w0.as_dvec3()),
+                    pose.rotation.as_dquat(),
+                    pose.translation.as_dvec3(),
+                )
+            })
+            .collect();
+        let failures: Vec<Option<(u64, String)>> = self
+            .rods
             .par_iter_mut()
             .zip(self.solvers.par_iter_mut())
             .zip(self.roots.par_iter())
-            .for_each(|((rod, solver), (pos, frame))| {
-                let env = StepEnv {
-                    root: Some((tr + rot * *pos, (rot * *frame).normalize())),
-                    ..base.clone()
-                };
-                solver.step(rod, &env, h, iterations);
-            });
-        self.steps_done += 1;
-        // Per-strand checks, reported in strand order (deterministic).
-        let bad: Vec<Option<String>> = self.rods.par_iter().map(rod_instability).collect();
-        if let Some((strand, reason)) = bad
+            .map(|((rod, solver), (pos, frame))| {
+                for (k, (colliders, reference, rot, tr)) in bodies.iter().enumerate() {
+                    let env = StepEnv {
+                        gravity: p.gravity.as_dvec3(),
+                        wind: p.wind.as_dvec3(),
+                        drag: p.drag as f64,
+                        damping: p.damping as f64,
+                        friction: p.friction as f64,
+                        colliders,
+                        root: Some((*tr + *rot * *pos, (*rot * *frame).normalize())),
+                        reference: *reference,
+                    };
+                    solver.step(rod, &env, h, iterations);
+                    if let Some(reason) = rod_instability(rod) {
+                        return Some((k as u64, reason));
+                    }
+                }
+                None
+            })
+            .collect();
+        // The earliest unstable substep, the lowest strand there (deterministic).
+        let first = failures
             .into_iter()
             .enumerate()
-            .find_map(|(k, r)| r.map(|r| (k, r)))
-        {
-            let time = self.time();
-            let frame = self.frame_start + (time * self.fps).ceil() as u32;
-            return Err(HairError::Unstable {
-                strand,
-                frame,
-                time,
-                reason,
-            });
+            .filter_map(|(strand, f)| f.map(|(k, reason)| (k, strand, reason)))
+            .min_by_key(|&(k, strand, _)| (k, strand));
+        match first {
+            None => {
+                self.steps_done += count;
+                Ok(())
+            }
+            Some((k, strand, reason)) => {
+                self.steps_done += k + 1;
+                let time = self.time();
+                let frame = self.frame_start + (time * self.fps).ceil() as u32;
+                Err(HairError::Unstable {
+                    strand,
+                    frame,
+                    time,
+                    reason,
+                })
+            }
         }
-        Ok(())
     }
 
     fn snapshot(&self) -> HairFrame {
