@@ -271,7 +271,7 @@ fn ring_empty(ring: &TileRing<'_>, empty: &[bool]) -> bool {
 /// Fills the output tiles of sources with nothing to carry (`live` false)
 /// with the background; whether any source is live.
 fn clear_dead<L: Lattice>(
-    tiles: &mut [&mut crate::grid::field::Tile<f32>],
+    tiles: &mut [&mut Tile<f32>],
     srcs: &[&L],
     live: &[bool; MAX_GROUP],
 ) -> bool {
@@ -298,6 +298,36 @@ impl Scratch {
             src: (0..m).map(|_| Block::filled(0.0)).collect(),
             fwd: Vec::new(),
         }
+    }
+
+    /// The tile prologue of both passes: fills the outputs of sources with
+    /// nothing to carry with the background, then the velocity block and
+    /// the blocks of the live sources (and of their forward results, when
+    /// `fwd` is given). `None` when no source is live.
+    #[allow(clippy::too_many_arguments)]
+    fn load<'t, L: Lattice>(
+        &mut self,
+        topo: &'t Topology,
+        slot: usize,
+        vel: &Field<Vec3>,
+        srcs: &[&L],
+        fwd: Option<&[&Field<f32>]>,
+        empty: Option<&[Vec<bool>]>,
+        tiles: &mut [&mut Tile<f32>],
+    ) -> Option<(TileRing<'t>, [bool; MAX_GROUP])> {
+        let ring = TileRing::new(topo, topo.coords()[slot]);
+        let live = live_sources(&ring, srcs.len(), empty);
+        if !clear_dead(tiles, srcs, &live) {
+            return None;
+        }
+        self.vel.refill(&ring, vel);
+        for f in (0..srcs.len()).filter(|&f| live[f]) {
+            srcs[f].fill(&ring, &self.vel, &mut self.src[f]);
+            if let Some(fwd) = fwd {
+                self.fwd[f].refill(&ring, fwd[f]);
+            }
+        }
+        Some((ring, live))
     }
 }
 
@@ -359,15 +389,9 @@ fn backward<L: Lattice>(
     assert_eq!(axes.len(), m);
     let init = || Scratch::new(m);
     par_tiles_many_init(topo, out, init, |scr, slot, origin, tiles| {
-        let ring = TileRing::new(topo, topo.coords()[slot]);
-        let live = live_sources(&ring, m, empty);
-        if !clear_dead(tiles, srcs, &live) {
+        let Some((ring, live)) = scr.load(topo, slot, vel, srcs, None, empty, tiles) else {
             return;
-        }
-        scr.vel.refill(&ring, vel);
-        for f in (0..m).filter(|&f| live[f]) {
-            srcs[f].fill(&ring, &scr.vel, &mut scr.src[f]);
-        }
+        };
         for n in 0..512 {
             let l = offset_to_local(n);
             let i = block_index(l);
@@ -412,16 +436,9 @@ fn correct<L: Lattice>(
         s
     };
     par_tiles_many_init(topo, out, init, |scr, slot, origin, tiles| {
-        let ring = TileRing::new(topo, topo.coords()[slot]);
-        let live = live_sources(&ring, m, empty);
-        if !clear_dead(tiles, srcs, &live) {
+        let Some((ring, live)) = scr.load(topo, slot, vel, srcs, Some(fwd), empty, tiles) else {
             return;
-        }
-        scr.vel.refill(&ring, vel);
-        for f in (0..m).filter(|&f| live[f]) {
-            srcs[f].fill(&ring, &scr.vel, &mut scr.src[f]);
-            scr.fwd[f].refill(&ring, fwd[f]);
-        }
+        };
         for n in 0..512 {
             let l = offset_to_local(n);
             let i = block_index(l);
