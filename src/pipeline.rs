@@ -8,6 +8,11 @@
 //! stage, active voxels, bytes per active voxel, resident memory, pressure
 //! iterations and residual, max speed, substeps).
 //!
+//! Two sides run at once: the hair side (hair → control field and fuel
+//! source → pyro sources) works one frame ahead on its own thread while
+//! the fire side simulates and caches the current frame. Neither depends on
+//! the other's timing, so the results are the same as one after the other.
+//!
 //! ```no_run
 //! use firehair::pipeline::{simulate, SimulateOptions};
 //! use firehair::scene::Scene;
@@ -27,7 +32,7 @@ use serde::Serialize;
 use crate::control::{ControlField, ControlFieldBuilder};
 use crate::grid::{Field, Topology, Transform};
 use crate::hair::character::Collider as CharacterCollider;
-use crate::hair::{HairError, HairSimulation};
+use crate::hair::{write_hair_frame, HairError, HairFrame, HairSimulation};
 use crate::io::vdb::{self, FileOptions, GridToWrite, VdbError};
 use crate::io::write_behind::WriteBehind;
 use crate::progress::{Progress, ProgressMode};
@@ -107,7 +112,9 @@ pub struct RunSummary {
 #[derive(Debug, Clone, Serialize)]
 struct LogLine {
     frame: u32,
-    /// Wall time of the whole frame, s.
+    /// Wall time of the frame, s: from the end of the previous frame to the
+    /// end of this one (the hair side builds the next frame meanwhile, so
+    /// the stage times of a frame add up to more than this).
     seconds: f64,
     hair_seconds: f64,
     control_seconds: f64,
@@ -256,6 +263,78 @@ fn preview_volume(state: &PyroState) -> Volume {
     v
 }
 
+/// What the hair side hands the fire for one frame.
+struct FrameInputs {
+    frame: u32,
+    /// The strands at the end of the frame.
+    hair: HairFrame,
+    hair_seconds: f64,
+    /// `None` in a hair-only run.
+    fire: Option<FireInputs>,
+}
+
+/// A frame's control field, fuel source, the pyro sources combined from
+/// them and the character's colliders.
+struct FireInputs {
+    control: ControlField,
+    fuel: FuelSource,
+    sources: Sources,
+    colliders: Vec<CharacterCollider>,
+    control_seconds: f64,
+    fuel_seconds: f64,
+}
+
+/// The hair side of the shot, in frame order: steps the hair to the end of
+/// each frame and builds that frame's sources from the strands. Stops after
+/// the first error (which it hands on) or when the fire side hangs up.
+fn hair_side(
+    scene: &Scene,
+    hair_only: bool,
+    mut hair: HairSimulation,
+    to_fire: std::sync::mpsc::SyncSender<Result<FrameInputs, PipelineError>>,
+) {
+    let o = &scene.output;
+    let transform = Transform::new(scene.pyro.voxel_size, Vec3::ZERO);
+    let frame_dt = 1.0 / o.fps;
+    let mut control_builder = ControlFieldBuilder::new();
+    let mut fuel_builder = FuelSourceBuilder::new();
+    for frame in o.frame_start..=o.frame_end {
+        let t = hair.frame_time(frame) + frame_dt;
+        let mut one_frame = || -> Result<FrameInputs, PipelineError> {
+            let clock = Instant::now();
+            let strands = hair.advance_to(t)?.clone();
+            let hair_seconds = clock.elapsed().as_secs_f64();
+            let fire = (!hair_only).then(|| {
+                let clock = Instant::now();
+                let control = control_builder.build(&strands, &scene.control, transform, t);
+                let control_seconds = clock.elapsed().as_secs_f64();
+                let clock = Instant::now();
+                let fuel = fuel_builder.build(&strands, &scene.fuel, transform, t);
+                let fuel_seconds = clock.elapsed().as_secs_f64();
+                FireInputs {
+                    sources: pyro_sources(scene, &control, &fuel),
+                    colliders: hair.character().colliders(t),
+                    control,
+                    fuel,
+                    control_seconds,
+                    fuel_seconds,
+                }
+            });
+            Ok(FrameInputs {
+                frame,
+                hair: strands,
+                hair_seconds,
+                fire,
+            })
+        };
+        let inputs = one_frame();
+        let failed = inputs.is_err();
+        if to_fire.send(inputs).is_err() || failed {
+            return;
+        }
+    }
+}
+
 /// Runs the shot. Memory follows the active region, not the frame count:
 /// each frame's sources and cache buffers are dropped before the next.
 pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, PipelineError> {
@@ -278,9 +357,7 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     let transform = Transform::new(scene.pyro.voxel_size, Vec3::ZERO);
     let frame_dt = 1.0 / o.fps;
 
-    let mut hair = HairSimulation::new(scene)?;
-    let mut control_builder = ControlFieldBuilder::new();
-    let mut fuel_builder = FuelSourceBuilder::new();
+    let hair = HairSimulation::new(scene)?;
     let mut solver = PyroSolver::new(&scene.pyro);
     let mut state = PyroState::new(transform);
     let mut summary = RunSummary::default();
@@ -289,98 +366,106 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     // frame simulates; its log line follows when the file is on disk.
     let mut cache = WriteBehind::default();
     let mut pending: Option<LogLine> = None;
-    let outcome = (|| -> Result<(), PipelineError> {
-        for frame in o.frame_start..=o.frame_end {
-            let frame_start = Instant::now();
-            let t = hair.frame_time(frame) + frame_dt;
-            let clock = Instant::now();
-            let hair_frame = hair.advance_to(t)?.clone();
-            hair.write_frame(out, frame)?;
-            let hair_seconds = clock.elapsed().as_secs_f64();
-
-            let mut line = LogLine {
-                frame,
-                seconds: 0.0,
-                hair_seconds,
-                control_seconds: 0.0,
-                fuel_seconds: 0.0,
-                cache_seconds: 0.0,
-                render_seconds: 0.0,
-                control_voxels: 0,
-                fuel_voxels: 0,
-                rss_bytes: 0,
-                cache_bytes: 0,
-                bytes_per_active_voxel: 0.0,
-                pyro: None,
-            };
-            let report;
-            if !opts.hair_only {
+    // The hair side runs one frame ahead on its own thread: hair, control
+    // field and fuel source of frame f + 1 are built while the fire of frame
+    // f simulates (they do not depend on the fire), filling the moments the
+    // fire leaves a core idle. A rendezvous channel keeps it one frame ahead.
+    let (inputs_tx, inputs_rx) = std::sync::mpsc::sync_channel(0);
+    let outcome = std::thread::scope(|threads| {
+        threads.spawn(move || hair_side(scene, opts.hair_only, hair, inputs_tx));
+        let mut frame_clock = Instant::now();
+        let outcome = (|| -> Result<(), PipelineError> {
+            for frame in o.frame_start..=o.frame_end {
+                let inputs = inputs_rx.recv().map_err(|_| {
+                    io_err(out, format!("the hair stage stopped before frame {frame}"))
+                })??;
+                debug_assert_eq!(inputs.frame, frame);
                 let clock = Instant::now();
-                let control = control_builder.build(&hair_frame, &scene.control, transform, t);
-                line.control_seconds = clock.elapsed().as_secs_f64();
-                let clock = Instant::now();
-                let fuel = fuel_builder.build(&hair_frame, &scene.fuel, transform, t);
-                line.fuel_seconds = clock.elapsed().as_secs_f64();
-                line.control_voxels = control.topo.active_voxels();
-                line.fuel_voxels = fuel.topo.active_voxels();
+                write_hair_frame(out, name, frame, &inputs.hair)?;
+                let mut line = LogLine {
+                    frame,
+                    seconds: 0.0,
+                    hair_seconds: inputs.hair_seconds + clock.elapsed().as_secs_f64(),
+                    control_seconds: 0.0,
+                    fuel_seconds: 0.0,
+                    cache_seconds: 0.0,
+                    render_seconds: 0.0,
+                    control_voxels: 0,
+                    fuel_voxels: 0,
+                    rss_bytes: 0,
+                    cache_bytes: 0,
+                    bytes_per_active_voxel: 0.0,
+                    pyro: None,
+                };
+                if let Some(fire) = inputs.fire {
+                    line.control_seconds = fire.control_seconds;
+                    line.fuel_seconds = fire.fuel_seconds;
+                    line.control_voxels = fire.control.topo.active_voxels();
+                    line.fuel_voxels = fire.fuel.topo.active_voxels();
+                    let refs: Vec<&dyn pyro::Collider> = fire
+                        .colliders
+                        .iter()
+                        .map(|c| c as &dyn pyro::Collider)
+                        .collect();
+                    let report =
+                        solver.advance_frame(&mut state, &fire.sources, &refs, frame, frame_dt)?;
+                    drop(fire.sources);
 
-                let sources = pyro_sources(scene, &control, &fuel);
-                let colliders = hair.character().colliders(t);
-                let refs: Vec<&dyn pyro::Collider> =
-                    colliders.iter().map(|c| c as &dyn pyro::Collider).collect();
-                report = solver.advance_frame(&mut state, &sources, &refs, frame, frame_dt)?;
-                drop(sources);
-
-                let clock = Instant::now();
-                let vel = state.cell_centred_vel();
-                let grids = cache_grids(scene, &state, &vel, &control, &fuel);
-                let path = out.join(o.frame_file(frame));
-                let mut options = FileOptions::new(frame, o.fps, &hash);
-                options.compression = o.compression;
-                let file = vdb::prepare(&path, &grids, &options)?;
-                drop(grids);
-                // The previous frame's file finishes while this one was simulated.
-                let done = cache.submit(file).inspect_err(|_| {
-                    pending = None; // its file failed: never logged as written
-                })?;
-                if let Some(written) = done {
-                    if let Some(prev) = pending.take() {
-                        emit_line(
-                            &mut log,
-                            &log_path,
-                            &mut progress,
-                            &mut summary,
-                            prev,
-                            written.bytes,
-                        )?;
-                    }
-                }
-                line.cache_seconds = clock.elapsed().as_secs_f64();
-
-                if opts.render {
                     let clock = Instant::now();
-                    let img = render::render(&preview_volume(&state), &scene.render)?;
-                    let stem = format!("{name}.{frame:04}");
-                    render::cache::write_images(&img, &render_dir, &stem)?;
-                    line.render_seconds = clock.elapsed().as_secs_f64();
+                    let vel = state.cell_centred_vel();
+                    let grids = cache_grids(scene, &state, &vel, &fire.control, &fire.fuel);
+                    let path = out.join(o.frame_file(frame));
+                    let mut options = FileOptions::new(frame, o.fps, &hash);
+                    options.compression = o.compression;
+                    let file = vdb::prepare(&path, &grids, &options)?;
+                    drop(grids);
+                    // The previous frame's file finishes while this one was simulated.
+                    let done = cache.submit(file).inspect_err(|_| {
+                        pending = None; // its file failed: never logged as written
+                    })?;
+                    if let Some(written) = done {
+                        if let Some(prev) = pending.take() {
+                            emit_line(
+                                &mut log,
+                                &log_path,
+                                &mut progress,
+                                &mut summary,
+                                prev,
+                                written.bytes,
+                            )?;
+                        }
+                    }
+                    line.cache_seconds = clock.elapsed().as_secs_f64();
+
+                    if opts.render {
+                        let clock = Instant::now();
+                        let img = render::render(&preview_volume(&state), &scene.render)?;
+                        let stem = format!("{name}.{frame:04}");
+                        render::cache::write_images(&img, &render_dir, &stem)?;
+                        line.render_seconds = clock.elapsed().as_secs_f64();
+                    }
+                    line.bytes_per_active_voxel = report.bytes_per_active_voxel;
+                    summary.max_active_voxels = summary.max_active_voxels.max(report.active_voxels);
+                    line.pyro = Some(report);
                 }
-                line.bytes_per_active_voxel = report.bytes_per_active_voxel;
-                summary.max_active_voxels = summary.max_active_voxels.max(report.active_voxels);
-                line.pyro = Some(report);
+                let (rss, peak) = memory_usage();
+                line.rss_bytes = rss;
+                summary.peak_rss_bytes = summary.peak_rss_bytes.max(peak);
+                line.seconds = frame_clock.elapsed().as_secs_f64();
+                frame_clock = Instant::now();
+                if line.pyro.is_some() {
+                    // Logged once its cache file is on disk.
+                    pending = Some(line);
+                } else {
+                    emit_line(&mut log, &log_path, &mut progress, &mut summary, line, 0)?;
+                }
             }
-            let (rss, peak) = memory_usage();
-            line.rss_bytes = rss;
-            summary.peak_rss_bytes = summary.peak_rss_bytes.max(peak);
-            line.seconds = frame_start.elapsed().as_secs_f64();
-            if line.pyro.is_some() {
-                // Logged once its cache file is on disk.
-                pending = Some(line);
-            } else {
-                emit_line(&mut log, &log_path, &mut progress, &mut summary, line, 0)?;
-            }
-        }
-        Ok(())
-    })();
+            Ok(())
+        })();
+        // A failed frame stops the hair side at its next hand-over.
+        drop(inputs_rx);
+        outcome
+    });
     // The last file in flight (also after a failed frame: the frames before
     // it are complete and logged, nothing is left half-written).
     let clock = Instant::now();

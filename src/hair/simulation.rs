@@ -354,26 +354,33 @@ impl HairSimulation {
     /// Writes the current state as `<dir>/<name>_hair.<frame:04>.obj` and its
     /// velocity sidecar `.json` (format in the module doc), atomically.
     pub fn write_frame(&self, dir: &Path, frame: u32) -> Result<(), HairError> {
-        let stem = format!("{}_hair.{frame:04}", self.name);
-        let pts: Vec<Vec<Vec3>> = self
-            .frame
-            .strands
-            .iter()
-            .map(|s| s.points.clone())
-            .collect();
-        write_strands(&dir.join(format!("{stem}.obj")), &pts)?;
-        let json = serde_json::json!({
-            "frame": frame,
-            "time": self.frame.time,
-            "strands": self.frame.strands.iter().map(|s| serde_json::json!({
-                "radius": s.radius,
-                "velocities": s.velocities.iter().map(|v| [v.x, v.y, v.z]).collect::<Vec<_>>(),
-            })).collect::<Vec<_>>(),
-        });
-        let text = json.to_string();
-        write_atomic(&dir.join(format!("{stem}.json")), |tmp| {
-            std::fs::write(tmp, &text).map_err(|e| e.to_string())
-        })?;
-        Ok(())
+        write_hair_frame(dir, &self.name, frame, &self.frame)
     }
+}
+
+/// Writes `state` as frame `frame` of the shot `name`:
+/// `<dir>/<name>_hair.<frame:04>.obj` and its velocity sidecar `.json`
+/// (format in the module doc), each atomically.
+pub fn write_hair_frame(
+    dir: &Path,
+    name: &str,
+    frame: u32,
+    state: &HairFrame,
+) -> Result<(), HairError> {
+    let stem = format!("{name}_hair.{frame:04}");
+    let pts: Vec<Vec<Vec3>> = state.strands.iter().map(|s| s.points.clone()).collect();
+    write_strands(&dir.join(format!("{stem}.obj")), &pts)?;
+    let json = serde_json::json!({
+        "frame": frame,
+        "time": state.time,
+        "strands": state.strands.iter().map(|s| serde_json::json!({
+            "radius": s.radius,
+            "velocities": s.velocities.iter().map(|v| [v.x, v.y, v.z]).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+    });
+    let text = json.to_string();
+    write_atomic(&dir.join(format!("{stem}.json")), |tmp| {
+        std::fs::write(tmp, &text).map_err(|e| e.to_string())
+    })?;
+    Ok(())
 }
