@@ -18,8 +18,7 @@ use glam::{IVec3, Vec3};
 
 pub use crate::scene::source_mode::SourceMode;
 
-use crate::grid::block::{block_index, Block, TileRing};
-use crate::grid::{Accessor, Field, GridValue, Topology, Transform};
+use crate::grid::{voxel_offset, Accessor, Field, GridValue, Topology, Transform, TILE_VOXELS};
 use crate::tools::activate::segment_distance;
 
 /// Inputs of one substep, on their own topology (any voxel size). Fields
@@ -51,13 +50,20 @@ pub struct Sources {
 }
 
 /// Reads a source field at the voxel centres and faces of one pyro tile:
-/// straight from a padded block when the source grid is aligned with the
+/// straight from the source tiles when the source grid is aligned with the
 /// pyro grid (the pipeline builds them so: a centre is the voxel itself, a
 /// face the mean of the two voxels beside it, exactly what trilinear
 /// sampling gives there), by trilinear sampling otherwise.
 pub enum SourceSampler<'a, T: GridValue> {
-    /// Same transform: a padded copy of the source tile.
-    Aligned(Block<T>),
+    /// Same transform: the source tile at the pyro tile and its three
+    /// lower neighbours (all a face reads), borrowed in place; `None` where
+    /// a tile is missing (the background is read there).
+    Aligned {
+        /// Centre tile, then the tiles at −x, −y, −z.
+        tiles: [Option<&'a [T; TILE_VOXELS]>; 4],
+        /// Value outside the source tiles.
+        background: T,
+    },
     /// Different transforms: trilinear sampling through an accessor.
     Resampled {
         /// Accessor into the source field.
@@ -81,7 +87,16 @@ impl<'a, T: GridValue> SourceSampler<'a, T> {
         tile: IVec3,
     ) -> Self {
         if source_topo.transform == pyro {
-            Self::Aligned(Block::gather(&TileRing::new(source_topo, tile), field))
+            let at = |d: IVec3| source_topo.slot(tile + d).map(|s| &field.tiles()[s]);
+            Self::Aligned {
+                tiles: [
+                    at(IVec3::ZERO),
+                    at(IVec3::NEG_X),
+                    at(IVec3::NEG_Y),
+                    at(IVec3::NEG_Z),
+                ],
+                background: field.background,
+            }
         } else {
             Self::Resampled {
                 acc: Accessor::new(source_topo, field),
@@ -92,11 +107,27 @@ impl<'a, T: GridValue> SourceSampler<'a, T> {
         }
     }
 
+    /// Aligned value at local voxel `l` (each axis in −1..8, at most one
+    /// axis negative): the centre tile or a lower neighbour.
+    #[inline(always)]
+    fn aligned(tiles: &[Option<&'a [T; TILE_VOXELS]>; 4], background: T, l: IVec3) -> T {
+        let t = if l.x < 0 {
+            tiles[1]
+        } else if l.y < 0 {
+            tiles[2]
+        } else if l.z < 0 {
+            tiles[3]
+        } else {
+            tiles[0]
+        };
+        t.map_or(background, |t| t[voxel_offset(l)])
+    }
+
     /// Value at the centre of local voxel `l`.
     #[inline]
     pub fn centre(&mut self, l: IVec3) -> T {
         match self {
-            Self::Aligned(b) => b.get(l),
+            Self::Aligned { tiles, background } => Self::aligned(tiles, *background, l),
             Self::Resampled {
                 acc,
                 pyro,
@@ -113,7 +144,12 @@ impl<'a, T: GridValue> SourceSampler<'a, T> {
     #[inline]
     pub fn face(&mut self, l: IVec3, a: usize) -> T {
         match self {
-            Self::Aligned(b) => b.face(block_index(l), a),
+            Self::Aligned { tiles, background } => {
+                // The same sum as a padded block's face: (here + below) / 2.
+                let here = Self::aligned(tiles, *background, l);
+                let below = Self::aligned(tiles, *background, l - IVec3::AXES[a]);
+                (here + below) * 0.5
+            }
             Self::Resampled {
                 acc,
                 pyro,

@@ -21,7 +21,7 @@ use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
 use super::cylinders::Cylinder;
-use crate::grid::{offset_to_local, tile_origin, Mask, Topology, Transform, TILE_VOXELS};
+use crate::grid::{tile_origin, voxel_offset, Mask, Topology, Transform, TILE_DIM, TILE_VOXELS};
 use crate::tools::activate::capsule_tiles;
 use crate::tools::tile_bins::TileBins;
 
@@ -74,31 +74,50 @@ pub fn rasterize(
             let mut emission = Box::new([0.0f32; TILE_VOXELS]);
             let mut vel = Box::new([Vec3::ZERO; TILE_VOXELS]);
             let mut mask = Mask::EMPTY;
-            let items = bins.items(b);
-            for o in 0..TILE_VOXELS {
-                let p = transform.index_to_world(origin + offset_to_local(o));
-                let (mut csum, mut vsum, mut e) = (0.0f32, Vec3::ZERO, 0.0f32);
-                for &i in items {
-                    let c = &cylinders[i as usize];
-                    let ab = c.b - c.a;
-                    let len2 = ab.length_squared();
-                    let t = if len2 > 0.0 {
-                        ((p - c.a).dot(ab) / len2).clamp(0.0, 1.0)
-                    } else {
-                        0.0
-                    };
-                    let d = p.distance(c.a + ab * t);
-                    let cov = smooth_coverage(d, c.ra + (c.rb - c.ra) * t, dx);
-                    if cov > 0.0 {
-                        csum += cov;
-                        vsum += c.va.lerp(c.vb, t) * cov;
-                        e = e.max(cov * noise(c, p));
+            // Capsule-major, but every voxel still sums its capsules in
+            // capsule order, so the bits are those of a voxel-major loop.
+            let mut csum = [0.0f32; TILE_VOXELS];
+            let mut vsum = [Vec3::ZERO; TILE_VOXELS];
+            let top = IVec3::splat(TILE_DIM - 1);
+            for &i in bins.items(b) {
+                let c = &cylinders[i as usize];
+                // Voxels that can be covered: within max(ra, rb) + dx/2 of
+                // the axis, padded by a voxel against rounding.
+                let reach = c.ra.max(c.rb) + dx;
+                let lo = transform.world_to_index(c.a.min(c.b) - Vec3::splat(reach));
+                let hi = transform.world_to_index(c.a.max(c.b) + Vec3::splat(reach));
+                let lo = (lo.floor().as_ivec3() - origin).max(IVec3::ZERO);
+                let hi = (hi.ceil().as_ivec3() - origin).min(top);
+                let ab = c.b - c.a;
+                let len2 = ab.length_squared();
+                for x in lo.x..=hi.x {
+                    for y in lo.y..=hi.y {
+                        for z in lo.z..=hi.z {
+                            let l = IVec3::new(x, y, z);
+                            let o = voxel_offset(l);
+                            let p = transform.index_to_world(origin + l);
+                            let t = if len2 > 0.0 {
+                                ((p - c.a).dot(ab) / len2).clamp(0.0, 1.0)
+                            } else {
+                                0.0
+                            };
+                            let d = p.distance(c.a + ab * t);
+                            let cov = smooth_coverage(d, c.ra + (c.rb - c.ra) * t, dx);
+                            if cov > 0.0 {
+                                csum[o] += cov;
+                                vsum[o] += c.va.lerp(c.vb, t) * cov;
+                                emission[o] = emission[o].max(cov * noise(c, p));
+                            }
+                        }
                     }
                 }
-                if csum > 0.0 {
+            }
+            for o in 0..TILE_VOXELS {
+                if csum[o] > 0.0 {
                     mask.set(o, true);
-                    emission[o] = e;
-                    vel[o] = vsum / csum;
+                    vel[o] = vsum[o] / csum[o];
+                } else {
+                    emission[o] = 0.0;
                 }
             }
             (!mask.is_empty()).then_some(SourceTile {
@@ -115,6 +134,7 @@ pub fn rasterize(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grid::offset_to_local;
     use crate::source::cylinders::NoiseId;
 
     #[test]
