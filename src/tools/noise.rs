@@ -39,11 +39,6 @@ pub fn random01(seed: u64, index: u64) -> f32 {
     (h >> 8) as f32 / (1u32 << 24) as f32
 }
 
-#[inline]
-fn lattice_hash(x: i32, y: i32, z: i32, seed: u32) -> u32 {
-    hash32(hash32(hash32(hash32(seed) ^ x as u32) ^ y as u32) ^ z as u32)
-}
-
 /// The 12 edge directions of a cube, Perlin's improved-noise gradients.
 const GRADIENTS: [Vec3; 12] = [
     Vec3::new(1.0, 1.0, 0.0),
@@ -100,8 +95,15 @@ pub fn perlin_with_gradient(p: Vec3, seed: u32) -> (f32, Vec3) {
         fade_derivative(f.y),
         fade_derivative(f.z),
     );
+    // Corner hash hash32(hash32(hash32(hash32(seed) ^ x) ^ y) ^ z), its x
+    // and y stages shared by the corners.
+    let hs = hash32(seed);
+    let hx = [hash32(hs ^ ix as u32), hash32(hs ^ (ix + 1) as u32)];
+    let hxy = |dx: i32, dy: i32| hash32(hx[dx as usize] ^ (iy + dy) as u32);
+    let hxy = [[hxy(0, 0), hxy(0, 1)], [hxy(1, 0), hxy(1, 1)]];
     let corner = |dx: i32, dy: i32, dz: i32| {
-        let g = GRADIENTS[(lattice_hash(ix + dx, iy + dy, iz + dz, seed) % 12) as usize];
+        let h = hash32(hxy[dx as usize][dy as usize] ^ (iz + dz) as u32);
+        let g = GRADIENTS[(h % 12) as usize];
         (g.dot(f - Vec3::new(dx as f32, dy as f32, dz as f32)), g)
     };
     let (ux, uy, uz) = (Vec3::X * du.x, Vec3::Y * du.y, Vec3::Z * du.z);

@@ -53,17 +53,29 @@ impl TileBins {
         self.index.clear();
         self.pairs.clear();
         self.seen.clear();
+        // Neighbouring items mostly touch the tile the last one did: check
+        // it before the hash map.
+        let mut last: Option<(IVec3, u32)> = None;
         for item in 0..count {
             self.scratch_tiles.clear();
             tiles_of(item, &mut self.scratch_tiles);
-            self.scratch_tiles.sort_unstable_by_key(|t| t.to_array());
-            self.scratch_tiles.dedup();
+            if self.scratch_tiles.len() > 1 {
+                self.scratch_tiles.sort_unstable_by_key(|t| t.to_array());
+                self.scratch_tiles.dedup();
+            }
             for &t in &self.scratch_tiles {
-                let next = self.seen.len() as u32;
-                let bin = *self.index.entry(t).or_insert(next);
-                if bin == next {
-                    self.seen.push(t);
-                }
+                let bin = match last {
+                    Some((lt, lb)) if lt == t => lb,
+                    _ => {
+                        let next = self.seen.len() as u32;
+                        let bin = *self.index.entry(t).or_insert(next);
+                        if bin == next {
+                            self.seen.push(t);
+                        }
+                        last = Some((t, bin));
+                        bin
+                    }
+                };
                 self.pairs.push((bin, item as u32));
             }
         }
