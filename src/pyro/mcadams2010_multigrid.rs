@@ -132,7 +132,7 @@ fn parent(m: usize, n: usize) -> usize {
 /// six neighbours.
 #[inline(always)]
 fn neighbour_rows<const M: usize>(pad: &[f32], p: usize, c: usize) -> [[f32; M]; 2] {
-    let row = |o: usize| -> &[f32] { &pad[o..o + M] };
+    let row = |o: usize| span::<M, f32>(pad, o);
     let (xm, xp, ym, yp) = (row(c - p * p), row(c + p * p), row(c - p), row(c + p));
     let (zm, centre, zp) = (row(c - 1), row(c), row(c + 1));
     let mut out = [[0.0; M]; 2];
@@ -155,61 +155,60 @@ struct View<'a, D = f32> {
 /// Padded edge of the largest block (8³ + one layer each side).
 const PADDED: usize = 1000;
 
-/// Fills `pad` ((M+2)³) with `own(n, parent)` over tile `s` and
-/// `face(t, n, parent)` over the facing layers of its six neighbour tiles
-/// (0 where missing); `n` is the cell's index in its `M³` block and
-/// `parent` that of its parent in the `(M/2)³` block. One loop per face
-/// (no per-cell branching on the direction).
+/// Fills `pad` ((M+2)³) over tile `s` and the facing layers of its six
+/// neighbour tiles (0 where missing) from `row(t, n)`: the values of the M
+/// cells of tile `t` starting at cell `n` along k (the x and y faces and
+/// the tile itself are copied row by row), and `cell(t, n)` for the single
+/// cells of the z faces. Edges and corners of the pad are never read.
 #[inline(always)]
 fn fill<const M: usize>(
     nb: &Neighbours,
     s: usize,
-    own: impl Fn(usize, usize) -> f32,
-    face: impl Fn(usize, usize, usize) -> f32,
+    row: impl Fn(usize, usize) -> [f32; M],
+    cell: impl Fn(usize, usize) -> f32,
     pad: &mut [f32; PADDED],
 ) {
-    let (p, h) = (M + 2, M / 2);
+    let p = M + 2;
     let pi = |i: usize, j: usize, k: usize| (i * p + j) * p + k;
+    let mut put = |at: usize, v: [f32; M]| pad[at..at + M].copy_from_slice(&v);
     for i in 0..M {
         for j in 0..M {
-            let (row, dst) = (at(M, i, j, 0), pi(i + 1, j + 1, 1));
-            let prow = at(h.max(1), i / 2, j / 2, 0);
-            for k in 0..M {
-                pad[dst + k] = own(row + k, prow + k / 2);
-            }
+            put(pi(i + 1, j + 1, 1), row(s, at(M, i, j, 0)));
         }
     }
     let last = M - 1;
     let ns = nb.of(s);
-    let f = &face;
-    layer::<M>(pad, ns[0], f, |a, b| (pi(M + 1, a + 1, b + 1), [0, a, b]));
-    layer::<M>(pad, ns[1], f, |a, b| (pi(0, a + 1, b + 1), [last, a, b]));
-    layer::<M>(pad, ns[2], f, |a, b| (pi(a + 1, M + 1, b + 1), [a, 0, b]));
-    layer::<M>(pad, ns[3], f, |a, b| (pi(a + 1, 0, b + 1), [a, last, b]));
-    layer::<M>(pad, ns[4], f, |a, b| (pi(a + 1, b + 1, M + 1), [a, b, 0]));
-    layer::<M>(pad, ns[5], f, |a, b| (pi(a + 1, b + 1, 0), [a, b, last]));
-}
-
-/// One face layer of [`fill`] from neighbour tile `t` (`u32::MAX`: none,
-/// zeros); `cell(a, b)` gives the padded index and the neighbour's cell.
-#[inline(always)]
-fn layer<const M: usize>(
-    pad: &mut [f32; PADDED],
-    t: u32,
-    face: &impl Fn(usize, usize, usize) -> f32,
-    cell: impl Fn(usize, usize) -> (usize, [usize; 3]),
-) {
-    let h = (M / 2).max(1);
+    let rows = |t: u32, n: usize| {
+        if t == u32::MAX {
+            [0.0; M]
+        } else {
+            row(t as usize, n)
+        }
+    };
     for a in 0..M {
-        for b in 0..M {
-            let (at_pad, [i, j, k]) = cell(a, b);
-            pad[at_pad] = if t == u32::MAX {
-                0.0
-            } else {
-                face(t as usize, at(M, i, j, k), at(h, i / 2, j / 2, k / 2))
-            };
+        put(pi(M + 1, a + 1, 1), rows(ns[0], at(M, 0, a, 0)));
+        put(pi(0, a + 1, 1), rows(ns[1], at(M, last, a, 0)));
+        put(pi(a + 1, M + 1, 1), rows(ns[2], at(M, a, 0, 0)));
+        put(pi(a + 1, 0, 1), rows(ns[3], at(M, a, last, 0)));
+    }
+    for (t, k, kp) in [(ns[4], 0, M + 1), (ns[5], last, 0)] {
+        for a in 0..M {
+            for b in 0..M {
+                pad[pi(a + 1, b + 1, kp)] = if t == u32::MAX {
+                    0.0
+                } else {
+                    cell(t as usize, at(M, a, b, k))
+                };
+            }
         }
     }
+}
+
+/// The M values of `v` from index `n` as a fixed-size array (no bounds
+/// checks in the loops over it).
+#[inline(always)]
+fn span<const M: usize, T: Copy>(v: &[T], n: usize) -> &[T; M] {
+    v[n..n + M].try_into().expect("span of M")
 }
 
 /// ω / D of tile `s` (0 off the unknowns).
@@ -260,33 +259,40 @@ impl Diag for u8 {
 fn restrict<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, y: &mut [f32], next: &mut [f32]) {
     debug_assert_eq!(v.m, M);
     let (c, h, p) = (M * M * M, M / 2, M + 2);
+    // ω b / D over M cells of tile t from cell n.
+    let row = |t: usize, n: usize| -> [f32; M] {
+        let (b, d) = (
+            span::<M, _>(v.b, t * c + n),
+            span::<M, _>(v.diag, t * c + n),
+        );
+        std::array::from_fn(|k| b[k] * d[k].omega_inverse())
+    };
+    let cell = |t: usize, n: usize| v.b[t * c + n] * v.diag[t * c + n].omega_inverse();
     y.par_chunks_mut(c)
         .zip(next.par_chunks_mut(h * h * h))
         .enumerate()
         .for_each_init(
-            || ([0.0f32; PADDED], [0.0f32; 512]),
-            |(pad, inv), (s, (y, o))| {
-                inverse::<M, _>(&v, s, inv);
+            || [0.0f32; PADDED],
+            |pad, (s, (y, o))| {
                 let (bs, ds) = (&v.b[s * c..(s + 1) * c], &v.diag[s * c..(s + 1) * c]);
-                let face = |t: usize, n: usize| v.b[t * c + n] * v.diag[t * c + n].omega_inverse();
-                fill::<M>(nb, s, |n, _| bs[n] * inv[n], |t, n, _| face(t, n), pad);
+                fill::<M>(nb, s, row, cell, pad);
                 o.fill(0.0);
                 for i in 0..M {
                     for j in 0..M {
                         let (row, cc) = (at(M, i, j, 0), ((i + 1) * p + j + 1) * p + 1);
                         let orow = at(h, i / 2, j / 2, 0);
                         let nbs = neighbour_rows::<M>(pad, p, cc);
-                        let (ys, bs, ds) =
-                            (&mut y[row..row + M], &bs[row..row + M], &ds[row..row + M]);
-                        let mut res = [0.0f32; 8];
+                        let (bs, ds) = (span::<M, _>(bs, row), span::<M, _>(ds, row));
+                        let mut res = [0.0f32; M];
                         for k in 0..M {
                             let d: f32 = ds[k].into();
                             let az = d * nbs[0][k] - v.scale * nbs[1][k];
                             res[k] = if d > 0.0 { bs[k] - az } else { 0.0 };
-                            ys[k] = res[k];
                         }
+                        y[row..row + M].copy_from_slice(&res);
+                        let o = &mut o[orow..orow + h.max(1)];
                         for k in 0..M {
-                            o[orow + k / 2] += res[k];
+                            o[k / 2] += res[k];
                         }
                     }
                 }
@@ -302,7 +308,28 @@ fn restrict<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, y: &mut [f32],
 fn post<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, e: &[f32], yz: &mut [f32]) -> f64 {
     debug_assert_eq!(v.m, M);
     let (c, h, p) = (M * M * M, M / 2, M + 2);
-    let hc = h * h * h;
+    let (hc, hm) = (h * h * h, h.max(1));
+    // P e over M cells of tile t from cell n (0 off the unknowns).
+    let row = |t: usize, n: usize| -> [f32; M] {
+        let (i, j) = (n / (M * M), (n / M) % M);
+        let es = &e[t * hc + at(hm, i / 2, j / 2, 0)..][..hm];
+        let d = span::<M, _>(v.diag, t * c + n);
+        std::array::from_fn(|k| {
+            if Into::<f32>::into(d[k]) > 0.0 {
+                es[k / 2]
+            } else {
+                0.0
+            }
+        })
+    };
+    let cell = |t: usize, n: usize| {
+        let (i, j, k) = (n / (M * M), (n / M) % M, n % M);
+        if Into::<f32>::into(v.diag[t * c + n]) > 0.0 {
+            e[t * hc + at(hm, i / 2, j / 2, k / 2)]
+        } else {
+            0.0
+        }
+    };
     let parts: Vec<f64> = yz
         .par_chunks_mut(c)
         .enumerate()
@@ -311,38 +338,27 @@ fn post<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, e: &[f32], yz: &mu
             |(pad, inv), (s, yz)| {
                 inverse::<M, _>(&v, s, inv);
                 let (bs, ds) = (&v.b[s * c..(s + 1) * c], &v.diag[s * c..(s + 1) * c]);
-                let es = &e[s * hc..(s + 1) * hc];
-                let own = |n: usize, parent: usize| {
-                    if Into::<f32>::into(ds[n]) > 0.0 {
-                        es[parent]
-                    } else {
-                        0.0
-                    }
-                };
-                let face = |t: usize, n: usize, parent: usize| {
-                    if Into::<f32>::into(v.diag[t * c + n]) > 0.0 {
-                        e[t * hc + parent]
-                    } else {
-                        0.0
-                    }
-                };
-                fill::<M>(nb, s, own, face, pad);
+                fill::<M>(nb, s, row, cell, pad);
                 let mut part = 0.0f64;
                 for i in 0..M {
                     for j in 0..M {
                         let (row, cc) = (at(M, i, j, 0), ((i + 1) * p + j + 1) * p + 1);
-                        let mut dot = 0.0f32;
                         let nbs = neighbour_rows::<M>(pad, p, cc);
-                        let (yz, bs, ds) =
-                            (&mut yz[row..row + M], &bs[row..row + M], &ds[row..row + M]);
-                        let inv = &inv[row..row + M];
+                        let (bs, ds) = (span::<M, _>(bs, row), span::<M, _>(ds, row));
+                        let inv = span::<M, _>(inv, row);
+                        let yz: &mut [f32; M] = (&mut yz[row..row + M]).try_into().expect("row");
+                        let mut zb = [0.0f32; M];
                         for k in 0..M {
                             let d: f32 = ds[k].into();
                             let ape = d * nbs[0][k] - v.scale * nbs[1][k];
                             // inv = 0 and P e = 0 off the unknowns: z stays 0.
                             let z = nbs[0][k] + (bs[k] + yz[k] - ape) * inv[k];
                             yz[k] = z;
-                            dot += z * bs[k];
+                            zb[k] = z * bs[k];
+                        }
+                        let mut dot = 0.0f32;
+                        for v in zb {
+                            dot += v;
                         }
                         part += dot as f64;
                     }

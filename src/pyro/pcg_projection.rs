@@ -313,22 +313,27 @@ fn apply_dot(
                 }
                 let dgs = &dg[s];
                 let mut part = 0.0f64;
+                let row8 = |o: usize| -> &[f32; 8] { pad[o..o + 8].try_into().expect("row") };
                 for i in 0..8 {
                     for j in 0..8 {
-                        let mut row = 0.0f32;
+                        let n = i * 64 + j * 8;
+                        let c = pidx(i + 1, j + 1, 1);
+                        let (xm, xp) = (row8(c - PAD * PAD), row8(c + PAD * PAD));
+                        let (ym, yp) = (row8(c - PAD), row8(c + PAD));
+                        let (zm, centre, zp) = (row8(c - 1), row8(c), row8(c + 1));
+                        let ds: &[u8; 8] = dgs[n..n + 8].try_into().expect("row");
+                        let out: &mut [f32; 8] = (&mut tile[n..n + 8]).try_into().expect("row");
+                        let mut prod = [0.0f32; 8];
                         for k in 0..8 {
-                            let n = i * 64 + j * 8 + k;
-                            let c = pidx(i + 1, j + 1, k + 1);
-                            let sum = pad[c - PAD * PAD]
-                                + pad[c + PAD * PAD]
-                                + pad[c - PAD]
-                                + pad[c + PAD]
-                                + pad[c - 1]
-                                + pad[c + 1];
-                            let d = dgs[n] as f32;
-                            let v = if d > 0.0 { d * pad[c] - sum } else { 0.0 };
-                            tile[n] = v;
-                            row += v * pad[c];
+                            let sum = xm[k] + xp[k] + ym[k] + yp[k] + zm[k] + zp[k];
+                            let d = ds[k] as f32;
+                            let v = if d > 0.0 { d * centre[k] - sum } else { 0.0 };
+                            out[k] = v;
+                            prod[k] = v * centre[k];
+                        }
+                        let mut row = 0.0f32;
+                        for v in prod {
+                            row += v;
                         }
                         part += row as f64;
                     }
@@ -556,14 +561,17 @@ fn update_solution(
                 }
                 None => ds.copy_from_slice(zs),
             }
+            for ((x, r), (&d, &q)) in xs.iter_mut().zip(rs.iter_mut()).zip(ds.iter().zip(qs)) {
+                *x += a * d;
+                *r -= a * q;
+            }
+            // The sum stays sequential per row of 8 (the same bits), apart
+            // from the vectorised updates above.
             let mut part = 0.0f64;
-            for j in 0..64 {
+            for rs in rs.chunks_exact(8) {
                 let mut row = 0.0f32;
-                for k in 0..8 {
-                    let n = j * 8 + k;
-                    xs[n] += a * ds[n];
-                    rs[n] -= a * qs[n];
-                    row += rs[n] * rs[n];
+                for &r in rs {
+                    row += r * r;
                 }
                 part += row as f64;
             }
