@@ -153,7 +153,7 @@ struct View<'a, D = f32> {
 }
 
 /// Padded edge of the largest block (8³ + one layer each side).
-const PADDED: usize = 1000;
+pub(crate) const PADDED: usize = 1000;
 
 /// Fills `pad` ((M+2)³) over tile `s` and the facing layers of its six
 /// neighbour tiles (0 where missing) from `row(t, n)`: the values of the M
@@ -161,7 +161,7 @@ const PADDED: usize = 1000;
 /// the tile itself are copied row by row), and `cell(t, n)` for the single
 /// cells of the z faces. Edges and corners of the pad are never read.
 #[inline(always)]
-fn fill<const M: usize>(
+pub(crate) fn fill<const M: usize>(
     nb: &Neighbours,
     s: usize,
     row: impl Fn(usize, usize) -> [f32; M],
@@ -209,6 +209,18 @@ fn fill<const M: usize>(
 #[inline(always)]
 fn span<const M: usize, T: Copy>(v: &[T], n: usize) -> &[T; M] {
     v[n..n + M].try_into().expect("span of M")
+}
+
+/// Fewest tiles per rayon job on a level of edge M: the coarse levels
+/// hold so little work per tile that splitting costs more than it saves
+/// (level 2 runs serially).
+#[inline]
+fn min_tiles<const M: usize>() -> usize {
+    match M {
+        8 => 1,
+        4 => 16,
+        _ => usize::MAX,
+    }
 }
 
 /// ω / D of tile `s` (0 off the unknowns).
@@ -271,6 +283,7 @@ fn restrict<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, y: &mut [f32],
     y.par_chunks_mut(c)
         .zip(next.par_chunks_mut(h * h * h))
         .enumerate()
+        .with_min_len(min_tiles::<M>())
         .for_each_init(
             || [0.0f32; PADDED],
             |pad, (s, (y, o))| {
@@ -333,6 +346,7 @@ fn post<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, e: &[f32], yz: &mu
     let parts: Vec<f64> = yz
         .par_chunks_mut(c)
         .enumerate()
+        .with_min_len(min_tiles::<M>())
         .map_init(
             || ([0.0f32; PADDED], [0.0f32; 512]),
             |(pad, inv), (s, yz)| {

@@ -228,36 +228,31 @@ fn pidx(i: usize, j: usize, k: usize) -> usize {
     (i * PAD + j) * PAD + k
 }
 
-/// Copies tile `s` of `x` and the facing layers of its six neighbours
-/// (zero where a neighbour is missing) into `pad`.
-fn gather(x: &Field<f32>, nb: &Neighbours, s: usize, pad: &mut [f32; PAD * PAD * PAD]) {
-    let t = &x.tiles()[s];
-    for i in 0..8 {
-        for j in 0..8 {
-            let at = pidx(i + 1, j + 1, 1);
-            pad[at..at + 8].copy_from_slice(&t[i * 64 + j * 8..i * 64 + j * 8 + 8]);
-        }
-    }
-    let ns = nb.of(s);
-    let zero = [0.0f32; 512];
-    let tile = |d: usize| {
-        if ns[d] == u32::MAX {
-            &zero
-        } else {
-            &x.tiles()[ns[d] as usize]
+/// Fills `pad` with z + β·d (z alone when `d` is `None`) over tile `s`
+/// and the facing layers of its six neighbours (zero where missing).
+fn gather(
+    nb: &Neighbours,
+    s: usize,
+    z: &Field<f32>,
+    d: Option<(&Field<f32>, f32)>,
+    pad: &mut [f32; PAD * PAD * PAD],
+) {
+    let (zt, dt) = (z.tiles(), d.map(|(d, b)| (d.tiles(), b)));
+    let row = |t: usize, n: usize| -> [f32; 8] {
+        let z: &[f32; 8] = zt[t][n..n + 8].try_into().expect("row");
+        match dt {
+            Some((dt, beta)) => {
+                let d: &[f32; 8] = dt[t][n..n + 8].try_into().expect("row");
+                std::array::from_fn(|k| z[k] + beta * d[k])
+            }
+            None => *z,
         }
     };
-    let (px, nx, py, ny, pz, nz) = (tile(0), tile(1), tile(2), tile(3), tile(4), tile(5));
-    for a in 0..8 {
-        for b in 0..8 {
-            pad[pidx(9, a + 1, b + 1)] = px[(a << 3) | b];
-            pad[pidx(0, a + 1, b + 1)] = nx[(7 << 6) | (a << 3) | b];
-            pad[pidx(a + 1, 9, b + 1)] = py[(a << 6) | b];
-            pad[pidx(a + 1, 0, b + 1)] = ny[(a << 6) | (7 << 3) | b];
-            pad[pidx(a + 1, b + 1, 9)] = pz[(a << 6) | (b << 3)];
-            pad[pidx(a + 1, b + 1, 0)] = nz[(a << 6) | (b << 3) | 7];
-        }
-    }
+    let cell = |t: usize, n: usize| match dt {
+        Some((dt, beta)) => zt[t][n] + beta * dt[t][n],
+        None => zt[t][n],
+    };
+    crate::pyro::mcadams2010_multigrid::fill::<8>(nb, s, row, cell, pad);
 }
 
 /// The matrix diagonal per voxel: non-solid neighbours on fluid cells, 0
@@ -301,16 +296,9 @@ fn apply_dot(
         .par_iter_mut()
         .enumerate()
         .map_init(
-            || Box::new([[0.0f32; PAD * PAD * PAD]; 2]),
-            |pads, (s, tile)| {
-                let [pad, old] = &mut **pads;
-                gather(z, nb, s, pad);
-                if let Some((d, beta)) = d {
-                    gather(d, nb, s, old);
-                    for (p, &o) in pad.iter_mut().zip(old.iter()) {
-                        *p += beta * o;
-                    }
-                }
+            || Box::new([0.0f32; PAD * PAD * PAD]),
+            |pad, (s, tile)| {
+                gather(nb, s, z, d, pad);
                 let dgs = &dg[s];
                 let mut part = 0.0f64;
                 let row8 = |o: usize| -> &[f32; 8] { pad[o..o + 8].try_into().expect("row") };
