@@ -164,10 +164,11 @@ pub(crate) const PADDED: usize = 1000;
 pub(crate) fn fill<const M: usize>(
     nb: &Neighbours,
     s: usize,
-    row: impl Fn(usize, usize) -> [f32; M],
-    cell: impl Fn(usize, usize) -> f32,
+    src: &impl Source<M>,
     pad: &mut [f32; PADDED],
 ) {
+    let row = |t: usize, n: usize| src.row(t, n);
+    let cell = |t: usize, n: usize| src.cell(t, n);
     let p = M + 2;
     let pi = |i: usize, j: usize, k: usize| (i * p + j) * p + k;
     let mut put = |at: usize, v: [f32; M]| pad[at..at + M].copy_from_slice(&v);
@@ -200,6 +201,68 @@ pub(crate) fn fill<const M: usize>(
                     cell(t as usize, at(M, a, b, k))
                 };
             }
+        }
+    }
+}
+
+/// The values [`fill`] copies: methods rather than closures so that they
+/// are always inlined into the row loops.
+pub(crate) trait Source<const M: usize> {
+    /// The M cells of tile `t` from cell `n` along k.
+    fn row(&self, t: usize, n: usize) -> [f32; M];
+    /// Cell `n` of tile `t`.
+    fn cell(&self, t: usize, n: usize) -> f32;
+}
+
+/// ω b / D of a level (the pre-smoothed solution from zero).
+struct Smoothed<'a, D>(View<'a, D>);
+impl<const M: usize, D: Diag> Source<M> for Smoothed<'_, D> {
+    #[inline(always)]
+    fn row(&self, t: usize, n: usize) -> [f32; M] {
+        let (v, c) = (&self.0, M * M * M);
+        let (b, d) = (
+            span::<M, _>(v.b, t * c + n),
+            span::<M, _>(v.diag, t * c + n),
+        );
+        std::array::from_fn(|k| b[k] * d[k].omega_inverse())
+    }
+    #[inline(always)]
+    fn cell(&self, t: usize, n: usize) -> f32 {
+        let (v, c) = (&self.0, M * M * M);
+        v.b[t * c + n] * v.diag[t * c + n].omega_inverse()
+    }
+}
+
+/// P e, the coarse correction `e` (edge M/2 per tile) injected onto a
+/// level's unknowns (0 elsewhere).
+struct Prolonged<'a, D> {
+    v: View<'a, D>,
+    e: &'a [f32],
+}
+impl<const M: usize, D: Diag> Source<M> for Prolonged<'_, D> {
+    #[inline(always)]
+    fn row(&self, t: usize, n: usize) -> [f32; M] {
+        let (c, h) = (M * M * M, (M / 2).max(1));
+        let (i, j) = (n / (M * M), (n / M) % M);
+        let es = &self.e[t * h * h * h + at(h, i / 2, j / 2, 0)..][..h];
+        let d = span::<M, _>(self.v.diag, t * c + n);
+        let pe: [f32; M] = std::array::from_fn(|k| es[k / 2]);
+        std::array::from_fn(|k| {
+            if Into::<f32>::into(d[k]) > 0.0 {
+                pe[k]
+            } else {
+                0.0
+            }
+        })
+    }
+    #[inline(always)]
+    fn cell(&self, t: usize, n: usize) -> f32 {
+        let (c, h) = (M * M * M, (M / 2).max(1));
+        let (i, j, k) = (n / (M * M), (n / M) % M, n % M);
+        if Into::<f32>::into(self.v.diag[t * c + n]) > 0.0 {
+            self.e[t * h * h * h + at(h, i / 2, j / 2, k / 2)]
+        } else {
+            0.0
         }
     }
 }
@@ -271,15 +334,6 @@ impl Diag for u8 {
 fn restrict<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, y: &mut [f32], next: &mut [f32]) {
     debug_assert_eq!(v.m, M);
     let (c, h, p) = (M * M * M, M / 2, M + 2);
-    // ω b / D over M cells of tile t from cell n.
-    let row = |t: usize, n: usize| -> [f32; M] {
-        let (b, d) = (
-            span::<M, _>(v.b, t * c + n),
-            span::<M, _>(v.diag, t * c + n),
-        );
-        std::array::from_fn(|k| b[k] * d[k].omega_inverse())
-    };
-    let cell = |t: usize, n: usize| v.b[t * c + n] * v.diag[t * c + n].omega_inverse();
     y.par_chunks_mut(c)
         .zip(next.par_chunks_mut(h * h * h))
         .enumerate()
@@ -288,7 +342,7 @@ fn restrict<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, y: &mut [f32],
             || [0.0f32; PADDED],
             |pad, (s, (y, o))| {
                 let (bs, ds) = (&v.b[s * c..(s + 1) * c], &v.diag[s * c..(s + 1) * c]);
-                fill::<M>(nb, s, row, cell, pad);
+                fill::<M>(nb, s, &Smoothed(v), pad);
                 o.fill(0.0);
                 for i in 0..M {
                     for j in 0..M {
@@ -320,29 +374,7 @@ fn restrict<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, y: &mut [f32],
 /// out) and returns b·z from per-tile partial sums added in slot order.
 fn post<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, e: &[f32], yz: &mut [f32]) -> f64 {
     debug_assert_eq!(v.m, M);
-    let (c, h, p) = (M * M * M, M / 2, M + 2);
-    let (hc, hm) = (h * h * h, h.max(1));
-    // P e over M cells of tile t from cell n (0 off the unknowns).
-    let row = |t: usize, n: usize| -> [f32; M] {
-        let (i, j) = (n / (M * M), (n / M) % M);
-        let es = &e[t * hc + at(hm, i / 2, j / 2, 0)..][..hm];
-        let d = span::<M, _>(v.diag, t * c + n);
-        std::array::from_fn(|k| {
-            if Into::<f32>::into(d[k]) > 0.0 {
-                es[k / 2]
-            } else {
-                0.0
-            }
-        })
-    };
-    let cell = |t: usize, n: usize| {
-        let (i, j, k) = (n / (M * M), (n / M) % M, n % M);
-        if Into::<f32>::into(v.diag[t * c + n]) > 0.0 {
-            e[t * hc + at(hm, i / 2, j / 2, k / 2)]
-        } else {
-            0.0
-        }
-    };
+    let (c, p) = (M * M * M, M + 2);
     let parts: Vec<f64> = yz
         .par_chunks_mut(c)
         .enumerate()
@@ -352,7 +384,7 @@ fn post<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, e: &[f32], yz: &mu
             |(pad, inv), (s, yz)| {
                 inverse::<M, _>(&v, s, inv);
                 let (bs, ds) = (&v.b[s * c..(s + 1) * c], &v.diag[s * c..(s + 1) * c]);
-                fill::<M>(nb, s, row, cell, pad);
+                fill::<M>(nb, s, &Prolonged { v, e }, pad);
                 let mut part = 0.0f64;
                 for i in 0..M {
                     for j in 0..M {

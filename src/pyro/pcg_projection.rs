@@ -42,7 +42,7 @@
 use glam::{IVec3, Vec3};
 
 use crate::grid::{offset_to_local, Field, Mask, Topology};
-use crate::pyro::mcadams2010_multigrid::Multigrid;
+use crate::pyro::mcadams2010_multigrid::{Multigrid, Source};
 pub use crate::pyro::parameters::Preconditioner;
 use crate::pyro::sources::Collider;
 use crate::pyro::voxels::{par_tiles, par_tiles_sum, Neighbours};
@@ -237,22 +237,37 @@ fn gather(
     d: Option<(&Field<f32>, f32)>,
     pad: &mut [f32; PAD * PAD * PAD],
 ) {
-    let (zt, dt) = (z.tiles(), d.map(|(d, b)| (d.tiles(), b)));
-    let row = |t: usize, n: usize| -> [f32; 8] {
-        let z: &[f32; 8] = zt[t][n..n + 8].try_into().expect("row");
-        match dt {
+    let src = Combined {
+        z: z.tiles(),
+        d: d.map(|(d, b)| (d.tiles(), b)),
+    };
+    crate::pyro::mcadams2010_multigrid::fill::<8>(nb, s, &src, pad);
+}
+
+/// z + β·d (z alone without d), as [`gather`] copies it.
+struct Combined<'a> {
+    z: &'a [[f32; 512]],
+    d: Option<(&'a [[f32; 512]], f32)>,
+}
+impl Source<8> for Combined<'_> {
+    #[inline(always)]
+    fn row(&self, t: usize, n: usize) -> [f32; 8] {
+        let z: &[f32; 8] = self.z[t][n..n + 8].try_into().expect("row");
+        match self.d {
             Some((dt, beta)) => {
                 let d: &[f32; 8] = dt[t][n..n + 8].try_into().expect("row");
                 std::array::from_fn(|k| z[k] + beta * d[k])
             }
             None => *z,
         }
-    };
-    let cell = |t: usize, n: usize| match dt {
-        Some((dt, beta)) => zt[t][n] + beta * dt[t][n],
-        None => zt[t][n],
-    };
-    crate::pyro::mcadams2010_multigrid::fill::<8>(nb, s, row, cell, pad);
+    }
+    #[inline(always)]
+    fn cell(&self, t: usize, n: usize) -> f32 {
+        match self.d {
+            Some((dt, beta)) => self.z[t][n] + beta * dt[t][n],
+            None => self.z[t][n],
+        }
+    }
 }
 
 /// The matrix diagonal per voxel: non-solid neighbours on fluid cells, 0
