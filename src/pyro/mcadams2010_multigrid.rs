@@ -324,7 +324,12 @@ const OMEGA_INVERSE: [f32; 8] = {
 impl Diag for u8 {
     #[inline(always)]
     fn omega_inverse(self) -> f32 {
-        OMEGA_INVERSE[(self & 7) as usize]
+        // The table's bits (both divide in f32), but vectorisable in rows.
+        debug_assert_eq!(
+            OMEGA_INVERSE[(self & 7) as usize],
+            f32::from(self).omega_inverse()
+        );
+        f32::from(self).omega_inverse()
     }
 }
 
