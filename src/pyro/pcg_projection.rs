@@ -42,7 +42,7 @@
 use glam::{IVec3, Vec3};
 
 use crate::grid::{offset_to_local, Field, Mask, Topology};
-use crate::pyro::mcadams2010_multigrid::Multigrid;
+use crate::pyro::mcadams2010_multigrid::{Multigrid, Source};
 pub use crate::pyro::parameters::Preconditioner;
 use crate::pyro::sources::Collider;
 use crate::pyro::voxels::{par_tiles, par_tiles_sum, Neighbours};
@@ -228,34 +228,44 @@ fn pidx(i: usize, j: usize, k: usize) -> usize {
     (i * PAD + j) * PAD + k
 }
 
-/// Copies tile `s` of `x` and the facing layers of its six neighbours
-/// (zero where a neighbour is missing) into `pad`.
-fn gather(x: &Field<f32>, nb: &Neighbours, s: usize, pad: &mut [f32; PAD * PAD * PAD]) {
-    let t = &x.tiles()[s];
-    for i in 0..8 {
-        for j in 0..8 {
-            let at = pidx(i + 1, j + 1, 1);
-            pad[at..at + 8].copy_from_slice(&t[i * 64 + j * 8..i * 64 + j * 8 + 8]);
+/// Fills `pad` with z + β·d (z alone when `d` is `None`) over tile `s`
+/// and the facing layers of its six neighbours (zero where missing).
+fn gather(
+    nb: &Neighbours,
+    s: usize,
+    z: &Field<f32>,
+    d: Option<(&Field<f32>, f32)>,
+    pad: &mut [f32; PAD * PAD * PAD],
+) {
+    let src = Combined {
+        z: z.tiles(),
+        d: d.map(|(d, b)| (d.tiles(), b)),
+    };
+    crate::pyro::mcadams2010_multigrid::fill::<8>(nb, s, &src, pad);
+}
+
+/// z + β·d (z alone without d), as [`gather`] copies it.
+struct Combined<'a> {
+    z: &'a [[f32; 512]],
+    d: Option<(&'a [[f32; 512]], f32)>,
+}
+impl Source<8> for Combined<'_> {
+    #[inline(always)]
+    fn row(&self, t: usize, n: usize) -> [f32; 8] {
+        let z: &[f32; 8] = self.z[t][n..n + 8].try_into().expect("row");
+        match self.d {
+            Some((dt, beta)) => {
+                let d: &[f32; 8] = dt[t][n..n + 8].try_into().expect("row");
+                std::array::from_fn(|k| z[k] + beta * d[k])
+            }
+            None => *z,
         }
     }
-    let ns = nb.of(s);
-    let zero = [0.0f32; 512];
-    let tile = |d: usize| {
-        if ns[d] == u32::MAX {
-            &zero
-        } else {
-            &x.tiles()[ns[d] as usize]
-        }
-    };
-    let (px, nx, py, ny, pz, nz) = (tile(0), tile(1), tile(2), tile(3), tile(4), tile(5));
-    for a in 0..8 {
-        for b in 0..8 {
-            pad[pidx(9, a + 1, b + 1)] = px[(a << 3) | b];
-            pad[pidx(0, a + 1, b + 1)] = nx[(7 << 6) | (a << 3) | b];
-            pad[pidx(a + 1, 9, b + 1)] = py[(a << 6) | b];
-            pad[pidx(a + 1, 0, b + 1)] = ny[(a << 6) | (7 << 3) | b];
-            pad[pidx(a + 1, b + 1, 9)] = pz[(a << 6) | (b << 3)];
-            pad[pidx(a + 1, b + 1, 0)] = nz[(a << 6) | (b << 3) | 7];
+    #[inline(always)]
+    fn cell(&self, t: usize, n: usize) -> f32 {
+        match self.d {
+            Some((dt, beta)) => self.z[t][n] + beta * dt[t][n],
+            None => self.z[t][n],
         }
     }
 }
@@ -301,34 +311,32 @@ fn apply_dot(
         .par_iter_mut()
         .enumerate()
         .map_init(
-            || Box::new([[0.0f32; PAD * PAD * PAD]; 2]),
-            |pads, (s, tile)| {
-                let [pad, old] = &mut **pads;
-                gather(z, nb, s, pad);
-                if let Some((d, beta)) = d {
-                    gather(d, nb, s, old);
-                    for (p, &o) in pad.iter_mut().zip(old.iter()) {
-                        *p += beta * o;
-                    }
-                }
+            || Box::new([0.0f32; PAD * PAD * PAD]),
+            |pad, (s, tile)| {
+                gather(nb, s, z, d, pad);
                 let dgs = &dg[s];
                 let mut part = 0.0f64;
+                let row8 = |o: usize| -> &[f32; 8] { pad[o..o + 8].try_into().expect("row") };
                 for i in 0..8 {
                     for j in 0..8 {
-                        let mut row = 0.0f32;
+                        let n = i * 64 + j * 8;
+                        let c = pidx(i + 1, j + 1, 1);
+                        let (xm, xp) = (row8(c - PAD * PAD), row8(c + PAD * PAD));
+                        let (ym, yp) = (row8(c - PAD), row8(c + PAD));
+                        let (zm, centre, zp) = (row8(c - 1), row8(c), row8(c + 1));
+                        let ds: &[u8; 8] = dgs[n..n + 8].try_into().expect("row");
+                        let out: &mut [f32; 8] = (&mut tile[n..n + 8]).try_into().expect("row");
+                        let mut prod = [0.0f32; 8];
                         for k in 0..8 {
-                            let n = i * 64 + j * 8 + k;
-                            let c = pidx(i + 1, j + 1, k + 1);
-                            let sum = pad[c - PAD * PAD]
-                                + pad[c + PAD * PAD]
-                                + pad[c - PAD]
-                                + pad[c + PAD]
-                                + pad[c - 1]
-                                + pad[c + 1];
-                            let d = dgs[n] as f32;
-                            let v = if d > 0.0 { d * pad[c] - sum } else { 0.0 };
-                            tile[n] = v;
-                            row += v * pad[c];
+                            let sum = xm[k] + xp[k] + ym[k] + yp[k] + zm[k] + zp[k];
+                            let d = ds[k] as f32;
+                            let v = if d > 0.0 { d * centre[k] - sum } else { 0.0 };
+                            out[k] = v;
+                            prod[k] = v * centre[k];
+                        }
+                        let mut row = 0.0f32;
+                        for v in prod {
+                            row += v;
                         }
                         part += row as f64;
                     }
@@ -556,14 +564,17 @@ fn update_solution(
                 }
                 None => ds.copy_from_slice(zs),
             }
+            for ((x, r), (&d, &q)) in xs.iter_mut().zip(rs.iter_mut()).zip(ds.iter().zip(qs)) {
+                *x += a * d;
+                *r -= a * q;
+            }
+            // The sum stays sequential per row of 8 (the same bits), apart
+            // from the vectorised updates above.
             let mut part = 0.0f64;
-            for j in 0..64 {
+            for rs in rs.chunks_exact(8) {
                 let mut row = 0.0f32;
-                for k in 0..8 {
-                    let n = j * 8 + k;
-                    xs[n] += a * ds[n];
-                    rs[n] -= a * qs[n];
-                    row += rs[n] * rs[n];
+                for &r in rs {
+                    row += r * r;
                 }
                 part += row as f64;
             }
