@@ -20,7 +20,7 @@
 
 use glam::IVec3;
 
-use crate::grid::{tile_of, voxel_offset, Field, GridValue, Topology};
+use crate::grid::{tile_of, Field, GridValue, Topology};
 
 /// Halo width, voxels.
 pub const HALO: i32 = 2;
@@ -157,23 +157,22 @@ impl<T: GridValue> Block<T> {
     /// Overwrites this block with the centre tile of `ring` of `f`.
     pub fn refill(&mut self, ring: &TileRing<'_>, f: &Field<T>) {
         const H: usize = HALO as usize;
-        // Block coordinate along one axis → (ring offset index 0..3, coordinate in that tile).
-        let split = |c: usize| -> (usize, i32) {
-            let l = c as i32 - HALO;
-            ((l >> 3) as usize + 1, l & 7)
-        };
         let tiles = f.tiles();
         let bg = f.background;
-        for x in 0..EDGE {
-            let (tx, lx) = split(x);
-            for y in 0..EDGE {
-                let (ty, ly) = split(y);
-                let ring_row = &ring.slots[tx * 9 + ty * 3..][..3];
-                let [lo, mid, hi] = [0, 1, 2]
-                    .map(|z| (ring_row[z] != u32::MAX).then(|| &tiles[ring_row[z] as usize]));
-                let at = (x * EDGE + y) * EDGE;
-                let row = &mut self.data[at..at + EDGE];
-                let from = voxel_offset(IVec3::new(lx, ly, 0));
+        // The three tiles along z of each of the 3×3 (x, y) ring columns,
+        // looked up once per block rather than once per row.
+        let cols: [[Option<&[T; 512]>; 3]; 9] = std::array::from_fn(|c| {
+            std::array::from_fn(|z| {
+                let s = ring.slots[c * 3 + z];
+                (s != u32::MAX).then(|| &tiles[s as usize])
+            })
+        });
+        for (x, plane) in self.data.chunks_exact_mut(EDGE * EDGE).enumerate() {
+            let (tx, lx) = SPLIT[x];
+            for (y, row) in plane.chunks_exact_mut(EDGE).enumerate() {
+                let (ty, ly) = SPLIT[y];
+                let [lo, mid, hi] = cols[tx * 3 + ty];
+                let from = (lx << 6) | (ly << 3);
                 segment::<T, H>(row, lo, from + 8 - H, bg);
                 segment::<T, 8>(&mut row[H..], mid, from, bg);
                 segment::<T, H>(&mut row[H + 8..], hi, from, bg);
@@ -216,6 +215,32 @@ impl<T: GridValue> Block<T> {
 /// Block-index stride of one step along each axis.
 pub const STRIDE: [usize; 3] = [EDGE * EDGE, EDGE, 1];
 
+/// Block coordinate along one axis → (ring offset 0..3, coordinate in that tile).
+const SPLIT: [(usize, usize); EDGE] = {
+    let mut out = [(0, 0); EDGE];
+    let mut c = 0;
+    while c < EDGE {
+        let l = c as i32 - HALO;
+        out[c] = (((l >> 3) + 1) as usize, (l & 7) as usize);
+        c += 1;
+    }
+    out
+};
+
+/// [`block_index`] of each leaf offset of the centre tile (a table: the
+/// per-voxel loops then do one load instead of the index arithmetic).
+pub const LEAF_BLOCK_INDEX: [u16; 512] = {
+    let mut out = [0u16; 512];
+    let mut n = 0;
+    while n < 512 {
+        let (x, y, z) = (n >> 6, (n >> 3) & 7, n & 7);
+        let h = HALO as usize;
+        out[n] = (((x + h) * EDGE + y + h) * EDGE + z + h) as u16;
+        n += 1;
+    }
+    out
+};
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -242,6 +267,9 @@ mod tests {
         }
         let ring = TileRing::new(&topo, IVec3::ZERO);
         let b = Block::gather(&ring, &f);
+        for (n, &i) in LEAF_BLOCK_INDEX.iter().enumerate() {
+            assert_eq!(i as usize, block_index(crate::grid::offset_to_local(n)));
+        }
         for x in -HALO..8 + HALO {
             for y in -HALO..8 + HALO {
                 for z in -HALO..8 + HALO {

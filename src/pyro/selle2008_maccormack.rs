@@ -31,7 +31,7 @@
 
 use glam::{IVec3, Vec3};
 
-use crate::grid::block::{block_index, Block, TileRing, EDGE, HALO, STRIDE};
+use crate::grid::block::{block_index, Block, TileRing, EDGE, HALO, LEAF_BLOCK_INDEX, STRIDE};
 use crate::grid::field::Tile;
 use crate::grid::{offset_to_local, voxel_offset, Field, Topology};
 use crate::pyro::state::block_centre_velocity;
@@ -394,7 +394,7 @@ fn backward<L: Lattice>(
         };
         for n in 0..512 {
             let l = offset_to_local(n);
-            let i = block_index(l);
+            let i = LEAF_BLOCK_INDEX[n] as usize;
             let mut cell = None;
             for (f, t) in tiles.iter_mut().enumerate() {
                 if !live[f] {
@@ -441,7 +441,7 @@ fn correct<L: Lattice>(
         };
         for n in 0..512 {
             let l = offset_to_local(n);
-            let i = block_index(l);
+            let i = LEAF_BLOCK_INDEX[n] as usize;
             let mut cells = None;
             for (f, t) in tiles.iter_mut().enumerate() {
                 if !live[f] {
