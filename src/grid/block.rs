@@ -116,57 +116,24 @@ pub struct Block<T: GridValue> {
     data: Box<[T; BLOCK_LEN]>,
 }
 
-/// Copies the `N`-voxel z-segment starting at tile-local z `z0` of the
-/// voxel rows `xs × ys` of `tile` (or the background where it is missing)
-/// to block rows `x0.., y0..`, block z `b0..` (`N`, `z0`, `b0` constant:
-/// fixed-size copies without a memcpy call or bounds checks).
+/// Copies `N` values of `tile` from leaf offset `from` into `row`, or the
+/// background where the tile is missing (`N` constant: no memcpy call).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn segment<T: GridValue, const N: usize, const Z0: usize, const B0: usize>(
-    rows: &mut [[T; EDGE]],
+fn segment<T: GridValue, const N: usize>(
+    row: &mut [T],
     tile: Option<&[T; 512]>,
-    xs: (usize, usize),
-    ys: (usize, usize),
-    x0: usize,
-    y0: usize,
+    from: usize,
     background: T,
 ) {
-    let (xl, nx) = xs;
-    let (yl, ny) = ys;
+    let row: &mut [T; N] = (&mut row[..N]).try_into().expect("segment length");
     match tile {
         Some(t) => {
-            let (cols, _) = t.as_chunks::<8>();
-            for x in 0..nx {
-                for y in 0..ny {
-                    let src: &[T; N] = cols[(xl + x) * 8 + yl + y][Z0..Z0 + N]
-                        .try_into()
-                        .expect("segment length");
-                    let dst: &mut [T; N] = (&mut rows[(x0 + x) * EDGE + y0 + y][B0..B0 + N])
-                        .try_into()
-                        .expect("segment length");
-                    *dst = *src;
-                }
-            }
+            let src: &[T; N] = t[from..from + N].try_into().expect("segment length");
+            *row = *src;
         }
-        None => {
-            for x in 0..nx {
-                for y in 0..ny {
-                    let dst: &mut [T; N] = (&mut rows[(x0 + x) * EDGE + y0 + y][B0..B0 + N])
-                        .try_into()
-                        .expect("segment length");
-                    *dst = [background; N];
-                }
-            }
-        }
+        None => *row = [background; N],
     }
 }
-
-/// Per ring offset along one axis (0..3): the first block coordinate, the
-/// first tile-local coordinate and the count of voxels it spans.
-const SPANS: [(usize, usize, usize); 3] = {
-    let h = HALO as usize;
-    [(0, 8 - h, h), (h, 0, 8), (h + 8, 0, h)]
-};
 
 impl<T: GridValue> Block<T> {
     /// A block holding `v` everywhere, to be [`refill`](Self::refill)ed.
@@ -187,24 +154,28 @@ impl<T: GridValue> Block<T> {
         b
     }
 
-    /// Overwrites this block with the centre tile of `ring` of `f`: per
-    /// ring column (x, y) and tile along z, one tile lookup, then plain
-    /// row copies (or a fill where the tile is missing).
+    /// Overwrites this block with the centre tile of `ring` of `f`.
     pub fn refill(&mut self, ring: &TileRing<'_>, f: &Field<T>) {
         const H: usize = HALO as usize;
         let tiles = f.tiles();
         let bg = f.background;
-        let (rows, _) = self.data.as_chunks_mut::<EDGE>();
-        for (tx, &(x0, xl, nx)) in SPANS.iter().enumerate() {
-            for (ty, &(y0, yl, ny)) in SPANS.iter().enumerate() {
-                let [lo, mid, hi] = std::array::from_fn(|z| {
-                    let s = ring.slots[tx * 9 + ty * 3 + z];
-                    (s != u32::MAX).then(|| &tiles[s as usize])
-                });
-                let (xs, ys) = ((xl, nx), (yl, ny));
-                segment::<T, H, { 8 - H }, 0>(rows, lo, xs, ys, x0, y0, bg);
-                segment::<T, 8, 0, H>(rows, mid, xs, ys, x0, y0, bg);
-                segment::<T, H, 0, { H + 8 }>(rows, hi, xs, ys, x0, y0, bg);
+        // The three tiles along z of each of the 3×3 (x, y) ring columns,
+        // looked up once per block rather than once per row.
+        let cols: [[Option<&[T; 512]>; 3]; 9] = std::array::from_fn(|c| {
+            std::array::from_fn(|z| {
+                let s = ring.slots[c * 3 + z];
+                (s != u32::MAX).then(|| &tiles[s as usize])
+            })
+        });
+        for (x, plane) in self.data.chunks_exact_mut(EDGE * EDGE).enumerate() {
+            let (tx, lx) = SPLIT[x];
+            for (y, row) in plane.chunks_exact_mut(EDGE).enumerate() {
+                let (ty, ly) = SPLIT[y];
+                let [lo, mid, hi] = cols[tx * 3 + ty];
+                let from = (lx << 6) | (ly << 3);
+                segment::<T, H>(row, lo, from + 8 - H, bg);
+                segment::<T, 8>(&mut row[H..], mid, from, bg);
+                segment::<T, H>(&mut row[H + 8..], hi, from, bg);
             }
         }
     }
@@ -243,6 +214,18 @@ impl<T: GridValue> Block<T> {
 
 /// Block-index stride of one step along each axis.
 pub const STRIDE: [usize; 3] = [EDGE * EDGE, EDGE, 1];
+
+/// Block coordinate along one axis → (ring offset 0..3, coordinate in that tile).
+const SPLIT: [(usize, usize); EDGE] = {
+    let mut out = [(0, 0); EDGE];
+    let mut c = 0;
+    while c < EDGE {
+        let l = c as i32 - HALO;
+        out[c] = (((l >> 3) + 1) as usize, (l & 7) as usize);
+        c += 1;
+    }
+    out
+};
 
 /// [`block_index`] of each leaf offset of the centre tile (a table: the
 /// per-voxel loops then do one load instead of the index arithmetic).
