@@ -231,7 +231,7 @@ impl Stencil {
 /// voxel centre (`axis` None) or the face `ijk − ½eₐ`, read directly from
 /// the faces around it: the own component is the face itself, the others
 /// the mean of the four faces around it.
-#[inline]
+#[inline(always)]
 fn lattice_velocity(b: &Block<Vec3>, i: usize, axis: Option<usize>) -> Vec3 {
     let c = b.at(i);
     match axis {
