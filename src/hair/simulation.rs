@@ -173,36 +173,43 @@ impl HairSimulation {
         };
         let rot = pose.rotation.as_dquat();
         let colliders0 = character.colliders(0.0);
-        let mut rods = Vec::with_capacity(strands.len());
-        let mut roots = Vec::with_capacity(strands.len());
-        for s in &strands {
-            let n = s.points.len();
-            let radius: Vec<f64> = (0..n)
-                .map(|i| {
-                    (hp.thickness * hp.thickness_profile.eval(i as f32 / (n - 1).max(1) as f32))
-                        as f64
-                })
-                .collect();
-            let mut world: Vec<DVec3> =
-                s.points.iter().map(|p| pose.point(*p).as_dvec3()).collect();
-            drape_out(&mut world, &radius, &colliders0);
-            let mut rod = Rod::new(&world, &radius, &mat, true);
-            if hp.sag_free {
-                rod.make_sag_free(hp.gravity.as_dvec3(), h);
-                // Settle with the head still and strong damping (the fixed
-                // point does not depend on damping), then correct the rest.
-                let env = StepEnv {
-                    gravity: hp.gravity.as_dvec3(),
-                    damping: 40.0,
-                    root: Some((world[0], rod.root_frame.unwrap_or(DQuat::IDENTITY))),
-                    ..StepEnv::default()
-                };
-                rod.refine_sag_free(&env, h, hp.iterations, (0.4 / h) as u32, hp.sag_free_passes);
-            }
-            let frame = rod.root_frame.unwrap_or(DQuat::IDENTITY);
-            roots.push((s.points[0].as_dvec3(), rot.conjugate() * frame));
-            rods.push(rod);
-        }
+        // Strands settle independently: in parallel, collected in strand order.
+        let (roots, rods): (Vec<(DVec3, DQuat)>, Vec<Rod>) = strands
+            .par_iter()
+            .map(|s| {
+                let n = s.points.len();
+                let radius: Vec<f64> = (0..n)
+                    .map(|i| {
+                        (hp.thickness * hp.thickness_profile.eval(i as f32 / (n - 1).max(1) as f32))
+                            as f64
+                    })
+                    .collect();
+                let mut world: Vec<DVec3> =
+                    s.points.iter().map(|p| pose.point(*p).as_dvec3()).collect();
+                drape_out(&mut world, &radius, &colliders0);
+                let mut rod = Rod::new(&world, &radius, &mat, true);
+                if hp.sag_free {
+                    rod.make_sag_free(hp.gravity.as_dvec3(), h);
+                    // Settle with the head still and strong damping (the fixed
+                    // point does not depend on damping), then correct the rest.
+                    let env = StepEnv {
+                        gravity: hp.gravity.as_dvec3(),
+                        damping: 40.0,
+                        root: Some((world[0], rod.root_frame.unwrap_or(DQuat::IDENTITY))),
+                        ..StepEnv::default()
+                    };
+                    rod.refine_sag_free(
+                        &env,
+                        h,
+                        hp.iterations,
+                        (0.4 / h) as u32,
+                        hp.sag_free_passes,
+                    );
+                }
+                let frame = rod.root_frame.unwrap_or(DQuat::IDENTITY);
+                ((s.points[0].as_dvec3(), rot.conjugate() * frame), rod)
+            })
+            .unzip();
         let solvers = vec![CosseratSolver::default(); rods.len()];
         let mut sim = HairSimulation {
             params: hp.clone(),
