@@ -85,7 +85,17 @@ impl<T: GridValue> Field<T> {
 
     /// Grows (or shrinks) to the topology's tile count; new tiles hold the background.
     pub fn resize(&mut self, topo: &Topology) {
+        // Grow to the exact length: a large buffer's realloc remaps its pages
+        // instead of copying them, and no doubling leaves slack to trim.
+        self.data
+            .reserve_exact(topo.len().saturating_sub(self.data.len()));
         self.data.resize(topo.len(), [self.background; TILE_VOXELS]);
+    }
+
+    /// Gives back the capacity beyond the tiles stored (in place, no copy
+    /// for a large buffer).
+    pub fn shrink_to_fit(&mut self) {
+        self.data.shrink_to_fit();
     }
 
     /// Follows a [`Topology::retain`].

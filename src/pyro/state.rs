@@ -195,12 +195,12 @@ pub fn block_centre_velocity(b: &crate::grid::block::Block<Vec3>, i: usize) -> V
     )
 }
 
-/// Rebuilds a field whose capacity exceeds its length by more than 1/8
-/// (growth doubles a `Vec`, retiring tiles keeps its capacity), so memory
-/// follows the active region.
+/// Trims a field whose capacity exceeds its length by more than 1/8
+/// (retiring tiles keeps a `Vec`'s capacity), so memory follows the active
+/// region.
 pub(crate) fn fit<T: GridValue>(f: &mut Field<T>) {
     let cap = f.bytes() / std::mem::size_of::<crate::grid::field::Tile<T>>();
     if cap > f.len() + f.len() / 8 + 1 {
-        *f = f.clone(); // a clone's capacity is its length
+        f.shrink_to_fit();
     }
 }
