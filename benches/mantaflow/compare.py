@@ -7,11 +7,16 @@ tubes around those strands (frame 1's strands, held still: Mantaflow has no hair
 adaptive domain. Prints per-frame wall time, peak resident memory and cache bytes for each, and
 the ratios.
 
-    python3 benches/mantaflow/compare.py --voxel-size 0.0159 --frames 12
+    python3 benches/mantaflow/compare.py --voxel-size 0.0159 --frames 12 --repeat 3
+
+firehair's frame time is its log's `seconds`: from the end of one frame to the end of the next (its
+hair side builds the next frame's sources meanwhile). `--repeat N` runs the pair N times,
+alternating, and reports per-frame medians and each run's ratio: the machine's speed can drift
+between runs, and alternating exposes both programs to the same drift.
 
 Needs: cargo and blender (Debian package `blender`). Peak memory is each child process's own
 (wait4 rusage), so the build that runs first does not count. Run it on a quiet machine: the two
-programs are timed one after the other.
+programs are timed one after the other. Peak memory and cache bytes are the last run's.
 """
 
 import argparse
@@ -52,10 +57,18 @@ def dir_bytes(path, suffix=""):
     )
 
 
+def median(xs):
+    xs = sorted(xs)
+    n = len(xs)
+    return (xs[n // 2] + xs[(n - 1) // 2]) / 2
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--voxel-size", type=float, default=0.0159)
     ap.add_argument("--frames", type=int, default=12)
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="run the pair this many times, alternating, and report per-frame medians")
     ap.add_argument("--scene", default=None, help="firehair scene (default: the built-in one)")
     ap.add_argument("--work", default=None, help="scratch folder (default: a temporary one)")
     args = ap.parse_args()
@@ -63,9 +76,6 @@ def main():
     work = args.work or tempfile.mkdtemp(prefix="firehair-bench-")
     fh_out = os.path.join(work, "firehair")
     manta_cache = os.path.join(work, "mantaflow")
-    for d in (fh_out, manta_cache):
-        shutil.rmtree(d, ignore_errors=True)
-        os.makedirs(d)
 
     run(["cargo", "build", "--release", "--quiet"], cwd=ROOT)
     exe = os.path.join(ROOT, "target", "release", "firehair")
@@ -73,39 +83,57 @@ def main():
            "--set", f"pyro.voxel_size={args.voxel_size}", "--set", "groom.strands=30"]
     if args.scene:
         cmd.insert(2, args.scene)
-    _, fh_wall, fh_peak, fh_cpu = peak_rss_of(cmd)
-    log = [json.loads(l) for l in open(os.path.join(fh_out, "firehair.log.jsonl"))]
-    fh_frames = {r["frame"]: r["seconds"] for r in log if "frame" in r}
-    fh_bytes = dir_bytes(fh_out, ".vdb")
-
     strands = os.path.join(fh_out, "firehair_hair.0001.obj")
     manta_cmd = ["blender", "-b", "--factory-startup", "--python-exit-code", "1",
                  "-P", os.path.join(HERE, "mantaflow_fire.py"), "--",
                  "--strands", strands, "--voxel-size", str(args.voxel_size),
                  "--frames", str(args.frames), "--cache", manta_cache]
-    out, manta_wall, _, manta_cpu = peak_rss_of(manta_cmd)
-    manta = [json.loads(l) for l in out.splitlines() if l.startswith("{")]
-    manta_frames = {r["frame"]: r["seconds"] for r in manta if "frame" in r}
-    summary = next(r for r in manta if r.get("summary"))
 
-    print(f"\nshot: 30 strands, voxel size {args.voxel_size} m, frames 2-{args.frames}")
+    runs = []  # per run: (firehair frames, mantaflow frames, fh wall, fh cpu, manta wall, manta cpu)
+    for _ in range(max(args.repeat, 1)):
+        for d in (fh_out, manta_cache):
+            shutil.rmtree(d, ignore_errors=True)
+            os.makedirs(d)
+        _, fh_wall, fh_peak, fh_cpu = peak_rss_of(cmd)
+        log = [json.loads(l) for l in open(os.path.join(fh_out, "firehair.log.jsonl"))]
+        fh_frames = {r["frame"]: r["seconds"] for r in log if "frame" in r}
+        fh_bytes = dir_bytes(fh_out, ".vdb")
+        out, manta_wall, _, manta_cpu = peak_rss_of(manta_cmd)
+        manta = [json.loads(l) for l in out.splitlines() if l.startswith("{")]
+        manta_frames = {r["frame"]: r["seconds"] for r in manta if "frame" in r}
+        summary = next(r for r in manta if r.get("summary"))
+        runs.append((fh_frames, manta_frames, fh_wall, fh_cpu, manta_wall, manta_cpu))
+
+    common = sorted(set(runs[0][0]) & set(runs[0][1]))
+    fh_med = {f: median([r[0][f] for r in runs]) for f in common}
+    manta_med = {f: median([r[1][f] for r in runs]) for f in common}
+    what = "per-frame median of %d runs" % len(runs) if len(runs) > 1 else "one run"
+    print(f"\nshot: 30 strands, voxel size {args.voxel_size} m, frames 2-{args.frames} ({what})")
     print(f"{'frame':>5} {'firehair s':>11} {'mantaflow s':>12} {'speed-up':>9}")
-    common = sorted(set(fh_frames) & set(manta_frames))
     for f in common:
-        print(f"{f:>5} {fh_frames[f]:>11.3f} {manta_frames[f]:>12.3f} {manta_frames[f] / max(fh_frames[f], 1e-9):>8.1f}x")
-    fh_mean = sum(fh_frames[f] for f in common) / max(len(common), 1)
-    manta_mean = sum(manta_frames[f] for f in common) / max(len(common), 1)
+        print(f"{f:>5} {fh_med[f]:>11.3f} {manta_med[f]:>12.3f} {manta_med[f] / max(fh_med[f], 1e-9):>8.1f}x")
+    fh_mean = sum(fh_med[f] for f in common) / max(len(common), 1)
+    manta_mean = sum(manta_med[f] for f in common) / max(len(common), 1)
     peak_fh = fh_peak
     print(f"\nmean per frame : firehair {fh_mean:.3f} s, mantaflow {manta_mean:.3f} s, "
           f"ratio {manta_mean / max(fh_mean, 1e-9):.1f}x faster")
     tail = common[len(common) // 2:]
     if tail:
-        fh_tail = sum(fh_frames[f] for f in tail) / len(tail)
-        manta_tail = sum(manta_frames[f] for f in tail) / len(tail)
+        fh_tail = sum(fh_med[f] for f in tail) / len(tail)
+        manta_tail = sum(manta_med[f] for f in tail) / len(tail)
         print(f"second half    : frames {tail[0]}-{tail[-1]}: firehair {fh_tail:.3f} s, mantaflow {manta_tail:.3f} s, "
               f"ratio {manta_tail / max(fh_tail, 1e-9):.1f}x faster")
+    if len(runs) > 1:
+        each = []
+        for r in runs:
+            a = sum(r[0][f] for f in common) / len(common)
+            b = sum(r[1][f] for f in common) / len(common)
+            each.append(f"{b / max(a, 1e-9):.1f}x ({a:.3f} / {b:.3f} s)")
+        print("each run       : " + ", ".join(each))
+    fh_wall, fh_cpu, manta_wall, manta_cpu = runs[-1][2:]
     print(f"whole process  : firehair {fh_wall:.1f} s wall, {fh_cpu:.1f} s CPU ({fh_cpu / max(fh_wall, 1e-9):.2f} cores); "
-          f"mantaflow {manta_wall:.1f} s wall, {manta_cpu:.1f} s CPU ({manta_cpu / max(manta_wall, 1e-9):.2f} cores)")
+          f"mantaflow {manta_wall:.1f} s wall, {manta_cpu:.1f} s CPU ({manta_cpu / max(manta_wall, 1e-9):.2f} cores)"
+          + (" (last run)" if len(runs) > 1 else ""))
     print(f"peak memory    : firehair {peak_fh / 2**20:.0f} MiB, mantaflow {summary['peak_rss_bytes'] / 2**20:.0f} MiB, "
           f"ratio {peak_fh / max(summary['peak_rss_bytes'], 1):.2f}")
     print(f"cache bytes    : firehair {fh_bytes / 2**20:.1f} MiB, mantaflow {summary['cache_bytes'] / 2**20:.1f} MiB, "
