@@ -287,15 +287,16 @@ struct FireInputs {
 /// The hair side of the shot, in frame order: steps the hair to the end of
 /// each frame and builds that frame's sources from the strands. Stops after
 /// the first error (which it hands on) or when the fire side hangs up.
+/// `transform` and `frame_dt` are the fire side's, so both sides agree.
 fn hair_side(
     scene: &Scene,
     hair_only: bool,
+    transform: Transform,
+    frame_dt: f32,
     mut hair: HairSimulation,
     to_fire: std::sync::mpsc::SyncSender<Result<FrameInputs, PipelineError>>,
 ) {
     let o = &scene.output;
-    let transform = Transform::new(scene.pyro.voxel_size, Vec3::ZERO);
-    let frame_dt = 1.0 / o.fps;
     let mut control_builder = ControlFieldBuilder::new();
     let mut fuel_builder = FuelSourceBuilder::new();
     for frame in o.frame_start..=o.frame_end {
@@ -372,7 +373,8 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     // fire leaves a core idle. A rendezvous channel keeps it one frame ahead.
     let (inputs_tx, inputs_rx) = std::sync::mpsc::sync_channel(0);
     let outcome = std::thread::scope(|threads| {
-        threads.spawn(move || hair_side(scene, opts.hair_only, hair, inputs_tx));
+        threads
+            .spawn(move || hair_side(scene, opts.hair_only, transform, frame_dt, hair, inputs_tx));
         let mut frame_clock = Instant::now();
         let outcome = (|| -> Result<(), PipelineError> {
             for frame in o.frame_start..=o.frame_end {
