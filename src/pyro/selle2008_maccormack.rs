@@ -31,7 +31,9 @@
 
 use glam::{IVec3, Vec3};
 
-use crate::grid::block::{block_index, Block, TileRing, EDGE, HALO, LEAF_BLOCK_INDEX, STRIDE};
+use crate::grid::block::{
+    block_index, Block, TileRing, BLOCK_LEN, EDGE, HALO, LEAF_BLOCK_INDEX, STRIDE,
+};
 use crate::grid::field::Tile;
 use crate::grid::{offset_to_local, voxel_offset, Field, Topology};
 use crate::pyro::state::block_centre_velocity;
@@ -102,8 +104,9 @@ struct Cell {
 }
 
 impl Cell {
-    /// The cell of lattice position `q` (index space, or tile-local).
-    #[inline(always)]
+    /// The cell of lattice position `q` (index space, or tile-local): the
+    /// scalar reference of [`RowCells::new`].
+    #[cfg(test)]
     fn new(q: Vec3) -> Self {
         let base = IVec3::new(floor_i(q.x), floor_i(q.y), floor_i(q.z));
         let f = q - base.as_vec3();
@@ -252,6 +255,195 @@ fn lattice_velocity(b: &Block<Vec3>, i: usize, axis: Option<usize>) -> Vec3 {
     }
 }
 
+/// Lanes of a row: the eight voxels along z at one local (x, y), which are
+/// contiguous in the tile and in the padded block.
+const LANES: usize = 8;
+type Lanes = [f32; LANES];
+
+/// Highest block index of a cell's lower corner whose cell fits the block
+/// (outside lanes are clamped to it, so every corner read is in bounds).
+const MAX_BASE: usize = BLOCK_LEN - CELL_SPAN;
+
+/// The start value of `Iterator::sum` for `f32`, so lane sums are the
+/// scalar [`dot`] bit for bit (its sign matters when every product is −0).
+#[inline(always)]
+fn sum_start() -> f32 {
+    std::iter::empty::<f32>().sum()
+}
+
+/// `k` × the lattice velocity of each voxel of the row starting at block
+/// index `i0`, per axis.
+#[inline(always)]
+fn row_velocity(b: &Block<Vec3>, i0: usize, axis: Option<usize>, k: f32) -> [Lanes; 3] {
+    let mut out = [[0.0; LANES]; 3];
+    for lane in 0..LANES {
+        let v = k * lattice_velocity(b, i0 + lane, axis);
+        for d in 0..3 {
+            out[d][lane] = v[d];
+        }
+    }
+    out
+}
+
+/// The cells around one sample point per voxel of a row, in lanes: the
+/// same values [`Cell::new`] and [`Corners::new`] give voxel by voxel.
+struct RowCells {
+    /// Trilinear weights, corner-major ((x, y, z) bit order).
+    weight: [Lanes; 8],
+    /// Tile-local lower corner per axis.
+    base: [[i32; LANES]; 3],
+    /// Block index of the lower corner (clamped for outside lanes).
+    index: [usize; LANES],
+    /// Whether the lane's cell lies in the padded block.
+    inside: [bool; LANES],
+}
+
+impl RowCells {
+    /// The cells of tile-local positions `p ± v` (`ahead`: plus) per lane.
+    #[inline(always)]
+    fn new(p: &[Lanes; 3], v: &[Lanes; 3], ahead: bool) -> Self {
+        let mut q = [[0.0; LANES]; 3];
+        for d in 0..3 {
+            for lane in 0..LANES {
+                q[d][lane] = if ahead {
+                    p[d][lane] + v[d][lane]
+                } else {
+                    p[d][lane] - v[d][lane]
+                };
+            }
+        }
+        let base = q.map(|a| a.map(floor_i));
+        let mut f = [[0.0; LANES]; 3];
+        let mut g = [[0.0; LANES]; 3];
+        for d in 0..3 {
+            for lane in 0..LANES {
+                f[d][lane] = q[d][lane] - base[d][lane] as f32;
+                g[d][lane] = 1.0 - f[d][lane];
+            }
+        }
+        let mut weight = [[0.0; LANES]; 8];
+        for (n, w) in weight.iter_mut().enumerate() {
+            let [x, y, z] =
+                [(0, n >> 2), (1, n >> 1), (2, n)]
+                    .map(|(d, bit)| if bit & 1 == 1 { &f[d] } else { &g[d] });
+            for lane in 0..LANES {
+                w[lane] = x[lane] * y[lane] * z[lane];
+            }
+        }
+        // As in `Corners::new`: lower corner in −HALO..=8+HALO−2 per axis.
+        let ok = |c: i32| (c.wrapping_add(HALO) as u32) <= (EDGE - 2) as u32;
+        let mut index = [0; LANES];
+        let mut inside = [false; LANES];
+        for lane in 0..LANES {
+            let [x, y, z] = [0, 1, 2].map(|d| base[d][lane]);
+            inside[lane] = ok(x) & ok(y) & ok(z);
+            let i = ((x.wrapping_add(HALO) as usize).wrapping_mul(EDGE)
+                + y.wrapping_add(HALO) as usize)
+                .wrapping_mul(EDGE)
+                .wrapping_add(z.wrapping_add(HALO) as usize);
+            index[lane] = if inside[lane] { i } else { 0 }.min(MAX_BASE);
+        }
+        Self {
+            weight,
+            base,
+            index,
+            inside,
+        }
+    }
+
+    /// Whether every lane's cell lies in the block.
+    #[inline(always)]
+    fn all_inside(&self) -> bool {
+        self.inside.iter().all(|&b| b)
+    }
+
+    /// The scalar cell of one lane.
+    #[inline]
+    fn cell(&self, lane: usize) -> Cell {
+        Cell {
+            base: IVec3::new(self.base[0][lane], self.base[1][lane], self.base[2][lane]),
+            weight: std::array::from_fn(|n| self.weight[n][lane]),
+        }
+    }
+
+    /// Corner values read from `block`, corner-major (only inside lanes
+    /// are meaningful).
+    #[inline(always)]
+    fn corners(&self, block: &Block<f32>) -> [Lanes; 8] {
+        let v = block.values();
+        let mut c = [[0.0; LANES]; 8];
+        for lane in 0..LANES {
+            let b = self.index[lane];
+            for n in 0..8 {
+                c[n][lane] = v[b + CORNER[n]];
+            }
+        }
+        c
+    }
+
+    /// Trilinear values from `block` per lane ([`dot`]'s order per lane).
+    #[inline(always)]
+    fn sample(&self, block: &Block<f32>) -> Lanes {
+        let c = self.corners(block);
+        let mut acc = [sum_start(); LANES];
+        for n in 0..8 {
+            for lane in 0..LANES {
+                acc[lane] += self.weight[n][lane] * c[n][lane];
+            }
+        }
+        acc
+    }
+
+    /// [`range`] of the corners in `block` per lane.
+    #[inline(always)]
+    fn range(&self, block: &Block<f32>) -> (Lanes, Lanes) {
+        let c = self.corners(block);
+        let mut lo = [f32::INFINITY; LANES];
+        let mut hi = [f32::NEG_INFINITY; LANES];
+        for row in &c {
+            for lane in 0..LANES {
+                let v = row[lane];
+                lo[lane] = if v < lo[lane] { v } else { lo[lane] };
+                hi[lane] = if v > hi[lane] { v } else { hi[lane] };
+            }
+        }
+        (lo, hi)
+    }
+}
+
+/// Tile-local positions of the row at local (x, y) per axis.
+#[inline(always)]
+fn row_position(l: IVec3) -> [Lanes; 3] {
+    [
+        [l.x as f32; LANES],
+        [l.y as f32; LANES],
+        std::array::from_fn(|z| z as f32),
+    ]
+}
+
+/// The limited MacCormack value: `corrected` kept in `lo..=hi` by the
+/// scheme's rule.
+#[inline(always)]
+fn limit(hat: f32, corrected: f32, lo: f32, hi: f32, scheme: Scheme) -> f32 {
+    if scheme == Scheme::MacCormackRevert {
+        if corrected < lo || corrected > hi {
+            hat
+        } else {
+            corrected
+        }
+    } else {
+        // clamp without its lo ≤ hi assertion (all-NaN corners give
+        // lo > hi); a NaN stays NaN so the substep's check catches it.
+        if corrected < lo {
+            lo
+        } else if corrected > hi {
+            hi
+        } else {
+            corrected
+        }
+    }
+}
+
 /// Per tile: whether it holds only the background value.
 fn empty_tiles(f: &Field<f32>) -> Vec<bool> {
     f.tiles()
@@ -392,22 +584,30 @@ fn backward<L: Lattice>(
         let Some((ring, live)) = scr.load(topo, slot, vel, srcs, None, empty, tiles) else {
             return;
         };
-        for n in 0..512 {
-            let l = offset_to_local(n);
-            let i = LEAF_BLOCK_INDEX[n] as usize;
-            let mut cell = None;
+        for n0 in (0..512).step_by(LANES) {
+            let l = offset_to_local(n0);
+            let i0 = LEAF_BLOCK_INDEX[n0] as usize;
+            let p = row_position(l);
+            let mut cells = None;
             for (f, t) in tiles.iter_mut().enumerate() {
                 if !live[f] {
                     continue;
                 }
-                // The backtrace of this lattice's axis, made once per voxel.
-                if cell.as_ref().map_or(true, |c: &(_, _, _)| c.0 != axes[f]) {
-                    let v = lattice_velocity(&scr.vel, i, axes[f]);
-                    let c = Cell::new(l.as_vec3() - k * v);
-                    cell = Some((axes[f], Corners::new(origin, &c), c));
+                // The backtraces of this lattice's axis, made once per row.
+                if cells.as_ref().map_or(true, |c: &(_, _)| c.0 != axes[f]) {
+                    let v = row_velocity(&scr.vel, i0, axes[f], k);
+                    cells = Some((axes[f], RowCells::new(&p, &v, false)));
                 }
-                let (_, at, c) = cell.as_ref().expect("cell");
-                t[n] = dot(&c.weight, &at.read(&ring, &scr.src[f], srcs[f]));
+                let (_, c) = cells.as_ref().expect("cells");
+                let row: &mut Lanes = (&mut t[n0..n0 + LANES]).try_into().expect("row");
+                *row = c.sample(&scr.src[f]);
+                if !c.all_inside() {
+                    for lane in (0..LANES).filter(|&z| !c.inside[z]) {
+                        let cell = c.cell(lane);
+                        let at = Corners::new(origin, &cell);
+                        row[lane] = dot(&cell.weight, &at.read(&ring, &scr.src[f], srcs[f]));
+                    }
+                }
             }
         }
     });
@@ -439,43 +639,45 @@ fn correct<L: Lattice>(
         let Some((ring, live)) = scr.load(topo, slot, vel, srcs, Some(fwd), empty, tiles) else {
             return;
         };
-        for n in 0..512 {
-            let l = offset_to_local(n);
-            let i = LEAF_BLOCK_INDEX[n] as usize;
+        for n0 in (0..512).step_by(LANES) {
+            let l = offset_to_local(n0);
+            let i0 = LEAF_BLOCK_INDEX[n0] as usize;
+            let p = row_position(l);
             let mut cells = None;
             for (f, t) in tiles.iter_mut().enumerate() {
                 if !live[f] {
                     continue;
                 }
                 if cells.as_ref().map_or(true, |c: &(_, _, _)| c.0 != axes[f]) {
-                    let v = k * lattice_velocity(&scr.vel, i, axes[f]);
-                    let p = l.as_vec3();
-                    let (back, ahead) = (Cell::new(p - v), Cell::new(p + v));
-                    let at = (Corners::new(origin, &back), Corners::new(origin, &ahead));
-                    cells = Some((axes[f], at, ahead));
+                    let v = row_velocity(&scr.vel, i0, axes[f], k);
+                    let back = RowCells::new(&p, &v, false);
+                    let ahead = RowCells::new(&p, &v, true);
+                    cells = Some((axes[f], back, ahead));
                 }
-                let (_, (at_back, at_ahead), ahead) = cells.as_ref().expect("cells");
-                let hat = scr.fwd[f].at(i);
-                let (lo, hi) = range(&at_back.read(&ring, &scr.src[f], srcs[f]));
-                let again = dot(&ahead.weight, &at_ahead.read(&ring, &scr.fwd[f], fwd[f]));
-                let corrected = hat + 0.5 * (scr.src[f].at(i) - again);
-                t[n] = if scheme == Scheme::MacCormackRevert {
-                    if corrected < lo || corrected > hi {
-                        hat
-                    } else {
-                        corrected
+                let (_, back, ahead) = cells.as_ref().expect("cells");
+                let (src, fb) = (&scr.src[f], &scr.fwd[f]);
+                let hat: &Lanes = fb.values()[i0..i0 + LANES].try_into().expect("row");
+                let here: &Lanes = src.values()[i0..i0 + LANES].try_into().expect("row");
+                let (lo, hi) = back.range(src);
+                let again = ahead.sample(fb);
+                let row: &mut Lanes = (&mut t[n0..n0 + LANES]).try_into().expect("row");
+                for lane in 0..LANES {
+                    let corrected = hat[lane] + 0.5 * (here[lane] - again[lane]);
+                    row[lane] = limit(hat[lane], corrected, lo[lane], hi[lane], scheme);
+                }
+                if !(back.all_inside() && ahead.all_inside()) {
+                    // The rare cells leaving the block: the voxel again,
+                    // corners read through its stencil.
+                    for lane in (0..LANES).filter(|&z| !(back.inside[z] && ahead.inside[z])) {
+                        let (b, a) = (back.cell(lane), ahead.cell(lane));
+                        let b = Corners::new(origin, &b).read(&ring, src, srcs[f]);
+                        let c = Corners::new(origin, &a).read(&ring, fb, fwd[f]);
+                        let (lo, hi) = range(&b);
+                        let again = dot(&a.weight, &c);
+                        let corrected = hat[lane] + 0.5 * (here[lane] - again);
+                        row[lane] = limit(hat[lane], corrected, lo, hi, scheme);
                     }
-                } else {
-                    // clamp without its lo ≤ hi assertion (all-NaN corners give
-                    // lo > hi); a NaN stays NaN so the substep's check catches it.
-                    if corrected < lo {
-                        lo
-                    } else if corrected > hi {
-                        hi
-                    } else {
-                        corrected
-                    }
-                };
+                }
             }
         }
     });
