@@ -904,6 +904,64 @@ mod tests {
     }
 
     #[test]
+    fn row_cells_equal_voxel_cells_bit_for_bit() {
+        // Positions inside the block, on its edges, beyond it, huge and NaN.
+        let specials = [0.0, -0.0, -2.0, -2.5, 8.999, 9.0, 9.5, -1e30, 3e9, f32::NAN];
+        let mut block = Block::filled(0.0f32);
+        for (i, b) in block.values_mut().iter_mut().enumerate() {
+            *b = if i % 5 == 0 {
+                -0.0
+            } else {
+                (i as f32 * 0.37).sin()
+            };
+        }
+        let mut state = 7u32;
+        let mut next = || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 8) as f32 / (1 << 24) as f32 * 16.0 - 4.0
+        };
+        for round in 0..200 {
+            let p = row_position(IVec3::new(round % 8, (round / 8) % 8, 0));
+            let v: [Lanes; 3] = std::array::from_fn(|d| {
+                std::array::from_fn(|z| {
+                    let r = next();
+                    if (round as usize + d + z) % 13 == 0 {
+                        specials[(round as usize + z) % specials.len()]
+                    } else {
+                        r
+                    }
+                })
+            });
+            for ahead in [false, true] {
+                let row = RowCells::new(&p, &v, ahead);
+                let (sampled, (lo, hi)) = (row.sample(&block), row.range(&block));
+                for lane in 0..LANES {
+                    let pv = Vec3::new(p[0][lane], p[1][lane], p[2][lane]);
+                    let vv = Vec3::new(v[0][lane], v[1][lane], v[2][lane]);
+                    let want = Cell::new(if ahead { pv + vv } else { pv - vv });
+                    let got = row.cell(lane);
+                    assert_eq!(got.base, want.base);
+                    let bits = |w: [f32; 8]| w.map(f32::to_bits);
+                    assert_eq!(bits(got.weight), bits(want.weight), "{pv} {vv}");
+                    let at = Corners::new(IVec3::ZERO, &want);
+                    match at {
+                        Corners::Block(i) => {
+                            assert!(row.inside[lane]);
+                            assert_eq!(row.index[lane], i);
+                            let c = CORNER.map(|c| block.values()[i + c]);
+                            let (l, h) = range(&c);
+                            let d = dot(&want.weight, &c);
+                            assert_eq!(sampled[lane].to_bits(), d.to_bits());
+                            assert_eq!((lo[lane], hi[lane]), (l, h));
+                        }
+                        Corners::Ring(_) => assert!(!row.inside[lane]),
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn block_corners_equal_ring_corners() {
         let topo = region();
         let mut f = Field::new(&topo, -3.0f32);
