@@ -36,7 +36,6 @@ use crate::grid::block::{
 };
 use crate::grid::field::Tile;
 use crate::grid::{offset_to_local, voxel_offset, Field, Topology};
-use crate::pyro::state::block_centre_velocity;
 use crate::pyro::voxels::{par_tiles_many_init, set_components};
 
 pub use crate::pyro::parameters::Scheme;
@@ -89,11 +88,59 @@ impl Lattice for Component<'_> {
     }
 }
 
-/// ⌊x⌋ without a libm call.
-#[inline]
+/// ⌊x⌋ without a libm call: the scalar reference of [`floor_lanes`].
+#[cfg(test)]
 fn floor_i(x: f32) -> i32 {
     let t = x as i32;
-    t - (x < t as f32) as i32
+    // Wrapping: below −2³¹ the saturated −2³¹ steps to 2³¹−1, as release
+    // builds always did (such a cell is outside every block anyway).
+    t.wrapping_sub((x < t as f32) as i32)
+}
+
+/// Largest `f32` below 2³¹.
+const BELOW_2_31: f32 = 2_147_483_520.0;
+
+/// [`floor_i`] of each lane, in a form that vectorises: `x as i32`
+/// saturates per lane in scalar code, so the lanes are first made safe
+/// for the plain truncating conversion (NaN → 0, clamped to the i32
+/// range) and the saturation at the top put back; the results are
+/// [`floor_i`]'s for every input.
+#[inline(always)]
+fn floor_lanes(x: &Lanes) -> [i32; LANES] {
+    let mut c = [0.0; LANES];
+    for (c, &v) in c.iter_mut().zip(x) {
+        *c = if v.is_nan() {
+            0.0
+        } else if v > BELOW_2_31 {
+            BELOW_2_31
+        } else if v < -2_147_483_648.0 {
+            -2_147_483_648.0
+        } else {
+            v
+        };
+    }
+    let mut t = [0; LANES];
+    for (t, &c) in t.iter_mut().zip(&c) {
+        // SAFETY: `c` is finite and within −2³¹..=BELOW_2_31, so it
+        // truncates to a representable i32.
+        *t = unsafe { c.to_int_unchecked::<i32>() };
+    }
+    let mut out = [0; LANES];
+    for ((o, &t), &v) in out.iter_mut().zip(&t).zip(x) {
+        let t = if v > BELOW_2_31 { i32::MAX } else { t };
+        *o = t.wrapping_sub((v < t as f32) as i32);
+    }
+    out
+}
+
+/// Lane-wise product `(x · y) · z`.
+#[inline(always)]
+fn mul3(x: &Lanes, y: &Lanes, z: &Lanes) -> Lanes {
+    let mut out = [0.0; LANES];
+    for l in 0..LANES {
+        out[l] = x[l] * y[l] * z[l];
+    }
+    out
 }
 
 /// The cell around a sample point: its lower corner and the trilinear
@@ -233,12 +280,14 @@ impl Stencil {
 /// Velocity at the lattice point of local voxel `l` (block index `i`): the
 /// voxel centre (`axis` None) or the face `ijk − ½eₐ`, read directly from
 /// the faces around it: the own component is the face itself, the others
-/// the mean of the four faces around it.
+/// the mean of the four faces around it. The scalar reference of
+/// [`row_velocity`].
+#[cfg(test)]
 #[inline(always)]
 fn lattice_velocity(b: &Block<Vec3>, i: usize, axis: Option<usize>) -> Vec3 {
     let c = b.at(i);
     match axis {
-        None => block_centre_velocity(b, i),
+        None => crate::pyro::state::block_centre_velocity(b, i),
         Some(a) => {
             let back = i - STRIDE[a];
             let mut out = Vec3::ZERO;
@@ -275,11 +324,37 @@ fn sum_start() -> f32 {
 /// index `i0`, per axis.
 #[inline(always)]
 fn row_velocity(b: &Block<Vec3>, i0: usize, axis: Option<usize>, k: f32) -> [Lanes; 3] {
+    let v = b.values();
+    let row = |i: usize| -> &[Vec3; LANES] { v[i..i + LANES].try_into().expect("row") };
+    let c = row(i0);
     let mut out = [[0.0; LANES]; 3];
-    for lane in 0..LANES {
-        let v = k * lattice_velocity(b, i0 + lane, axis);
-        for d in 0..3 {
-            out[d][lane] = v[d];
+    match axis {
+        // As `block_centre_velocity`, lane by lane.
+        None => {
+            for (d, o) in out.iter_mut().enumerate() {
+                let up = row(i0 + STRIDE[d]);
+                for l in 0..LANES {
+                    o[l] = k * (0.5 * (c[l][d] + up[l][d]));
+                }
+            }
+        }
+        // As `lattice_velocity` on a face, lane by lane.
+        Some(a) => {
+            let back = i0 - STRIDE[a];
+            let cb = row(back);
+            for (d, o) in out.iter_mut().enumerate() {
+                if d == a {
+                    for l in 0..LANES {
+                        o[l] = k * c[l][a];
+                    }
+                } else {
+                    let s = STRIDE[d];
+                    let (cs, bs) = (row(i0 + s), row(back + s));
+                    for l in 0..LANES {
+                        o[l] = k * (0.25 * (c[l][d] + cs[l][d] + cb[l][d] + bs[l][d]));
+                    }
+                }
+            }
         }
     }
     out
@@ -312,7 +387,7 @@ impl RowCells {
                 };
             }
         }
-        let base = q.map(|a| a.map(floor_i));
+        let base = [floor_lanes(&q[0]), floor_lanes(&q[1]), floor_lanes(&q[2])];
         let mut f = [[0.0; LANES]; 3];
         let mut g = [[0.0; LANES]; 3];
         for d in 0..3 {
@@ -321,15 +396,17 @@ impl RowCells {
                 g[d][lane] = 1.0 - f[d][lane];
             }
         }
-        let mut weight = [[0.0; LANES]; 8];
-        for (n, w) in weight.iter_mut().enumerate() {
-            let [x, y, z] =
-                [(0, n >> 2), (1, n >> 1), (2, n)]
-                    .map(|(d, bit)| if bit & 1 == 1 { &f[d] } else { &g[d] });
-            for lane in 0..LANES {
-                w[lane] = x[lane] * y[lane] * z[lane];
-            }
-        }
+        let ([fx, fy, fz], [gx, gy, gz]) = (&f, &g);
+        let weight = [
+            mul3(gx, gy, gz),
+            mul3(gx, gy, fz),
+            mul3(gx, fy, gz),
+            mul3(gx, fy, fz),
+            mul3(fx, gy, gz),
+            mul3(fx, gy, fz),
+            mul3(fx, fy, gz),
+            mul3(fx, fy, fz),
+        ];
         // As in `Corners::new`: lower corner in −HALO..=8+HALO−2 per axis.
         let ok = |c: i32| (c.wrapping_add(HALO) as u32) <= (EDGE - 2) as u32;
         let mut index = [0; LANES];
@@ -900,6 +977,67 @@ mod tests {
             let want = 0.5 * q.x - 0.25 * q.y + 2.0 * q.z;
             assert!((got - want).abs() < 1e-4, "{q}: {got} vs {want}");
             assert!((cell.weight.iter().sum::<f32>() - 1.0).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn floor_lanes_equals_floor_i_everywhere() {
+        let xs = [
+            0.0,
+            -0.0,
+            -0.5,
+            2.5,
+            -7.0,
+            1e-30,
+            -1e-30,
+            8388607.5,
+            -8388609.0,
+            BELOW_2_31,
+            2_147_483_648.0,
+            -2_147_483_648.0,
+            -2_147_483_904.0,
+            3e9,
+            -3e9,
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+            -1.75,
+            7.999_999_5,
+            -2.000_000_2,
+        ];
+        for chunk in xs.chunks(LANES) {
+            let mut x = [0.0; LANES];
+            x[..chunk.len()].copy_from_slice(chunk);
+            assert_eq!(floor_lanes(&x), x.map(floor_i), "{x:?}");
+        }
+        assert_eq!([floor_i(-0.5), floor_i(2.5), floor_i(f32::NAN)], [-1, 2, 0]);
+    }
+
+    #[test]
+    fn row_velocity_equals_lattice_velocity_bit_for_bit() {
+        let mut b = Block::filled(Vec3::ZERO);
+        for (i, v) in b.values_mut().iter_mut().enumerate() {
+            let x = i as f32;
+            *v = Vec3::new(
+                (x * 0.31).sin(),
+                (x * 0.17).cos() * 3.0,
+                -0.0 + (x * 0.05).sin(),
+            );
+        }
+        for axis in [None, Some(0), Some(1), Some(2)] {
+            for n0 in (0..512).step_by(LANES) {
+                let i0 = LEAF_BLOCK_INDEX[n0] as usize;
+                let row = row_velocity(&b, i0, axis, 0.7);
+                for lane in 0..LANES {
+                    let want = 0.7 * lattice_velocity(&b, i0 + lane, axis);
+                    for d in 0..3 {
+                        assert_eq!(row[d][lane].to_bits(), want[d].to_bits());
+                    }
+                }
+            }
         }
     }
 
