@@ -97,37 +97,27 @@ fn floor_i(x: f32) -> i32 {
     t.wrapping_sub((x < t as f32) as i32)
 }
 
-/// Largest `f32` below 2³¹.
-const BELOW_2_31: f32 = 2_147_483_520.0;
+/// 2³¹: lanes of at least this magnitude saturate.
+const TWO_31: f32 = 2_147_483_648.0;
 
-/// [`floor_i`] of each lane, in a form that vectorises: `x as i32`
-/// saturates per lane in scalar code, so the lanes are first made safe
-/// for the plain truncating conversion (NaN → 0, clamped to the i32
-/// range) and the saturation at the top put back; the results are
-/// [`floor_i`]'s for every input.
+/// [`floor_i`] of each lane, in a form that vectorises (`x as i32`
+/// saturates lane by lane in scalar code): lanes inside the i32 range
+/// truncate plainly, the others take the saturated value (0 for NaN, all
+/// its compares being false); the results are [`floor_i`]'s for every input.
 #[inline(always)]
 fn floor_lanes(x: &Lanes) -> [i32; LANES] {
-    let mut c = [0.0; LANES];
-    for (c, &v) in c.iter_mut().zip(x) {
-        *c = if v.is_nan() {
-            0.0
-        } else if v > BELOW_2_31 {
-            BELOW_2_31
-        } else if v < -2_147_483_648.0 {
-            -2_147_483_648.0
-        } else {
-            v
-        };
-    }
     let mut t = [0; LANES];
-    for (t, &c) in t.iter_mut().zip(&c) {
-        // SAFETY: `c` is finite and within −2³¹..=BELOW_2_31, so it
-        // truncates to a representable i32.
-        *t = unsafe { c.to_int_unchecked::<i32>() };
+    for (t, &v) in t.iter_mut().zip(x) {
+        let c = if v.abs() < TWO_31 { v } else { 0.0 };
+        // SAFETY: `c` is finite with |c| < 2³¹, so it truncates to a
+        // representable i32.
+        let inner = unsafe { c.to_int_unchecked::<i32>() };
+        let high = if v >= TWO_31 { i32::MAX } else { 0 };
+        let low = if v <= -TWO_31 { i32::MIN } else { 0 };
+        *t = inner | high | low;
     }
     let mut out = [0; LANES];
     for ((o, &t), &v) in out.iter_mut().zip(&t).zip(x) {
-        let t = if v > BELOW_2_31 { i32::MAX } else { t };
         *o = t.wrapping_sub((v < t as f32) as i32);
     }
     out
@@ -992,7 +982,7 @@ mod tests {
             -1e-30,
             8388607.5,
             -8388609.0,
-            BELOW_2_31,
+            2_147_483_520.0,
             2_147_483_648.0,
             -2_147_483_648.0,
             -2_147_483_904.0,
