@@ -439,10 +439,9 @@ impl RowCells {
     fn corners(&self, block: &Block<f32>) -> [Lanes; 8] {
         let v = block.values();
         let mut c = [[0.0; LANES]; 8];
-        for lane in 0..LANES {
-            let b = self.index[lane];
-            for n in 0..8 {
-                c[n][lane] = v[b + CORNER[n]];
+        for (lane, &b) in self.index.iter().enumerate() {
+            for (c, off) in c.iter_mut().zip(CORNER) {
+                c[lane] = v[b + off];
             }
         }
         c
@@ -453,9 +452,9 @@ impl RowCells {
     fn sample(&self, block: &Block<f32>) -> Lanes {
         let c = self.corners(block);
         let mut acc = [sum_start(); LANES];
-        for n in 0..8 {
-            for lane in 0..LANES {
-                acc[lane] += self.weight[n][lane] * c[n][lane];
+        for (w, c) in self.weight.iter().zip(&c) {
+            for ((a, &w), &c) in acc.iter_mut().zip(w).zip(c) {
+                *a += w * c;
             }
         }
         acc
@@ -1023,8 +1022,8 @@ mod tests {
                 let row = row_velocity(&b, i0, axis, 0.7);
                 for lane in 0..LANES {
                     let want = 0.7 * lattice_velocity(&b, i0 + lane, axis);
-                    for d in 0..3 {
-                        assert_eq!(row[d][lane].to_bits(), want[d].to_bits());
+                    for (d, r) in row.iter().enumerate() {
+                        assert_eq!(r[lane].to_bits(), want[d].to_bits());
                     }
                 }
             }
