@@ -157,6 +157,15 @@ pub fn enforce_solid_faces(
     }
     let t = topo.transform;
     par_tiles(topo, vel, |s, origin, tile| {
+        // Only faces of solid cells and of the cells after them along
+        // −x, −y, −z change: a tile without solids beside none skips.
+        let solid_behind = nb.of(s)[1..]
+            .iter()
+            .step_by(2)
+            .any(|&t| t != u32::MAX && !cells.solid[t as usize].is_empty());
+        if cells.solid[s].is_empty() && !solid_behind {
+            return;
+        }
         for (n, v) in tile.iter_mut().enumerate() {
             let l = offset_to_local(n);
             for a in 0..3 {
@@ -191,6 +200,67 @@ fn div_at(vel: &Field<Vec3>, nb: &Neighbours, s: usize, n: usize, inv_dx: f32) -
     d * inv_dx
 }
 
+/// [`div_at`] of every voxel of tile `s` where `want` holds (0 elsewhere
+/// when the lookups are needed): a tile whose +x, +y and +z neighbours
+/// exist reads its faces by row, without per-voxel neighbour lookups
+/// (the same sums in the same order).
+#[inline]
+fn div_tile(
+    vel: &Field<Vec3>,
+    nb: &Neighbours,
+    s: usize,
+    inv_dx: f32,
+    want: impl Fn(usize) -> bool,
+    out: &mut [f32; 512],
+) {
+    let ns = nb.of(s);
+    if ns[0] == u32::MAX || ns[2] == u32::MAX || ns[4] == u32::MAX {
+        for (n, o) in out.iter_mut().enumerate() {
+            *o = if want(n) {
+                div_at(vel, nb, s, n, inv_dx)
+            } else {
+                0.0
+            };
+        }
+        return;
+    }
+    let tiles = vel.tiles();
+    let (here, tx, ty, tz) = (
+        &tiles[s],
+        &tiles[ns[0] as usize],
+        &tiles[ns[2] as usize],
+        &tiles[ns[4] as usize],
+    );
+    for i in 0..8 {
+        for j in 0..8 {
+            let n = i * 64 + j * 8;
+            let row =
+                |t: &[Vec3; 512], n: usize| -> [Vec3; 8] { t[n..n + 8].try_into().expect("row") };
+            let h = row(here, n);
+            let xn = if i < 7 {
+                row(here, n + 64)
+            } else {
+                row(tx, j * 8)
+            };
+            let yn = if j < 7 {
+                row(here, n + 8)
+            } else {
+                row(ty, i * 64)
+            };
+            let zlast = tz[i * 64 + j * 8].z;
+            let o: &mut [f32; 8] = (&mut out[n..n + 8]).try_into().expect("row");
+            for k in 0..8 {
+                let zn = if k < 7 { h[(k + 1).min(7)].z } else { zlast };
+                let mut d = 0.0;
+                d += xn[k].x - h[k].x;
+                d += yn[k].y - h[k].y;
+                d += zn - h[k].z;
+                o[k] = d * inv_dx;
+            }
+        }
+    }
+}
+
 /// Divergence of the MAC velocity on fluid cells (0 elsewhere), 1/s.
 pub fn divergence(
     topo: &Topology,
@@ -201,12 +271,12 @@ pub fn divergence(
 ) {
     let inv_dx = 1.0 / topo.transform.voxel_size;
     par_tiles(topo, out, |s, _, tile| {
+        let fl = &cells.fluid[s];
+        div_tile(vel, nb, s, inv_dx, |n| fl.get(n), tile);
         for (n, o) in tile.iter_mut().enumerate() {
-            *o = if cells.fluid[s].get(n) {
-                div_at(vel, nb, s, n, inv_dx)
-            } else {
-                0.0
-            };
+            if !fl.get(n) {
+                *o = 0.0;
+            }
         }
     });
 }
@@ -475,28 +545,40 @@ pub fn project(
     mg.set_level0(w);
     let dg = mg.level0();
     // Right-hand side b = (target − div)·dx² into r; pressure is zero off fluid cells.
+    // The same pass zeroes the pressure off the equations (and any non-finite start).
     let b2 = {
+        use rayon::prelude::*;
         let v = &*vel;
-        par_tiles_sum(r, |s, tile| {
-            let mut part = 0.0f64;
-            for (n, o) in tile.iter_mut().enumerate() {
-                *o = if dg[s][n] > 0 {
-                    (target.tiles()[s][n] - div_at(v, nb, s, n, inv_dx)) * dx * dx
-                } else {
-                    0.0
-                };
-                part += (*o * *o) as f64;
-            }
-            part
-        })
+        let parts: Vec<f64> = r
+            .tiles_mut()
+            .par_iter_mut()
+            .zip(pressure.tiles_mut().par_iter_mut())
+            .enumerate()
+            .map(|(s, (tile, ps))| {
+                let dgs = &dg[s];
+                let mut div = [0.0f32; 512];
+                div_tile(v, nb, s, inv_dx, |n| dgs[n] > 0, &mut div);
+                let ts = &target.tiles()[s];
+                let mut part = 0.0f64;
+                for n in 0..512 {
+                    let o = if dgs[n] > 0 {
+                        (ts[n] - div[n]) * dx * dx
+                    } else {
+                        0.0
+                    };
+                    tile[n] = o;
+                    part += (o * o) as f64;
+                }
+                for (p, &d) in ps.iter_mut().zip(dgs) {
+                    if d == 0 || !p.is_finite() {
+                        *p = 0.0;
+                    }
+                }
+                part
+            })
+            .collect();
+        parts.iter().sum::<f64>()
     };
-    par_tiles(topo, pressure, |s, _, tile| {
-        for (n, p) in tile.iter_mut().enumerate() {
-            if dg[s][n] == 0 || !p.is_finite() {
-                *p = 0.0;
-            }
-        }
-    });
     let unknowns: u64 = cells.fluid.iter().map(|m| m.count() as u64).sum();
     let b_norm = b2.sqrt();
     let mut report = ProjectionReport {
@@ -612,6 +694,16 @@ fn subtract_gradient(
 ) {
     let inv_dx = 1.0 / topo.transform.voxel_size;
     par_tiles(topo, vel, |s, _, tile| {
+        let ns = nb.of(s);
+        let behind = [ns[1], ns[3], ns[5]];
+        if cells.solid[s].is_empty()
+            && behind
+                .iter()
+                .all(|&t| t != u32::MAX && cells.solid[t as usize].is_empty())
+        {
+            subtract_gradient_open(cells, s, behind, tile, p, inv_dx);
+            return;
+        }
         for (n, v) in tile.iter_mut().enumerate() {
             if cells.solid[s].get(n) {
                 continue;
@@ -636,4 +728,50 @@ fn subtract_gradient(
             }
         }
     });
+}
+
+/// [`subtract_gradient`] on tile `s` when neither it nor its −x, −y, −z
+/// neighbours `behind` (all allocated) hold a solid: the face's other cell
+/// is found by offset arithmetic instead of a lookup per face.
+fn subtract_gradient_open(
+    cells: &Cells,
+    s: usize,
+    behind: [u32; 3],
+    tile: &mut [Vec3; 512],
+    p: &Field<f32>,
+    inv_dx: f32,
+) {
+    let fl = &cells.fluid;
+    let [bx, by, bz] = behind.map(|t| t as usize);
+    let p = p.tiles();
+    for i in 0..8 {
+        for j in 0..8 {
+            let n0 = i * 64 + j * 8;
+            let x = if i > 0 {
+                (s, n0 - 64)
+            } else {
+                (bx, 448 + j * 8)
+            };
+            let y = if j > 0 {
+                (s, n0 - 8)
+            } else {
+                (by, i * 64 + 56)
+            };
+            for k in 0..8 {
+                let n = n0 + k;
+                let z = if k > 0 { (s, n - 1) } else { (bz, n0 + 7) };
+                let here_fluid = fl[s].get(n);
+                let p1 = if here_fluid { p[s][n] } else { 0.0 };
+                let v = &mut tile[n];
+                for (a, (t, o)) in [(x.0, x.1 + k), (y.0, y.1 + k), z].into_iter().enumerate() {
+                    let other_fluid = fl[t].get(o);
+                    if !here_fluid && !other_fluid {
+                        continue;
+                    }
+                    let p0 = if other_fluid { p[t][o] } else { 0.0 };
+                    v[a] -= (p1 - p0) * inv_dx;
+                }
+            }
+        }
+    }
 }
