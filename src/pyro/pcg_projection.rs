@@ -702,32 +702,44 @@ fn subtract_gradient(
                 .all(|&t| t != u32::MAX && cells.solid[t as usize].is_empty())
         {
             subtract_gradient_open(cells, s, behind, tile, p, inv_dx);
-            return;
-        }
-        for (n, v) in tile.iter_mut().enumerate() {
-            if cells.solid[s].get(n) {
-                continue;
-            }
-            let l = offset_to_local(n);
-            let here_fluid = cells.fluid[s].get(n);
-            let p1 = if here_fluid { p.tiles()[s][n] } else { 0.0 };
-            for a in 0..3 {
-                let at = nb.step(s, l, 2 * a + 1);
-                if cells.is_solid(at) {
-                    continue;
-                }
-                let other_fluid = cells.is_fluid(at);
-                if !here_fluid && !other_fluid {
-                    continue;
-                }
-                let p0 = match at {
-                    Some((s2, o2)) if other_fluid => p.tiles()[s2][o2],
-                    _ => 0.0,
-                };
-                v[a] -= (p1 - p0) * inv_dx;
-            }
+        } else {
+            subtract_gradient_lookup(nb, cells, s, tile, p, inv_dx);
         }
     });
+}
+
+/// [`subtract_gradient`] on tile `s` with a neighbour lookup per face.
+fn subtract_gradient_lookup(
+    nb: &Neighbours,
+    cells: &Cells,
+    s: usize,
+    tile: &mut [Vec3; 512],
+    p: &Field<f32>,
+    inv_dx: f32,
+) {
+    for (n, v) in tile.iter_mut().enumerate() {
+        if cells.solid[s].get(n) {
+            continue;
+        }
+        let l = offset_to_local(n);
+        let here_fluid = cells.fluid[s].get(n);
+        let p1 = if here_fluid { p.tiles()[s][n] } else { 0.0 };
+        for a in 0..3 {
+            let at = nb.step(s, l, 2 * a + 1);
+            if cells.is_solid(at) {
+                continue;
+            }
+            let other_fluid = cells.is_fluid(at);
+            if !here_fluid && !other_fluid {
+                continue;
+            }
+            let p0 = match at {
+                Some((s2, o2)) if other_fluid => p.tiles()[s2][o2],
+                _ => 0.0,
+            };
+            v[a] -= (p1 - p0) * inv_dx;
+        }
+    }
 }
 
 /// [`subtract_gradient`] on tile `s` when neither it nor its −x, −y, −z
@@ -773,5 +785,79 @@ fn subtract_gradient_open(
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Transform;
+    use crate::pyro::sources::SphereCollider;
+    use crate::tools::noise::random01;
+
+    /// 4³ tiles with a sphere inside and random velocities and pressures.
+    fn setup() -> (Topology, Neighbours, Cells, Field<Vec3>, Field<f32>) {
+        let n = 4;
+        let mut topo = Topology::new(Transform::new(0.1, Vec3::ZERO));
+        topo.insert_tiles((0..n * n * n).map(|i| IVec3::new(i % n, (i / n) % n, i / (n * n))));
+        let nb = Neighbours::new(&topo);
+        let sphere = SphereCollider {
+            centre: Vec3::splat(1.2),
+            radius: 0.7,
+            velocity: Vec3::ZERO,
+        };
+        let cells = Cells::classify(&topo, &nb, &[&sphere]);
+        let mut vel = Field::new(&topo, Vec3::ZERO);
+        let mut p = Field::new(&topo, 0.0f32);
+        for (s, (vt, pt)) in vel.tiles_mut().iter_mut().zip(p.tiles_mut()).enumerate() {
+            for n in 0..512 {
+                let r = |k: u64| random01(k, (s * 512 + n) as u64) - 0.5;
+                vt[n] = Vec3::new(r(1), r(2), r(3));
+                pt[n] = if cells.fluid[s].get(n) { r(4) } else { 0.0 };
+            }
+        }
+        (topo, nb, cells, vel, p)
+    }
+
+    #[test]
+    fn row_divergence_matches_the_lookups() {
+        let (topo, nb, _, vel, _) = setup();
+        let mut rows = 0;
+        for s in 0..topo.len() {
+            let mut out = [0.0f32; 512];
+            div_tile(&vel, &nb, s, 10.0, |_| true, &mut out);
+            rows += nb.of(s).iter().step_by(2).all(|&t| t != u32::MAX) as usize;
+            for (n, &d) in out.iter().enumerate() {
+                assert_eq!(d.to_bits(), div_at(&vel, &nb, s, n, 10.0).to_bits());
+            }
+        }
+        assert_eq!(rows, 27, "tiles on the row path");
+    }
+
+    #[test]
+    fn open_tile_gradient_matches_the_lookups() {
+        let (topo, nb, cells, vel, p) = setup();
+        let mut open = 0;
+        for s in 0..topo.len() {
+            let ns = nb.of(s);
+            let behind = [ns[1], ns[3], ns[5]];
+            let clear = cells.solid[s].is_empty()
+                && behind
+                    .iter()
+                    .all(|&t| t != u32::MAX && cells.solid[t as usize].is_empty());
+            if !clear {
+                continue;
+            }
+            open += 1;
+            let (mut a, mut b) = (vel.tiles()[s], vel.tiles()[s]);
+            subtract_gradient_open(&cells, s, behind, &mut a, &p, 10.0);
+            subtract_gradient_lookup(&nb, &cells, s, &mut b, &p, 10.0);
+            assert!(a
+                .iter()
+                .zip(&b)
+                .all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits)));
+            assert!(a != vel.tiles()[s], "the gradient changed the tile");
+        }
+        assert!(open > 4 && open < 27, "{open} open tiles");
     }
 }
