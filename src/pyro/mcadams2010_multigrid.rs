@@ -193,13 +193,18 @@ pub(crate) fn fill<const M: usize>(
         put(pi(a + 1, 0, 1), rows(ns[3], at(M, a, last, 0)));
     }
     for (t, k, kp) in [(ns[4], 0, M + 1), (ns[5], last, 0)] {
-        for a in 0..M {
-            for b in 0..M {
-                pad[pi(a + 1, b + 1, kp)] = if t == u32::MAX {
-                    0.0
-                } else {
-                    cell(t as usize, at(M, a, b, k))
-                };
+        // One test per face, not per cell.
+        if t == u32::MAX {
+            for a in 0..M {
+                for b in 0..M {
+                    pad[pi(a + 1, b + 1, kp)] = 0.0;
+                }
+            }
+        } else {
+            for a in 0..M {
+                for b in 0..M {
+                    pad[pi(a + 1, b + 1, kp)] = cell(t as usize, at(M, a, b, k));
+                }
             }
         }
     }
@@ -362,9 +367,14 @@ fn restrict<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, y: &mut [f32],
                             res[k] = if d > 0.0 { bs[k] - az } else { 0.0 };
                         }
                         y[row..row + M].copy_from_slice(&res);
+                        // Each parent adds its even child, then its odd one
+                        // (the order of a loop over k), as two row adds.
                         let o = &mut o[orow..orow + h.max(1)];
-                        for k in 0..M {
-                            o[k / 2] += res[k];
+                        for (q, o) in o.iter_mut().enumerate() {
+                            *o += res[2 * q];
+                        }
+                        for (q, o) in o.iter_mut().enumerate() {
+                            *o += res[2 * q + 1];
                         }
                     }
                 }

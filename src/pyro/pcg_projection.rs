@@ -186,8 +186,9 @@ pub fn enforce_solid_faces(
     });
 }
 
-/// Divergence of the MAC velocity at voxel (slot, offset), 1/s (0 where a face is missing).
-#[inline]
+/// Divergence of the MAC velocity at voxel (slot, offset), 1/s (0 where a
+/// face is missing): the per-voxel definition [`div_tile`] is checked against.
+#[cfg(test)]
 fn div_at(vel: &Field<Vec3>, nb: &Neighbours, s: usize, n: usize, inv_dx: f32) -> f32 {
     let l = offset_to_local(n);
     let here = vel.tiles()[s][n];
@@ -200,61 +201,48 @@ fn div_at(vel: &Field<Vec3>, nb: &Neighbours, s: usize, n: usize, inv_dx: f32) -
     d * inv_dx
 }
 
-/// [`div_at`] of every voxel of tile `s` where `want` holds (0 elsewhere
-/// when the lookups are needed): a tile whose +x, +y and +z neighbours
-/// exist reads its faces by row, without per-voxel neighbour lookups
-/// (the same sums in the same order).
+/// `div_at` of every voxel of tile `s`, reading the faces by row instead
+/// of a neighbour lookup per voxel (the same sums in the same order; a
+/// missing neighbour tile adds nothing, as in `div_at`).
 #[inline]
-fn div_tile(
-    vel: &Field<Vec3>,
-    nb: &Neighbours,
-    s: usize,
-    inv_dx: f32,
-    want: impl Fn(usize) -> bool,
-    out: &mut [f32; 512],
-) {
+fn div_tile(vel: &Field<Vec3>, nb: &Neighbours, s: usize, inv_dx: f32, out: &mut [f32; 512]) {
     let ns = nb.of(s);
-    if ns[0] == u32::MAX || ns[2] == u32::MAX || ns[4] == u32::MAX {
-        for (n, o) in out.iter_mut().enumerate() {
-            *o = if want(n) {
-                div_at(vel, nb, s, n, inv_dx)
-            } else {
-                0.0
-            };
-        }
-        return;
-    }
     let tiles = vel.tiles();
-    let (here, tx, ty, tz) = (
-        &tiles[s],
-        &tiles[ns[0] as usize],
-        &tiles[ns[2] as usize],
-        &tiles[ns[4] as usize],
-    );
+    let get = |t: u32| (t != u32::MAX).then(|| &tiles[t as usize]);
+    let (here, tx, ty, tz) = (&tiles[s], get(ns[0]), get(ns[2]), get(ns[4]));
+    let row = |t: &[Vec3; 512], n: usize| -> [Vec3; 8] { t[n..n + 8].try_into().expect("row") };
     for i in 0..8 {
         for j in 0..8 {
             let n = i * 64 + j * 8;
-            let row =
-                |t: &[Vec3; 512], n: usize| -> [Vec3; 8] { t[n..n + 8].try_into().expect("row") };
             let h = row(here, n);
             let xn = if i < 7 {
-                row(here, n + 64)
+                Some(row(here, n + 64))
             } else {
-                row(tx, j * 8)
+                tx.map(|t| row(t, j * 8))
             };
             let yn = if j < 7 {
-                row(here, n + 8)
+                Some(row(here, n + 8))
             } else {
-                row(ty, i * 64)
+                ty.map(|t| row(t, i * 64))
             };
-            let zlast = tz[i * 64 + j * 8].z;
+            let zlast = tz.map(|t| t[n].z);
             let o: &mut [f32; 8] = (&mut out[n..n + 8]).try_into().expect("row");
             for k in 0..8 {
-                let zn = if k < 7 { h[(k + 1).min(7)].z } else { zlast };
                 let mut d = 0.0;
-                d += xn[k].x - h[k].x;
-                d += yn[k].y - h[k].y;
-                d += zn - h[k].z;
+                if let Some(xn) = &xn {
+                    d += xn[k].x - h[k].x;
+                }
+                if let Some(yn) = &yn {
+                    d += yn[k].y - h[k].y;
+                }
+                let zn = if k < 7 {
+                    Some(h[(k + 1).min(7)].z)
+                } else {
+                    zlast
+                };
+                if let Some(zn) = zn {
+                    d += zn - h[k].z;
+                }
                 o[k] = d * inv_dx;
             }
         }
@@ -272,7 +260,7 @@ pub fn divergence(
     let inv_dx = 1.0 / topo.transform.voxel_size;
     par_tiles(topo, out, |s, _, tile| {
         let fl = &cells.fluid[s];
-        div_tile(vel, nb, s, inv_dx, |n| fl.get(n), tile);
+        div_tile(vel, nb, s, inv_dx, tile);
         for (n, o) in tile.iter_mut().enumerate() {
             if !fl.get(n) {
                 *o = 0.0;
@@ -557,7 +545,7 @@ pub fn project(
             .map(|(s, (tile, ps))| {
                 let dgs = &dg[s];
                 let mut div = [0.0f32; 512];
-                div_tile(v, nb, s, inv_dx, |n| dgs[n] > 0, &mut div);
+                div_tile(v, nb, s, inv_dx, &mut div);
                 let ts = &target.tiles()[s];
                 let mut part = 0.0f64;
                 for n in 0..512 {
@@ -825,13 +813,13 @@ mod tests {
         let mut rows = 0;
         for s in 0..topo.len() {
             let mut out = [0.0f32; 512];
-            div_tile(&vel, &nb, s, 10.0, |_| true, &mut out);
-            rows += nb.of(s).iter().step_by(2).all(|&t| t != u32::MAX) as usize;
+            div_tile(&vel, &nb, s, 10.0, &mut out);
+            rows += nb.of(s).iter().step_by(2).any(|&t| t == u32::MAX) as usize;
             for (n, &d) in out.iter().enumerate() {
                 assert_eq!(d.to_bits(), div_at(&vel, &nb, s, n, 10.0).to_bits());
             }
         }
-        assert_eq!(rows, 27, "tiles on the row path");
+        assert_eq!(rows, 64 - 27, "tiles missing a neighbour");
     }
 
     #[test]
