@@ -291,16 +291,6 @@ fn min_tiles<const M: usize>() -> usize {
     }
 }
 
-/// ω / D of tile `s` (0 off the unknowns).
-#[inline(always)]
-fn inverse<const M: usize, D: Diag>(v: &View<D>, s: usize, inv: &mut [f32; 512]) {
-    let c = M * M * M;
-    let ds = &v.diag[s * c..(s + 1) * c];
-    for (o, &d) in inv.iter_mut().zip(ds) {
-        *o = d.omega_inverse();
-    }
-}
-
 /// A diagonal entry: f32, or u8 for level 0 (exact small integers).
 pub trait Diag: Copy + Into<f32> + Send + Sync {
     /// ω / D (0 where D = 0).
@@ -395,9 +385,8 @@ fn post<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, e: &[f32], yz: &mu
         .enumerate()
         .with_min_len(min_tiles::<M>())
         .map_init(
-            || ([0.0f32; PADDED], [0.0f32; 512]),
-            |(pad, inv), (s, yz)| {
-                inverse::<M, _>(&v, s, inv);
+            || [0.0f32; PADDED],
+            |pad, (s, yz)| {
                 let (bs, ds) = (&v.b[s * c..(s + 1) * c], &v.diag[s * c..(s + 1) * c]);
                 fill::<M>(nb, s, &Prolonged { v, e }, pad);
                 let mut part = 0.0f64;
@@ -406,7 +395,8 @@ fn post<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, e: &[f32], yz: &mu
                         let (row, cc) = (at(M, i, j, 0), ((i + 1) * p + j + 1) * p + 1);
                         let nbs = neighbour_rows::<M>(pad, p, cc);
                         let (bs, ds) = (span::<M, _>(bs, row), span::<M, _>(ds, row));
-                        let inv = span::<M, _>(inv, row);
+                        // ω / D (0 off the unknowns), formed per row.
+                        let inv: [f32; M] = std::array::from_fn(|k| ds[k].omega_inverse());
                         let yz: &mut [f32; M] = (&mut yz[row..row + M]).try_into().expect("row");
                         let mut zb = [0.0f32; M];
                         for k in 0..M {
