@@ -193,18 +193,13 @@ pub(crate) fn fill<const M: usize>(
         put(pi(a + 1, 0, 1), rows(ns[3], at(M, a, last, 0)));
     }
     for (t, k, kp) in [(ns[4], 0, M + 1), (ns[5], last, 0)] {
-        // One test per face, not per cell.
-        if t == u32::MAX {
-            for a in 0..M {
-                for b in 0..M {
-                    pad[pi(a + 1, b + 1, kp)] = 0.0;
-                }
-            }
-        } else {
-            for a in 0..M {
-                for b in 0..M {
-                    pad[pi(a + 1, b + 1, kp)] = cell(t as usize, at(M, a, b, k));
-                }
+        for a in 0..M {
+            for b in 0..M {
+                pad[pi(a + 1, b + 1, kp)] = if t == u32::MAX {
+                    0.0
+                } else {
+                    cell(t as usize, at(M, a, b, k))
+                };
             }
         }
     }
@@ -291,6 +286,16 @@ fn min_tiles<const M: usize>() -> usize {
     }
 }
 
+/// ω / D of tile `s` (0 off the unknowns).
+#[inline(always)]
+fn inverse<const M: usize, D: Diag>(v: &View<D>, s: usize, inv: &mut [f32; 512]) {
+    let c = M * M * M;
+    let ds = &v.diag[s * c..(s + 1) * c];
+    for (o, &d) in inv.iter_mut().zip(ds) {
+        *o = d.omega_inverse();
+    }
+}
+
 /// A diagonal entry: f32, or u8 for level 0 (exact small integers).
 pub trait Diag: Copy + Into<f32> + Send + Sync {
     /// ω / D (0 where D = 0).
@@ -357,14 +362,9 @@ fn restrict<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, y: &mut [f32],
                             res[k] = if d > 0.0 { bs[k] - az } else { 0.0 };
                         }
                         y[row..row + M].copy_from_slice(&res);
-                        // Each parent adds its even child, then its odd one
-                        // (the order of a loop over k), as two row adds.
                         let o = &mut o[orow..orow + h.max(1)];
-                        for (q, o) in o.iter_mut().enumerate() {
-                            *o += res[2 * q];
-                        }
-                        for (q, o) in o.iter_mut().enumerate() {
-                            *o += res[2 * q + 1];
+                        for k in 0..M {
+                            o[k / 2] += res[k];
                         }
                     }
                 }
@@ -385,8 +385,9 @@ fn post<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, e: &[f32], yz: &mu
         .enumerate()
         .with_min_len(min_tiles::<M>())
         .map_init(
-            || [0.0f32; PADDED],
-            |pad, (s, yz)| {
+            || ([0.0f32; PADDED], [0.0f32; 512]),
+            |(pad, inv), (s, yz)| {
+                inverse::<M, _>(&v, s, inv);
                 let (bs, ds) = (&v.b[s * c..(s + 1) * c], &v.diag[s * c..(s + 1) * c]);
                 fill::<M>(nb, s, &Prolonged { v, e }, pad);
                 let mut part = 0.0f64;
@@ -395,8 +396,7 @@ fn post<const M: usize, D: Diag>(nb: &Neighbours, v: View<D>, e: &[f32], yz: &mu
                         let (row, cc) = (at(M, i, j, 0), ((i + 1) * p + j + 1) * p + 1);
                         let nbs = neighbour_rows::<M>(pad, p, cc);
                         let (bs, ds) = (span::<M, _>(bs, row), span::<M, _>(ds, row));
-                        // ω / D (0 off the unknowns), formed per row.
-                        let inv: [f32; M] = std::array::from_fn(|k| ds[k].omega_inverse());
+                        let inv = span::<M, _>(inv, row);
                         let yz: &mut [f32; M] = (&mut yz[row..row + M]).try_into().expect("row");
                         let mut zb = [0.0f32; M];
                         for k in 0..M {
