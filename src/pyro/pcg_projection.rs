@@ -157,6 +157,15 @@ pub fn enforce_solid_faces(
     }
     let t = topo.transform;
     par_tiles(topo, vel, |s, origin, tile| {
+        // Only faces of solid cells and of the cells after them along
+        // −x, −y, −z change: a tile without solids beside none skips.
+        let solid_behind = nb.of(s)[1..]
+            .iter()
+            .step_by(2)
+            .any(|&t| t != u32::MAX && !cells.solid[t as usize].is_empty());
+        if cells.solid[s].is_empty() && !solid_behind {
+            return;
+        }
         for (n, v) in tile.iter_mut().enumerate() {
             let l = offset_to_local(n);
             for a in 0..3 {
@@ -177,8 +186,9 @@ pub fn enforce_solid_faces(
     });
 }
 
-/// Divergence of the MAC velocity at voxel (slot, offset), 1/s (0 where a face is missing).
-#[inline]
+/// Divergence of the MAC velocity at voxel (slot, offset), 1/s (0 where a
+/// face is missing): the per-voxel definition [`div_tile`] is checked against.
+#[cfg(test)]
 fn div_at(vel: &Field<Vec3>, nb: &Neighbours, s: usize, n: usize, inv_dx: f32) -> f32 {
     let l = offset_to_local(n);
     let here = vel.tiles()[s][n];
@@ -191,6 +201,54 @@ fn div_at(vel: &Field<Vec3>, nb: &Neighbours, s: usize, n: usize, inv_dx: f32) -
     d * inv_dx
 }
 
+/// `div_at` of every voxel of tile `s`, reading the faces by row instead
+/// of a neighbour lookup per voxel (the same sums in the same order; a
+/// missing neighbour tile adds nothing, as in `div_at`).
+#[inline]
+fn div_tile(vel: &Field<Vec3>, nb: &Neighbours, s: usize, inv_dx: f32, out: &mut [f32; 512]) {
+    let ns = nb.of(s);
+    let tiles = vel.tiles();
+    let get = |t: u32| (t != u32::MAX).then(|| &tiles[t as usize]);
+    let (here, tx, ty, tz) = (&tiles[s], get(ns[0]), get(ns[2]), get(ns[4]));
+    let row = |t: &[Vec3; 512], n: usize| -> [Vec3; 8] { t[n..n + 8].try_into().expect("row") };
+    for i in 0..8 {
+        for j in 0..8 {
+            let n = i * 64 + j * 8;
+            let h = row(here, n);
+            let xn = if i < 7 {
+                Some(row(here, n + 64))
+            } else {
+                tx.map(|t| row(t, j * 8))
+            };
+            let yn = if j < 7 {
+                Some(row(here, n + 8))
+            } else {
+                ty.map(|t| row(t, i * 64))
+            };
+            let zlast = tz.map(|t| t[n].z);
+            let o: &mut [f32; 8] = (&mut out[n..n + 8]).try_into().expect("row");
+            for k in 0..8 {
+                let mut d = 0.0;
+                if let Some(xn) = &xn {
+                    d += xn[k].x - h[k].x;
+                }
+                if let Some(yn) = &yn {
+                    d += yn[k].y - h[k].y;
+                }
+                let zn = if k < 7 {
+                    Some(h[(k + 1).min(7)].z)
+                } else {
+                    zlast
+                };
+                if let Some(zn) = zn {
+                    d += zn - h[k].z;
+                }
+                o[k] = d * inv_dx;
+            }
+        }
+    }
+}
+
 /// Divergence of the MAC velocity on fluid cells (0 elsewhere), 1/s.
 pub fn divergence(
     topo: &Topology,
@@ -201,12 +259,12 @@ pub fn divergence(
 ) {
     let inv_dx = 1.0 / topo.transform.voxel_size;
     par_tiles(topo, out, |s, _, tile| {
+        let fl = &cells.fluid[s];
+        div_tile(vel, nb, s, inv_dx, tile);
         for (n, o) in tile.iter_mut().enumerate() {
-            *o = if cells.fluid[s].get(n) {
-                div_at(vel, nb, s, n, inv_dx)
-            } else {
-                0.0
-            };
+            if !fl.get(n) {
+                *o = 0.0;
+            }
         }
     });
 }
@@ -475,28 +533,40 @@ pub fn project(
     mg.set_level0(w);
     let dg = mg.level0();
     // Right-hand side b = (target − div)·dx² into r; pressure is zero off fluid cells.
+    // The same pass zeroes the pressure off the equations (and any non-finite start).
     let b2 = {
+        use rayon::prelude::*;
         let v = &*vel;
-        par_tiles_sum(r, |s, tile| {
-            let mut part = 0.0f64;
-            for (n, o) in tile.iter_mut().enumerate() {
-                *o = if dg[s][n] > 0 {
-                    (target.tiles()[s][n] - div_at(v, nb, s, n, inv_dx)) * dx * dx
-                } else {
-                    0.0
-                };
-                part += (*o * *o) as f64;
-            }
-            part
-        })
+        let parts: Vec<f64> = r
+            .tiles_mut()
+            .par_iter_mut()
+            .zip(pressure.tiles_mut().par_iter_mut())
+            .enumerate()
+            .map(|(s, (tile, ps))| {
+                let dgs = &dg[s];
+                let mut div = [0.0f32; 512];
+                div_tile(v, nb, s, inv_dx, &mut div);
+                let ts = &target.tiles()[s];
+                let mut part = 0.0f64;
+                for n in 0..512 {
+                    let o = if dgs[n] > 0 {
+                        (ts[n] - div[n]) * dx * dx
+                    } else {
+                        0.0
+                    };
+                    tile[n] = o;
+                    part += (o * o) as f64;
+                }
+                for (p, &d) in ps.iter_mut().zip(dgs) {
+                    if d == 0 || !p.is_finite() {
+                        *p = 0.0;
+                    }
+                }
+                part
+            })
+            .collect();
+        parts.iter().sum::<f64>()
     };
-    par_tiles(topo, pressure, |s, _, tile| {
-        for (n, p) in tile.iter_mut().enumerate() {
-            if dg[s][n] == 0 || !p.is_finite() {
-                *p = 0.0;
-            }
-        }
-    });
     let unknowns: u64 = cells.fluid.iter().map(|m| m.count() as u64).sum();
     let b_norm = b2.sqrt();
     let mut report = ProjectionReport {
@@ -612,28 +682,170 @@ fn subtract_gradient(
 ) {
     let inv_dx = 1.0 / topo.transform.voxel_size;
     par_tiles(topo, vel, |s, _, tile| {
-        for (n, v) in tile.iter_mut().enumerate() {
-            if cells.solid[s].get(n) {
-                continue;
-            }
-            let l = offset_to_local(n);
-            let here_fluid = cells.fluid[s].get(n);
-            let p1 = if here_fluid { p.tiles()[s][n] } else { 0.0 };
-            for a in 0..3 {
-                let at = nb.step(s, l, 2 * a + 1);
-                if cells.is_solid(at) {
-                    continue;
-                }
-                let other_fluid = cells.is_fluid(at);
-                if !here_fluid && !other_fluid {
-                    continue;
-                }
-                let p0 = match at {
-                    Some((s2, o2)) if other_fluid => p.tiles()[s2][o2],
-                    _ => 0.0,
-                };
-                v[a] -= (p1 - p0) * inv_dx;
-            }
+        let ns = nb.of(s);
+        let behind = [ns[1], ns[3], ns[5]];
+        if cells.solid[s].is_empty()
+            && behind
+                .iter()
+                .all(|&t| t != u32::MAX && cells.solid[t as usize].is_empty())
+        {
+            subtract_gradient_open(cells, s, behind, tile, p, inv_dx);
+        } else {
+            subtract_gradient_lookup(nb, cells, s, tile, p, inv_dx);
         }
     });
+}
+
+/// [`subtract_gradient`] on tile `s` with a neighbour lookup per face.
+fn subtract_gradient_lookup(
+    nb: &Neighbours,
+    cells: &Cells,
+    s: usize,
+    tile: &mut [Vec3; 512],
+    p: &Field<f32>,
+    inv_dx: f32,
+) {
+    for (n, v) in tile.iter_mut().enumerate() {
+        if cells.solid[s].get(n) {
+            continue;
+        }
+        let l = offset_to_local(n);
+        let here_fluid = cells.fluid[s].get(n);
+        let p1 = if here_fluid { p.tiles()[s][n] } else { 0.0 };
+        for a in 0..3 {
+            let at = nb.step(s, l, 2 * a + 1);
+            if cells.is_solid(at) {
+                continue;
+            }
+            let other_fluid = cells.is_fluid(at);
+            if !here_fluid && !other_fluid {
+                continue;
+            }
+            let p0 = match at {
+                Some((s2, o2)) if other_fluid => p.tiles()[s2][o2],
+                _ => 0.0,
+            };
+            v[a] -= (p1 - p0) * inv_dx;
+        }
+    }
+}
+
+/// [`subtract_gradient`] on tile `s` when neither it nor its −x, −y, −z
+/// neighbours `behind` (all allocated) hold a solid: the face's other cell
+/// is found by offset arithmetic instead of a lookup per face.
+fn subtract_gradient_open(
+    cells: &Cells,
+    s: usize,
+    behind: [u32; 3],
+    tile: &mut [Vec3; 512],
+    p: &Field<f32>,
+    inv_dx: f32,
+) {
+    let fl = &cells.fluid;
+    let [bx, by, bz] = behind.map(|t| t as usize);
+    let p = p.tiles();
+    for i in 0..8 {
+        for j in 0..8 {
+            let n0 = i * 64 + j * 8;
+            let x = if i > 0 {
+                (s, n0 - 64)
+            } else {
+                (bx, 448 + j * 8)
+            };
+            let y = if j > 0 {
+                (s, n0 - 8)
+            } else {
+                (by, i * 64 + 56)
+            };
+            for k in 0..8 {
+                let n = n0 + k;
+                let z = if k > 0 { (s, n - 1) } else { (bz, n0 + 7) };
+                let here_fluid = fl[s].get(n);
+                let p1 = if here_fluid { p[s][n] } else { 0.0 };
+                let v = &mut tile[n];
+                for (a, (t, o)) in [(x.0, x.1 + k), (y.0, y.1 + k), z].into_iter().enumerate() {
+                    let other_fluid = fl[t].get(o);
+                    if !here_fluid && !other_fluid {
+                        continue;
+                    }
+                    let p0 = if other_fluid { p[t][o] } else { 0.0 };
+                    v[a] -= (p1 - p0) * inv_dx;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Transform;
+    use crate::pyro::sources::SphereCollider;
+    use crate::tools::noise::random01;
+
+    /// 4³ tiles with a sphere inside and random velocities and pressures.
+    fn setup() -> (Topology, Neighbours, Cells, Field<Vec3>, Field<f32>) {
+        let n = 4;
+        let mut topo = Topology::new(Transform::new(0.1, Vec3::ZERO));
+        topo.insert_tiles((0..n * n * n).map(|i| IVec3::new(i % n, (i / n) % n, i / (n * n))));
+        let nb = Neighbours::new(&topo);
+        let sphere = SphereCollider {
+            centre: Vec3::splat(1.2),
+            radius: 0.7,
+            velocity: Vec3::ZERO,
+        };
+        let cells = Cells::classify(&topo, &nb, &[&sphere]);
+        let mut vel = Field::new(&topo, Vec3::ZERO);
+        let mut p = Field::new(&topo, 0.0f32);
+        for (s, (vt, pt)) in vel.tiles_mut().iter_mut().zip(p.tiles_mut()).enumerate() {
+            for n in 0..512 {
+                let r = |k: u64| random01(k, (s * 512 + n) as u64) - 0.5;
+                vt[n] = Vec3::new(r(1), r(2), r(3));
+                pt[n] = if cells.fluid[s].get(n) { r(4) } else { 0.0 };
+            }
+        }
+        (topo, nb, cells, vel, p)
+    }
+
+    #[test]
+    fn row_divergence_matches_the_lookups() {
+        let (topo, nb, _, vel, _) = setup();
+        let mut rows = 0;
+        for s in 0..topo.len() {
+            let mut out = [0.0f32; 512];
+            div_tile(&vel, &nb, s, 10.0, &mut out);
+            rows += nb.of(s).iter().step_by(2).any(|&t| t == u32::MAX) as usize;
+            for (n, &d) in out.iter().enumerate() {
+                assert_eq!(d.to_bits(), div_at(&vel, &nb, s, n, 10.0).to_bits());
+            }
+        }
+        assert_eq!(rows, 64 - 27, "tiles missing a neighbour");
+    }
+
+    #[test]
+    fn open_tile_gradient_matches_the_lookups() {
+        let (topo, nb, cells, vel, p) = setup();
+        let mut open = 0;
+        for s in 0..topo.len() {
+            let ns = nb.of(s);
+            let behind = [ns[1], ns[3], ns[5]];
+            let clear = cells.solid[s].is_empty()
+                && behind
+                    .iter()
+                    .all(|&t| t != u32::MAX && cells.solid[t as usize].is_empty());
+            if !clear {
+                continue;
+            }
+            open += 1;
+            let (mut a, mut b) = (vel.tiles()[s], vel.tiles()[s]);
+            subtract_gradient_open(&cells, s, behind, &mut a, &p, 10.0);
+            subtract_gradient_lookup(&nb, &cells, s, &mut b, &p, 10.0);
+            assert!(a
+                .iter()
+                .zip(&b)
+                .all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits)));
+            assert!(a != vel.tiles()[s], "the gradient changed the tile");
+        }
+        assert!(open > 4 && open < 27, "{open} open tiles");
+    }
 }
