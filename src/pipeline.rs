@@ -34,7 +34,7 @@ use crate::grid::{Field, Topology, Transform};
 use crate::hair::character::Collider as CharacterCollider;
 use crate::hair::{write_hair_frame, HairError, HairFrame, HairSimulation};
 use crate::io::vdb::{self, FileOptions, GridToWrite, VdbError};
-use crate::io::write_behind::WriteBehind;
+use crate::io::write_behind::{self, WriteBehind, Written};
 use crate::progress::{Progress, ProgressMode};
 use crate::pyro::{self, FrameReport, PyroError, PyroSolver, PyroState, Sources};
 use crate::render::{self, RenderError, Volume};
@@ -363,9 +363,10 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     let mut state = PyroState::new(transform);
     let mut summary = RunSummary::default();
 
-    // Each frame's cache is written on a background thread while the next
-    // frame simulates; its log line follows when the file is on disk.
-    let mut cache = WriteBehind::default();
+    // Each frame's hair files and cache are written on a background thread
+    // while the next frame simulates (their syncs never hold up the fire);
+    // its log line follows when the files are on disk.
+    let mut cache = WriteBehind::<PipelineError>::default();
     let mut pending: Option<LogLine> = None;
     // The hair side runs one frame ahead on its own thread: hair, control
     // field and fuel source of frame f + 1 are built while the fire of frame
@@ -382,12 +383,10 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                     io_err(out, format!("the hair stage stopped before frame {frame}"))
                 })??;
                 debug_assert_eq!(inputs.frame, frame);
-                let clock = Instant::now();
-                write_hair_frame(out, name, frame, &inputs.hair)?;
                 let mut line = LogLine {
                     frame,
                     seconds: 0.0,
-                    hair_seconds: inputs.hair_seconds + clock.elapsed().as_secs_f64(),
+                    hair_seconds: inputs.hair_seconds,
                     control_seconds: 0.0,
                     fuel_seconds: 0.0,
                     cache_seconds: 0.0,
@@ -421,9 +420,16 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                     options.compression = o.compression;
                     let file = vdb::prepare(&path, &grids, &options)?;
                     drop(grids);
-                    // The previous frame's file finishes while this one was simulated.
-                    let done = cache.submit(file).inspect_err(|_| {
-                        pending = None; // its file failed: never logged as written
+                    // The previous frame's files finish while this one was
+                    // simulated; this frame's hair files and cache are then
+                    // written (each atomically, synced) off the simulation's path.
+                    let (hair, dir, stem) = (inputs.hair, out.clone(), name.clone());
+                    let job = move || -> Result<Written, PipelineError> {
+                        write_hair_frame(&dir, &stem, frame, &hair)?;
+                        Ok(write_behind::commit(file)?)
+                    };
+                    let done = cache.submit_job(job).inspect_err(|_| {
+                        pending = None; // its files failed: never logged as written
                     })?;
                     if let Some(written) = done {
                         if let Some(prev) = pending.take() {
@@ -449,6 +455,10 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                     line.bytes_per_active_voxel = report.bytes_per_active_voxel;
                     summary.max_active_voxels = summary.max_active_voxels.max(report.active_voxels);
                     line.pyro = Some(report);
+                } else {
+                    let clock = Instant::now();
+                    write_hair_frame(out, name, frame, &inputs.hair)?;
+                    line.hair_seconds += clock.elapsed().as_secs_f64();
                 }
                 let (rss, peak) = memory_usage();
                 line.rss_bytes = rss;

@@ -1,10 +1,13 @@
-//! Writes each frame's cache file on a background thread while the next
-//! frame simulates: at most one file is in flight, so memory holds at most
-//! one extra frame of grids. A file is handed over already checked and
+//! Writes each frame's files on a background thread while the next frame
+//! simulates: at most one job is in flight, so memory holds at most one
+//! extra frame of grids. A cache file is handed over already checked and
 //! converted ([`PreparedFile`]); the thread only does OpenVDB's compression
-//! and the atomic write (temporary file, sync, rename), so a failure still
-//! leaves nothing half-written under the frame's name. Dropping the writer
-//! waits for the file in flight, so no run ends with a write still going.
+//! and the atomic writes (temporary file, sync, rename), so a failure still
+//! leaves nothing half-written under the frame's name, and the syncs never
+//! hold up the simulation. [`WriteBehind::submit_job`] runs any such job
+//! (the pipeline writes a frame's hair files and its cache in one).
+//! Dropping the writer waits for the job in flight, so no run ends with a
+//! write still going.
 //!
 //! ```
 //! use firehair::grid::{Field, Topology, Transform};
@@ -37,28 +40,48 @@ pub struct Written {
     pub bytes: u64,
 }
 
-/// One background write at a time; see the module docs.
-#[derive(Default)]
-pub struct WriteBehind {
-    in_flight: Option<JoinHandle<Result<Written, VdbError>>>,
+/// Compresses and writes `file` atomically (the body of a cache job); what
+/// was written.
+pub fn commit(file: PreparedFile) -> Result<Written, VdbError> {
+    let path = file.path().to_path_buf();
+    file.commit()?;
+    let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
+    Ok(Written { path, bytes })
 }
 
-impl WriteBehind {
-    /// Waits for the file in flight (returning what it wrote, or its
+/// One background write job at a time, failing with `E`; see the module docs.
+pub struct WriteBehind<E = VdbError> {
+    in_flight: Option<JoinHandle<Result<Written, E>>>,
+}
+
+impl<E> Default for WriteBehind<E> {
+    fn default() -> Self {
+        Self { in_flight: None }
+    }
+}
+
+impl WriteBehind<VdbError> {
+    /// Waits for the job in flight (returning what it wrote, or its
     /// error), then starts writing `file`.
     pub fn submit(&mut self, file: PreparedFile) -> Result<Option<Written>, VdbError> {
+        self.submit_job(move || commit(file))
+    }
+}
+
+impl<E: Send + 'static> WriteBehind<E> {
+    /// Waits for the job in flight (returning what it wrote, or its
+    /// error), then starts `job` on the background thread.
+    pub fn submit_job(
+        &mut self,
+        job: impl FnOnce() -> Result<Written, E> + Send + 'static,
+    ) -> Result<Option<Written>, E> {
         let done = self.wait()?;
-        self.in_flight = Some(std::thread::spawn(move || {
-            let path = file.path().to_path_buf();
-            file.commit()?;
-            let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
-            Ok(Written { path, bytes })
-        }));
+        self.in_flight = Some(std::thread::spawn(job));
         Ok(done)
     }
 
-    /// Waits for the file in flight, if any.
-    pub fn wait(&mut self) -> Result<Option<Written>, VdbError> {
+    /// Waits for the job in flight, if any.
+    pub fn wait(&mut self) -> Result<Option<Written>, E> {
         match self.in_flight.take() {
             None => Ok(None),
             Some(h) => match h.join() {
@@ -71,7 +94,7 @@ impl WriteBehind {
     }
 }
 
-impl Drop for WriteBehind {
+impl<E> Drop for WriteBehind<E> {
     fn drop(&mut self) {
         if let Some(h) = self.in_flight.take() {
             let _ = h.join();
