@@ -193,8 +193,21 @@ impl<T: GridValue> Field<T> {
         self.data
             .par_iter()
             .enumerate()
-            .filter_map(|(s, t)| t.iter().position(|v| !v.is_finite_value()).map(|o| (s, o)))
+            .filter(|(_, t)| !tile_is_finite(t))
+            .filter_map(|(s, t)| first_non_finite(t).map(|o| (s, o)))
             .min()
+    }
+
+    /// Whether every value of the tile at `slot` is finite.
+    #[inline]
+    pub fn tile_is_finite(&self, slot: usize) -> bool {
+        tile_is_finite(&self.data[slot])
+    }
+
+    /// Leaf offset of the first non-finite value of the tile at `slot`.
+    #[inline]
+    pub fn first_non_finite_in(&self, slot: usize) -> Option<usize> {
+        first_non_finite(&self.data[slot])
     }
 
     /// Largest magnitude of each tile (for pruning).
@@ -204,6 +217,19 @@ impl<T: GridValue> Field<T> {
             .map(|t| t.iter().fold(0.0f32, |m, v| m.max(v.magnitude())))
             .collect()
     }
+}
+
+/// Whether every value of `t` is finite: one pass without an early exit,
+/// so it vectorises (the search for the bad value runs only on a bad tile).
+#[inline]
+fn tile_is_finite<T: GridValue>(t: &Tile<T>) -> bool {
+    t.iter().fold(true, |ok, v| ok & v.is_finite_value())
+}
+
+/// Offset of the first non-finite value of `t`.
+#[inline]
+fn first_non_finite<T: GridValue>(t: &Tile<T>) -> Option<usize> {
+    t.iter().position(|v| !v.is_finite_value())
 }
 
 impl Field<f32> {

@@ -159,11 +159,27 @@ impl PyroState {
         let at = |(s, o): (usize, usize)| {
             crate::grid::tile_origin(self.topo.coords()[s]) + offset_to_local(o)
         };
-        if let Some(p) = self.vel.find_non_finite() {
+        // One pass over the tiles flags those with a bad value in any
+        // field; only they are searched, field by field in the order the
+        // error names them, lowest slot first.
+        use rayon::prelude::*;
+        let scalars = self.scalars();
+        let bad: Vec<usize> = (0..self.topo.len())
+            .into_par_iter()
+            .filter(|&s| {
+                !self.vel.tile_is_finite(s) || scalars.iter().any(|f| !f.tile_is_finite(s))
+            })
+            .collect();
+        if bad.is_empty() {
+            return None;
+        }
+        let first =
+            |f: &dyn Fn(usize) -> Option<usize>| bad.iter().find_map(|&s| f(s).map(|o| (s, o)));
+        if let Some(p) = first(&|s| self.vel.first_non_finite_in(s)) {
             return Some(("vel", at(p)));
         }
-        for (name, f) in SCALAR_NAMES.iter().zip(self.scalars()) {
-            if let Some(p) = f.find_non_finite() {
+        for (name, f) in SCALAR_NAMES.iter().zip(scalars) {
+            if let Some(p) = first(&|s| f.first_non_finite_in(s)) {
                 return Some((name, at(p)));
             }
         }

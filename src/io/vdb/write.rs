@@ -205,9 +205,19 @@ pub struct PreparedFile {
     path: PathBuf,
     writer: Writer,
     // The C side shares the grids; keep our handles alive until written.
-    _grids: Vec<Grid>,
+    _grids: Vec<BuiltGrid>,
     flags: u32,
 }
+
+/// A grid [`build`] made, not yet shared with a writer.
+struct BuiltGrid(Grid);
+
+// SAFETY: a freshly built grid's handle is held by this value alone (the
+// writer shares it only later, on the thread that owns the writer), so
+// moving it to another thread moves every access with it; OpenVDB objects
+// are safe to use from any one thread, and the shim's error text is
+// thread-local, read on the thread that made the call.
+unsafe impl Send for BuiltGrid {}
 
 // SAFETY: a PreparedFile owns its OpenVDB writer and grids alone (nothing
 // else holds their handles), so moving it to another thread moves every
@@ -251,14 +261,19 @@ pub fn prepare(
     };
     validate(path, grids, options)?;
     let mut writer = Writer::new().map_err(fail)?;
-    let mut built = Vec::with_capacity(grids.len());
-    for g in grids {
-        let grid = build(g).map_err(|reason| VdbError::Grid {
-            grid: g.name.clone(),
-            reason,
-        })?;
-        writer.add(&grid).map_err(fail)?;
-        built.push(grid);
+    // Each grid is copied into OpenVDB on its own rayon task (they share
+    // nothing), then handed to the writer in the caller's order.
+    let built: Vec<BuiltGrid> = grids
+        .par_iter()
+        .map(|g| {
+            build(g).map(BuiltGrid).map_err(|reason| VdbError::Grid {
+                grid: g.name.clone(),
+                reason,
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    for g in &built {
+        writer.add(&g.0).map_err(fail)?;
     }
     for (k, v) in options.entries() {
         writer.meta().set(&k, &v).map_err(fail)?;
