@@ -44,7 +44,7 @@ use glam::Vec3;
 
 use super::ControlParameters;
 use crate::hair::strand::Strand;
-use crate::tools::noise::{curl, noise_seed, random01, strand_seed};
+use crate::tools::noise::{noise_seed, random01, strand_seed, CachedCurl};
 use crate::tools::resample::{resample, tangents};
 
 /// Most scattered copies one sample may get (bounds memory when
@@ -92,7 +92,8 @@ pub fn scatter_strand(
     tangents(&scratch.p, &mut scratch.t);
     let ds = length / (n - 1) as f32;
     let seed = strand_seed(params.seed, index);
-    let nseed = noise_seed(params.seed);
+    // Consecutive points lie close together: the noise keeps its last cell.
+    let mut noise_at = CachedCurl::new(noise_seed(params.seed));
     let d3 = params.point_distance.max(1e-6).powi(3);
     let sign = if params.reverse { -1.0 } else { 1.0 };
     let noise_time = time * params.noise_speed;
@@ -121,7 +122,7 @@ pub fn scatter_strand(
             let along = if copies > 1 { (x3 - 0.5) * ds } else { 0.0 };
             let pos = x + (e1 * cos + e2 * sin) * rho + t * along;
             let noise = if params.noise_amplitude != 0.0 {
-                curl(pos, noise_time, params.noise_frequency, nseed) * params.noise_amplitude
+                noise_at.curl(pos, noise_time, params.noise_frequency) * params.noise_amplitude
             } else {
                 Vec3::ZERO
             };

@@ -29,7 +29,7 @@ use crate::grid::{offset_to_local, Accessor, Field, Topology};
 use crate::pyro::state::block_centre_velocity;
 use crate::pyro::voxels::{par_tiles, par_tiles_init, par_tiles_many_init, set_components};
 use crate::pyro::{PyroParameters, PyroState};
-use crate::tools::noise::{curl, random01};
+use crate::tools::noise::{random01, CachedCurl};
 
 /// Random vector in [−1, 1]³ of the block holding voxel `ijk` at substep `step`.
 #[inline]
@@ -74,6 +74,8 @@ pub fn apply(p: &PyroParameters, state: &mut PyroState, scratch: &mut [Field<f32
                     blocks.1.refill(&ring, vel);
                     &*blocks
                 });
+                // Voxels of a tile mostly share a noise cell.
+                let mut noise_at = CachedCurl::new(p.seed);
                 #[allow(clippy::needless_range_loop)] // n indexes three outputs and the inputs
                 for n in 0..512 {
                     let l = offset_to_local(n);
@@ -85,7 +87,7 @@ pub fn apply(p: &PyroParameters, state: &mut PyroState, scratch: &mut [Field<f32
                     let fire = tv.clamp(0.0, 1.0);
                     if p.turbulence > 0.0 && fire > 0.0 {
                         let w = t.index_to_world(ijk);
-                        f += p.turbulence * fire * curl(w, time, p.turbulence_frequency, p.seed);
+                        f += p.turbulence * fire * noise_at.curl(w, time, p.turbulence_frequency);
                     }
                     if p.disturbance > 0.0 && fire > 0.0 {
                         f += p.disturbance

@@ -14,7 +14,7 @@
 //! assert!(curl(p, 0.0, 1.0, 7).is_finite());
 //! ```
 
-use glam::Vec3;
+use glam::{IVec3, Vec3};
 
 /// A 32-bit integer hash (lowbias32 by C. Wellons), for lattice gradients and seeded randoms.
 #[inline]
@@ -87,23 +87,35 @@ pub fn perlin(p: Vec3, seed: u32) -> f32 {
 /// is `g`; the trilinear blend by the quintic fade adds the fade's slope.
 pub fn perlin_with_gradient(p: Vec3, seed: u32) -> (f32, Vec3) {
     let b = p.floor();
-    let f = p - b;
-    let (ix, iy, iz) = (b.x as i32, b.y as i32, b.z as i32);
+    let cell = IVec3::new(b.x as i32, b.y as i32, b.z as i32);
+    blend_with_gradient(p - b, &cell_gradients(cell, seed))
+}
+
+/// The gradients of the eight corners of lattice cell `c`, in (x, y, z)
+/// bit order: corner hash hash32(hash32(hash32(hash32(seed) ^ x) ^ y) ^ z),
+/// its x and y stages shared by the corners.
+fn cell_gradients(c: IVec3, seed: u32) -> [Vec3; 8] {
+    let hs = hash32(seed);
+    let hx = [hash32(hs ^ c.x as u32), hash32(hs ^ (c.x + 1) as u32)];
+    let hxy: [u32; 4] = std::array::from_fn(|n| hash32(hx[n >> 1] ^ (c.y + (n & 1) as i32) as u32));
+    std::array::from_fn(|n| {
+        let h = hash32(hxy[n >> 1] ^ (c.z + (n & 1) as i32) as u32);
+        GRADIENTS[(h % 12) as usize]
+    })
+}
+
+/// Noise value and gradient at offset `f` (each axis in [0, 1)) inside a
+/// cell with corner gradients `g`.
+#[inline]
+fn blend_with_gradient(f: Vec3, g: &[Vec3; 8]) -> (f32, Vec3) {
     let u = Vec3::new(fade(f.x), fade(f.y), fade(f.z));
     let du = Vec3::new(
         fade_derivative(f.x),
         fade_derivative(f.y),
         fade_derivative(f.z),
     );
-    // Corner hash hash32(hash32(hash32(hash32(seed) ^ x) ^ y) ^ z), its x
-    // and y stages shared by the corners.
-    let hs = hash32(seed);
-    let hx = [hash32(hs ^ ix as u32), hash32(hs ^ (ix + 1) as u32)];
-    let hxy = |dx: i32, dy: i32| hash32(hx[dx as usize] ^ (iy + dy) as u32);
-    let hxy = [[hxy(0, 0), hxy(0, 1)], [hxy(1, 0), hxy(1, 1)]];
-    let corner = |dx: i32, dy: i32, dz: i32| {
-        let h = hash32(hxy[dx as usize][dy as usize] ^ (iz + dz) as u32);
-        let g = GRADIENTS[(h % 12) as usize];
+    let corner = |dx: usize, dy: usize, dz: usize| {
+        let g = g[dx << 2 | dy << 1 | dz];
         (g.dot(f - Vec3::new(dx as f32, dy as f32, dz as f32)), g)
     };
     let (ux, uy, uz) = (Vec3::X * du.x, Vec3::Y * du.y, Vec3::Z * du.z);
@@ -114,6 +126,40 @@ pub fn perlin_with_gradient(p: Vec3, seed: u32) -> (f32, Vec3) {
     let y0 = lerp_with_gradient(x00, x10, u.y, uy);
     let y1 = lerp_with_gradient(x01, x11, u.y, uy);
     lerp_with_gradient(y0, y1, u.z, uz)
+}
+
+/// Noise with the corner gradients of the last cell it was asked about
+/// kept: nearby samples (points along a strand, voxels of a tile) mostly
+/// fall in the same cell, and then skip its fourteen hashes. The same bits
+/// as [`perlin_with_gradient`].
+#[derive(Debug, Clone)]
+pub struct CachedNoise {
+    seed: u32,
+    cell: Option<IVec3>,
+    gradients: [Vec3; 8],
+}
+
+impl CachedNoise {
+    /// Noise of `seed`, nothing cached yet.
+    pub fn new(seed: u32) -> Self {
+        Self {
+            seed,
+            cell: None,
+            gradients: [Vec3::ZERO; 8],
+        }
+    }
+
+    /// [`perlin_with_gradient`] at `p`.
+    #[inline]
+    pub fn with_gradient(&mut self, p: Vec3) -> (f32, Vec3) {
+        let b = p.floor();
+        let cell = IVec3::new(b.x as i32, b.y as i32, b.z as i32);
+        if self.cell != Some(cell) {
+            self.gradients = cell_gradients(cell, self.seed);
+            self.cell = Some(cell);
+        }
+        blend_with_gradient(p - b, &self.gradients)
+    }
 }
 
 /// Fractal sum of `octaves` of noise, each at double frequency and half amplitude.
@@ -131,13 +177,56 @@ pub fn fbm(p: Vec3, seed: u32, octaves: u32) -> f32 {
 /// The vector potential ψ of three decorrelated noises, animated by
 /// `time` (the fourth dimension is folded in as a drift of the sample
 /// point), as the gradients ∇ψx, ∇ψy, ∇ψz.
-fn potential_gradients(p: Vec3, time: f32, seed: u32) -> [Vec3; 3] {
+/// Offsets and seed changes of the three potential components.
+const POTENTIALS: [(Vec3, u32); 3] = [
+    (Vec3::ZERO, 0),
+    (Vec3::new(31.4, 17.3, 5.9), 0x5bd1_e995),
+    (Vec3::new(-12.7, 43.1, 27.3), 0x1b87_3593),
+];
+
+/// Position of potential `k`'s sample for noise-space point `p` at `time`.
+#[inline]
+fn potential_point(p: Vec3, time: f32, k: usize) -> Vec3 {
     let q = p + Vec3::new(0.0, time, 0.5 * time);
-    [
-        perlin_with_gradient(q, seed).1,
-        perlin_with_gradient(q + Vec3::new(31.4, 17.3, 5.9), seed ^ 0x5bd1_e995).1,
-        perlin_with_gradient(q + Vec3::new(-12.7, 43.1, 27.3), seed ^ 0x1b87_3593).1,
-    ]
+    if k == 0 {
+        q
+    } else {
+        q + POTENTIALS[k].0
+    }
+}
+
+fn potential_gradients(p: Vec3, time: f32, seed: u32) -> [Vec3; 3] {
+    std::array::from_fn(|k| {
+        perlin_with_gradient(potential_point(p, time, k), seed ^ POTENTIALS[k].1).1
+    })
+}
+
+/// [`curl`] for a run of nearby points: each potential component keeps
+/// its last noise cell ([`CachedNoise`]). The same bits as [`curl`].
+#[derive(Debug, Clone)]
+pub struct CachedCurl {
+    potentials: [CachedNoise; 3],
+}
+
+impl CachedCurl {
+    /// Curl noise of `seed`.
+    pub fn new(seed: u32) -> Self {
+        Self {
+            potentials: std::array::from_fn(|k| CachedNoise::new(seed ^ POTENTIALS[k].1)),
+        }
+    }
+
+    /// [`curl`] at `p` (this noise's seed).
+    #[inline]
+    pub fn curl(&mut self, p: Vec3, time: f32, frequency: f32) -> Vec3 {
+        let p = p * frequency;
+        let [gx, gy, gz]: [Vec3; 3] = std::array::from_fn(|k| {
+            self.potentials[k]
+                .with_gradient(potential_point(p, time, k))
+                .1
+        });
+        Vec3::new(gz.y - gy.z, gx.z - gz.x, gy.x - gx.y)
+    }
 }
 
 /// Divergence-free curl noise ∇×ψ at world point `p` (frequency in 1/m),
@@ -179,6 +268,28 @@ mod tests {
     fn numeric_gradient(p: Vec3, seed: u32, e: f32) -> Vec3 {
         let d = |a: Vec3| (perlin(p + a * e, seed) - perlin(p - a * e, seed)) / (2.0 * e);
         Vec3::new(d(Vec3::X), d(Vec3::Y), d(Vec3::Z))
+    }
+
+    #[test]
+    fn cached_curl_is_the_same_bits_as_curl() {
+        let mut cached = CachedCurl::new(0xdead_beef);
+        // A walk that stays in cells, crosses them, goes back and jumps.
+        for i in 0..3000 {
+            let t = i as f32;
+            let p = Vec3::new(
+                (t * 0.013).sin() * 3.0,
+                t * 0.0021 - 2.0,
+                (t * 0.7).cos() * 0.01,
+            ) + Vec3::splat(if i % 500 == 0 { 40.0 } else { 0.0 });
+            let (time, freq) = (0.01 * t, 8.0);
+            let a = curl(p, time, freq, 0xdead_beef);
+            let b = cached.curl(p, time, freq);
+            assert_eq!(
+                a.to_array().map(f32::to_bits),
+                b.to_array().map(f32::to_bits),
+                "{p}"
+            );
+        }
     }
 
     #[test]
