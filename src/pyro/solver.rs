@@ -238,16 +238,27 @@ impl PyroSolver {
             ..Default::default()
         };
         self.frame = frame_index;
-        for k in 0..substeps {
-            self.substep = k;
-            let s = self.step(state, sources, colliders, dt)?;
-            report.times.add(&s.times);
-            report.pressure_iterations += s.pressure.iterations;
-            report.pressure_iterations_max =
-                report.pressure_iterations_max.max(s.pressure.iterations);
-            report.pressure_residual = report.pressure_residual.max(s.pressure.residual);
-            report.max_speed = s.max_speed;
-        }
+        // The substeps run on a worker thread of the current rayon pool: their
+        // hundreds of parallel loops then start in place, instead of each
+        // handing its work to the pool and putting the calling thread to
+        // sleep until it is done (a futex wake-up per loop).
+        let mut substeps_done = Ok(());
+        rayon::scope(|_| {
+            substeps_done = (|| {
+                for k in 0..substeps {
+                    self.substep = k;
+                    let s = self.step(state, sources, colliders, dt)?;
+                    report.times.add(&s.times);
+                    report.pressure_iterations += s.pressure.iterations;
+                    report.pressure_iterations_max =
+                        report.pressure_iterations_max.max(s.pressure.iterations);
+                    report.pressure_residual = report.pressure_residual.max(s.pressure.residual);
+                    report.max_speed = s.max_speed;
+                }
+                Ok(())
+            })();
+        });
+        substeps_done?;
         report.active_tiles = state.topo.len();
         report.active_voxels = state.topo.active_voxels();
         report.state_bytes = state.bytes();
