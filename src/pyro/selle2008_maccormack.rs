@@ -48,9 +48,8 @@ const MAX_GROUP: usize = 4;
 trait Lattice: Sync {
     fn at(&self, slot: usize, offset: usize) -> f32;
     fn background(&self) -> f32;
-    /// Fills `out` with the padded block of the centre tile of `ring`;
-    /// `vb` is the velocity block of that tile, already gathered.
-    fn fill(&self, ring: &TileRing<'_>, vb: &Block<Vec3>, out: &mut Block<f32>);
+    /// Fills `out` with the padded block of the centre tile of `ring`.
+    fn fill(&self, ring: &TileRing<'_>, out: &mut Block<f32>);
 }
 
 impl Lattice for Field<f32> {
@@ -62,7 +61,7 @@ impl Lattice for Field<f32> {
     fn background(&self) -> f32 {
         self.background
     }
-    fn fill(&self, ring: &TileRing<'_>, _: &Block<Vec3>, out: &mut Block<f32>) {
+    fn fill(&self, ring: &TileRing<'_>, out: &mut Block<f32>) {
         out.refill(ring, self);
     }
 }
@@ -79,13 +78,57 @@ impl Lattice for Component<'_> {
     fn background(&self) -> f32 {
         self.0.background[self.1]
     }
-    /// `vb` is a block of this very field, so the component is copied out
-    /// of it instead of gathered again.
-    fn fill(&self, _: &TileRing<'_>, vb: &Block<Vec3>, out: &mut Block<f32>) {
-        for (o, v) in out.values_mut().iter_mut().zip(vb.values().iter()) {
-            *o = v[self.1];
+    /// As [`Block::refill`] of an f32 field, reading the component
+    /// straight from the vector field's tiles.
+    fn fill(&self, ring: &TileRing<'_>, out: &mut Block<f32>) {
+        const H: usize = HALO as usize;
+        let (tiles, d) = (self.0.tiles(), self.1);
+        let bg = self.background();
+        // The three tiles along z of each of the 3×3 (x, y) ring columns.
+        let cols: [[Option<&Tile<Vec3>>; 3]; 9] = std::array::from_fn(|c| {
+            std::array::from_fn(|z| {
+                let o = IVec3::new(c as i32 / 3, c as i32 % 3, z as i32) - IVec3::ONE;
+                ring.neighbour(o).map(|s| &tiles[s])
+            })
+        });
+        // Copies `N` component values of `tile` from leaf offset `from`.
+        fn seg<const N: usize>(
+            row: &mut [f32],
+            t: Option<&Tile<Vec3>>,
+            from: usize,
+            d: usize,
+            bg: f32,
+        ) {
+            let row: &mut [f32; N] = (&mut row[..N]).try_into().expect("segment length");
+            match t {
+                Some(t) => {
+                    let src: &[Vec3; N] = t[from..from + N].try_into().expect("segment length");
+                    for (o, v) in row.iter_mut().zip(src) {
+                        *o = v[d];
+                    }
+                }
+                None => *row = [bg; N],
+            }
+        }
+        for (x, plane) in out.values_mut().chunks_exact_mut(EDGE * EDGE).enumerate() {
+            let (tx, lx) = split(x);
+            for (y, row) in plane.chunks_exact_mut(EDGE).enumerate() {
+                let (ty, ly) = split(y);
+                let [lo, mid, hi] = cols[tx * 3 + ty];
+                let from = (lx << 6) | (ly << 3);
+                seg::<H>(row, lo, from + 8 - H, d, bg);
+                seg::<8>(&mut row[H..], mid, from, d, bg);
+                seg::<H>(&mut row[H + 8..], hi, from, d, bg);
+            }
         }
     }
+}
+
+/// Block coordinate along one axis → (ring offset 0..3, coordinate in that tile).
+#[inline(always)]
+fn split(c: usize) -> (usize, usize) {
+    let l = c as i32 - HALO;
+    (((l >> 3) + 1) as usize, (l & 7) as usize)
 }
 
 /// ⌊x⌋ without a libm call: the scalar reference of [`floor_lanes`].
@@ -310,40 +353,108 @@ fn sum_start() -> f32 {
     std::iter::empty::<f32>().sum()
 }
 
-/// `k` × the lattice velocity of each voxel of the row starting at block
-/// index `i0`, per axis.
-#[inline(always)]
-fn row_velocity(b: &Block<Vec3>, i0: usize, axis: Option<usize>, k: f32) -> [Lanes; 3] {
-    let v = b.values();
-    let row = |i: usize| -> &[Vec3; LANES] { v[i..i + LANES].try_into().expect("row") };
-    let c = row(i0);
-    let mut out = [[0.0; LANES]; 3];
-    match axis {
-        // As `block_centre_velocity`, lane by lane.
-        None => {
-            for (d, o) in out.iter_mut().enumerate() {
-                let up = row(i0 + STRIDE[d]);
+/// The velocity tiles of a 3×3×3 ring, looked up once per tile (a missing
+/// one reads as a tile of the background), from which each row's lattice
+/// velocity is read directly: no padded velocity block is copied.
+struct VelTiles<'a> {
+    tiles: [&'a Tile<Vec3>; 27],
+}
+
+impl<'a> VelTiles<'a> {
+    /// The tiles of `vel` around the centre of `ring`; `bg` is a tile of
+    /// `vel`'s background.
+    fn new(ring: &TileRing<'_>, vel: &'a Field<Vec3>, bg: &'a Tile<Vec3>) -> Self {
+        let t = vel.tiles();
+        Self {
+            tiles: std::array::from_fn(|n| {
+                let d = IVec3::new(n as i32 / 9, (n as i32 / 3) % 3, n as i32 % 3) - IVec3::ONE;
+                ring.neighbour(d).map_or(bg, |s| &t[s])
+            }),
+        }
+    }
+
+    /// Component `d` of the voxels at local `(x, y, z + dz)`, z = 0..8
+    /// (x and y in −1..=8, dz in −1..=1): the row of a padded block
+    /// shifted by `(x, y, dz)`, the same values.
+    #[inline(always)]
+    fn lanes(&self, x: i32, y: i32, dz: i32, d: usize) -> Lanes {
+        let col = (((x >> 3) + 1) * 9 + ((y >> 3) + 1) * 3) as usize;
+        let from = (((x & 7) << 6) | ((y & 7) << 3)) as usize;
+        let mid: &[Vec3; LANES] = self.tiles[col + 1][from..from + LANES]
+            .try_into()
+            .expect("row");
+        let mut out = [0.0; LANES];
+        match dz {
+            0 => {
                 for l in 0..LANES {
-                    o[l] = k * (0.5 * (c[l][d] + up[l][d]));
+                    out[l] = mid[l][d];
+                }
+            }
+            1 => {
+                for l in 0..LANES - 1 {
+                    out[l] = mid[l + 1][d];
+                }
+                out[LANES - 1] = self.tiles[col + 2][from][d];
+            }
+            _ => {
+                out[0] = self.tiles[col][from + LANES - 1][d];
+                for l in 1..LANES {
+                    out[l] = mid[l - 1][d];
                 }
             }
         }
-        // As `lattice_velocity` on a face, lane by lane.
-        Some(a) => {
-            let back = i0 - STRIDE[a];
-            let cb = row(back);
-            for (d, o) in out.iter_mut().enumerate() {
-                if d == a {
-                    for l in 0..LANES {
-                        o[l] = k * c[l][a];
-                    }
-                } else {
-                    let s = STRIDE[d];
-                    let (cs, bs) = (row(i0 + s), row(back + s));
-                    for l in 0..LANES {
-                        o[l] = k * (0.25 * (c[l][d] + cs[l][d] + cb[l][d] + bs[l][d]));
-                    }
-                }
+        out
+    }
+}
+
+/// Unit step along axis `a` as (x, y, z).
+const STEP: [[i32; 3]; 3] = [[1, 0, 0], [0, 1, 0], [0, 0, 1]];
+
+/// `k` × the lattice velocity of each voxel of the row at local `(x, y)`,
+/// per axis.
+#[inline(always)]
+fn row_velocity(v: &VelTiles<'_>, x: i32, y: i32, axis: Option<usize>, k: f32) -> [Lanes; 3] {
+    match axis {
+        None => centre_row_velocity(v, x, y, k),
+        // One arm per axis, so the offsets are constants in each.
+        Some(0) => face_row_velocity(v, x, y, 0, k),
+        Some(1) => face_row_velocity(v, x, y, 1, k),
+        Some(_) => face_row_velocity(v, x, y, 2, k),
+    }
+}
+
+/// As `block_centre_velocity`, lane by lane.
+#[inline(always)]
+fn centre_row_velocity(v: &VelTiles<'_>, x: i32, y: i32, k: f32) -> [Lanes; 3] {
+    let mut out = [[0.0; LANES]; 3];
+    for (d, o) in out.iter_mut().enumerate() {
+        let [sx, sy, sz] = STEP[d];
+        let (c, up) = (v.lanes(x, y, 0, d), v.lanes(x + sx, y + sy, sz, d));
+        for l in 0..LANES {
+            o[l] = k * (0.5 * (c[l] + up[l]));
+        }
+    }
+    out
+}
+
+/// As `lattice_velocity` on the face of axis `a`, lane by lane.
+#[inline(always)]
+fn face_row_velocity(v: &VelTiles<'_>, x: i32, y: i32, a: usize, k: f32) -> [Lanes; 3] {
+    let [bx, by, bz] = STEP[a].map(|s| -s);
+    let mut out = [[0.0; LANES]; 3];
+    for (d, o) in out.iter_mut().enumerate() {
+        let c = v.lanes(x, y, 0, d);
+        if d == a {
+            for l in 0..LANES {
+                o[l] = k * c[l];
+            }
+        } else {
+            let [sx, sy, sz] = STEP[d];
+            let cs = v.lanes(x + sx, y + sy, sz, d);
+            let cb = v.lanes(x + bx, y + by, bz, d);
+            let bs = v.lanes(x + bx + sx, y + by + sy, bz + sz, d);
+            for l in 0..LANES {
+                o[l] = k * (0.25 * (c[l] + cs[l] + cb[l] + bs[l]));
             }
         }
     }
@@ -541,10 +652,9 @@ fn clear_dead<L: Lattice>(
     live.contains(&true)
 }
 
-/// One thread's padded blocks: the velocity, each source and (MacCormack
-/// correction) each forward result.
+/// One thread's padded blocks: each source and (MacCormack correction)
+/// each forward result.
 struct Scratch {
-    vel: Block<Vec3>,
     src: Vec<Block<f32>>,
     fwd: Vec<Block<f32>>,
 }
@@ -552,40 +662,41 @@ struct Scratch {
 impl Scratch {
     fn new(m: usize) -> Self {
         Self {
-            vel: Block::filled(Vec3::ZERO),
             src: (0..m).map(|_| Block::filled(0.0)).collect(),
             fwd: Vec::new(),
         }
     }
 
     /// The tile prologue of both passes: fills the outputs of sources with
-    /// nothing to carry with the background, then the velocity block and
-    /// the blocks of the live sources (and of their forward results, when
-    /// `fwd` is given). `None` when no source is live.
+    /// nothing to carry with the background, then the velocity tiles of
+    /// the ring (`bg`: a tile of the velocity background) and the blocks of
+    /// the live sources (and of their forward results, when `fwd` is
+    /// given). `None` when no source is live.
     #[allow(clippy::too_many_arguments)]
-    fn load<'t, L: Lattice>(
+    fn load<'t, 'v, L: Lattice>(
         &mut self,
         topo: &'t Topology,
         slot: usize,
-        vel: &Field<Vec3>,
+        vel: &'v Field<Vec3>,
+        bg: &'v Tile<Vec3>,
         srcs: &[&L],
         fwd: Option<&[&Field<f32>]>,
         empty: Option<&[Vec<bool>]>,
         tiles: &mut [&mut Tile<f32>],
-    ) -> Option<(TileRing<'t>, [bool; MAX_GROUP])> {
+    ) -> Option<(TileRing<'t>, [bool; MAX_GROUP], VelTiles<'v>)> {
         let ring = TileRing::new(topo, topo.coords()[slot]);
         let live = live_sources(&ring, srcs.len(), empty);
         if !clear_dead(tiles, srcs, &live) {
             return None;
         }
-        self.vel.refill(&ring, vel);
+        let vt = VelTiles::new(&ring, vel, bg);
         for f in (0..srcs.len()).filter(|&f| live[f]) {
-            srcs[f].fill(&ring, &self.vel, &mut self.src[f]);
+            srcs[f].fill(&ring, &mut self.src[f]);
             if let Some(fwd) = fwd {
                 self.fwd[f].refill(&ring, fwd[f]);
             }
         }
-        Some((ring, live))
+        Some((ring, live, vt))
     }
 }
 
@@ -646,13 +757,14 @@ fn backward<L: Lattice>(
     assert!(m <= MAX_GROUP, "at most {MAX_GROUP} lattices per group");
     assert_eq!(axes.len(), m);
     let init = || Scratch::new(m);
+    let bg = [vel.background; 512];
     par_tiles_many_init(topo, out, init, |scr, slot, origin, tiles| {
-        let Some((ring, live)) = scr.load(topo, slot, vel, srcs, None, empty, tiles) else {
+        let Some((ring, live, vt)) = scr.load(topo, slot, vel, &bg, srcs, None, empty, tiles)
+        else {
             return;
         };
         for n0 in (0..512).step_by(LANES) {
             let l = offset_to_local(n0);
-            let i0 = LEAF_BLOCK_INDEX[n0] as usize;
             let p = row_position(l);
             let mut cells = None;
             for (f, t) in tiles.iter_mut().enumerate() {
@@ -661,7 +773,7 @@ fn backward<L: Lattice>(
                 }
                 // The backtraces of this lattice's axis, made once per row.
                 if cells.as_ref().map_or(true, |c: &(_, _)| c.0 != axes[f]) {
-                    let v = row_velocity(&scr.vel, i0, axes[f], k);
+                    let v = row_velocity(&vt, l.x, l.y, axes[f], k);
                     cells = Some((axes[f], RowCells::new(&p, &v, false)));
                 }
                 let (_, c) = cells.as_ref().expect("cells");
@@ -701,8 +813,10 @@ fn correct<L: Lattice>(
         s.fwd = (0..m).map(|_| Block::filled(0.0)).collect();
         s
     };
+    let bg = [vel.background; 512];
     par_tiles_many_init(topo, out, init, |scr, slot, origin, tiles| {
-        let Some((ring, live)) = scr.load(topo, slot, vel, srcs, Some(fwd), empty, tiles) else {
+        let Some((ring, live, vt)) = scr.load(topo, slot, vel, &bg, srcs, Some(fwd), empty, tiles)
+        else {
             return;
         };
         for n0 in (0..512).step_by(LANES) {
@@ -715,7 +829,7 @@ fn correct<L: Lattice>(
                     continue;
                 }
                 if cells.as_ref().map_or(true, |c: &(_, _, _)| c.0 != axes[f]) {
-                    let v = row_velocity(&scr.vel, i0, axes[f], k);
+                    let v = row_velocity(&vt, l.x, l.y, axes[f], k);
                     let back = RowCells::new(&p, &v, false);
                     let ahead = RowCells::new(&p, &v, true);
                     cells = Some((axes[f], back, ahead));
@@ -1005,26 +1119,64 @@ mod tests {
         assert_eq!([floor_i(-0.5), floor_i(2.5), floor_i(f32::NAN)], [-1, 2, 0]);
     }
 
+    /// A velocity field on [`region`] with varied values (some −0) and a
+    /// background of its own, so missing tiles show.
+    fn varied_velocity(topo: &Topology) -> Field<Vec3> {
+        let mut vel = Field::new(topo, Vec3::new(0.25, -0.5, -0.0));
+        for (s, c) in topo.coords().to_vec().into_iter().enumerate() {
+            for n in 0..512 {
+                let p = (crate::grid::tile_origin(c) + offset_to_local(n)).as_vec3();
+                let x = p.dot(Vec3::new(1.3, 0.7, 0.11));
+                vel.tiles_mut()[s][n] = Vec3::new(
+                    (x * 0.31).sin(),
+                    (x * 0.17).cos() * 3.0,
+                    if n % 7 == 0 { -0.0 } else { (x * 0.05).sin() },
+                );
+            }
+        }
+        vel
+    }
+
     #[test]
     fn row_velocity_equals_lattice_velocity_bit_for_bit() {
-        let mut b = Block::filled(Vec3::ZERO);
-        for (i, v) in b.values_mut().iter_mut().enumerate() {
-            let x = i as f32;
-            *v = Vec3::new(
-                (x * 0.31).sin(),
-                (x * 0.17).cos() * 3.0,
-                -0.0 + (x * 0.05).sin(),
-            );
-        }
-        for axis in [None, Some(0), Some(1), Some(2)] {
-            for n0 in (0..512).step_by(LANES) {
-                let i0 = LEAF_BLOCK_INDEX[n0] as usize;
-                let row = row_velocity(&b, i0, axis, 0.7);
-                for lane in 0..LANES {
-                    let want = 0.7 * lattice_velocity(&b, i0 + lane, axis);
-                    for (d, r) in row.iter().enumerate() {
-                        assert_eq!(r[lane].to_bits(), want[d].to_bits());
+        let topo = region();
+        let vel = varied_velocity(&topo);
+        let bg = [vel.background; 512];
+        let mut rows = 0;
+        // Every tile: inner ones and ones with missing neighbours.
+        for &centre in topo.coords() {
+            let ring = TileRing::new(&topo, centre);
+            let b = Block::gather(&ring, &vel);
+            let vt = VelTiles::new(&ring, &vel, &bg);
+            for axis in [None, Some(0), Some(1), Some(2)] {
+                for n0 in (0..512).step_by(LANES) {
+                    let (l, i0) = (offset_to_local(n0), LEAF_BLOCK_INDEX[n0] as usize);
+                    let row = row_velocity(&vt, l.x, l.y, axis, 0.7);
+                    for lane in 0..LANES {
+                        let want = 0.7 * lattice_velocity(&b, i0 + lane, axis);
+                        for (d, r) in row.iter().enumerate() {
+                            assert_eq!(r[lane].to_bits(), want[d].to_bits(), "{centre} {l}");
+                        }
                     }
+                    rows += 1;
+                }
+            }
+        }
+        assert_eq!(rows, topo.coords().len() * 4 * 64);
+    }
+
+    #[test]
+    fn component_fill_equals_the_vector_block() {
+        let topo = region();
+        let vel = varied_velocity(&topo);
+        for &centre in topo.coords() {
+            let ring = TileRing::new(&topo, centre);
+            let b = Block::gather(&ring, &vel);
+            for d in 0..3 {
+                let mut out = Block::filled(f32::NAN);
+                Component(&vel, d).fill(&ring, &mut out);
+                for (o, v) in out.values().iter().zip(b.values().iter()) {
+                    assert_eq!(o.to_bits(), v[d].to_bits(), "{centre} {d}");
                 }
             }
         }
@@ -1102,9 +1254,8 @@ mod tests {
         for centre in [IVec3::ONE, IVec3::new(0, 2, 1)] {
             let ring = TileRing::new(&topo, centre);
             let origin = crate::grid::tile_origin(centre);
-            let vb = Block::filled(Vec3::ZERO);
             let mut b = Block::filled(0.0);
-            f.fill(&ring, &vb, &mut b);
+            f.fill(&ring, &mut b);
             let mut fast = 0;
             for x in -HALO - 1..8 + HALO {
                 for y in -HALO - 1..8 + HALO {
