@@ -414,51 +414,65 @@ const STEP: [[i32; 3]; 3] = [[1, 0, 0], [0, 1, 0], [0, 0, 1]];
 /// per axis.
 #[inline(always)]
 fn row_velocity(v: &VelTiles<'_>, x: i32, y: i32, axis: Option<usize>, k: f32) -> [Lanes; 3] {
+    // One arm per lattice and component, so every offset is a constant.
     match axis {
-        None => centre_row_velocity(v, x, y, k),
-        // One arm per axis, so the offsets are constants in each.
-        Some(0) => face_row_velocity(v, x, y, 0, k),
-        Some(1) => face_row_velocity(v, x, y, 1, k),
-        Some(_) => face_row_velocity(v, x, y, 2, k),
+        None => [
+            centre_row::<0>(v, x, y, k),
+            centre_row::<1>(v, x, y, k),
+            centre_row::<2>(v, x, y, k),
+        ],
+        Some(0) => [
+            face_row::<0, 0>(v, x, y, k),
+            face_row::<0, 1>(v, x, y, k),
+            face_row::<0, 2>(v, x, y, k),
+        ],
+        Some(1) => [
+            face_row::<1, 0>(v, x, y, k),
+            face_row::<1, 1>(v, x, y, k),
+            face_row::<1, 2>(v, x, y, k),
+        ],
+        Some(_) => [
+            face_row::<2, 0>(v, x, y, k),
+            face_row::<2, 1>(v, x, y, k),
+            face_row::<2, 2>(v, x, y, k),
+        ],
     }
 }
 
-/// As `block_centre_velocity`, lane by lane.
+/// Component `D` of the centre velocity, as `block_centre_velocity`, lane
+/// by lane.
 #[inline(always)]
-fn centre_row_velocity(v: &VelTiles<'_>, x: i32, y: i32, k: f32) -> [Lanes; 3] {
-    let mut out = [[0.0; LANES]; 3];
-    for (d, o) in out.iter_mut().enumerate() {
-        let [sx, sy, sz] = STEP[d];
-        let (c, up) = (v.lanes(x, y, 0, d), v.lanes(x + sx, y + sy, sz, d));
+fn centre_row<const D: usize>(v: &VelTiles<'_>, x: i32, y: i32, k: f32) -> Lanes {
+    let [sx, sy, sz] = STEP[D];
+    let (c, up) = (v.lanes(x, y, 0, D), v.lanes(x + sx, y + sy, sz, D));
+    let mut o = [0.0; LANES];
+    for l in 0..LANES {
+        o[l] = k * (0.5 * (c[l] + up[l]));
+    }
+    o
+}
+
+/// Component `D` of the velocity on the face of axis `A`, as
+/// `lattice_velocity`, lane by lane.
+#[inline(always)]
+fn face_row<const A: usize, const D: usize>(v: &VelTiles<'_>, x: i32, y: i32, k: f32) -> Lanes {
+    let c = v.lanes(x, y, 0, D);
+    let mut o = [0.0; LANES];
+    if D == A {
         for l in 0..LANES {
-            o[l] = k * (0.5 * (c[l] + up[l]));
+            o[l] = k * c[l];
+        }
+    } else {
+        let [bx, by, bz] = STEP[A].map(|s| -s);
+        let [sx, sy, sz] = STEP[D];
+        let cs = v.lanes(x + sx, y + sy, sz, D);
+        let cb = v.lanes(x + bx, y + by, bz, D);
+        let bs = v.lanes(x + bx + sx, y + by + sy, bz + sz, D);
+        for l in 0..LANES {
+            o[l] = k * (0.25 * (c[l] + cs[l] + cb[l] + bs[l]));
         }
     }
-    out
-}
-
-/// As `lattice_velocity` on the face of axis `a`, lane by lane.
-#[inline(always)]
-fn face_row_velocity(v: &VelTiles<'_>, x: i32, y: i32, a: usize, k: f32) -> [Lanes; 3] {
-    let [bx, by, bz] = STEP[a].map(|s| -s);
-    let mut out = [[0.0; LANES]; 3];
-    for (d, o) in out.iter_mut().enumerate() {
-        let c = v.lanes(x, y, 0, d);
-        if d == a {
-            for l in 0..LANES {
-                o[l] = k * c[l];
-            }
-        } else {
-            let [sx, sy, sz] = STEP[d];
-            let cs = v.lanes(x + sx, y + sy, sz, d);
-            let cb = v.lanes(x + bx, y + by, bz, d);
-            let bs = v.lanes(x + bx + sx, y + by + sy, bz + sz, d);
-            for l in 0..LANES {
-                o[l] = k * (0.25 * (c[l] + cs[l] + cb[l] + bs[l]));
-            }
-        }
-    }
-    out
+    o
 }
 
 /// The cells around one sample point per voxel of a row, in lanes: the
