@@ -50,6 +50,15 @@ trait Lattice: Sync {
     fn background(&self) -> f32;
     /// Fills `out` with the padded block of the centre tile of `ring`.
     fn fill(&self, ring: &TileRing<'_>, out: &mut Block<f32>);
+    /// [`fill`](Self::fill)s `out[f]` from `ls[f]` for each `live[f]`.
+    fn fill_live(ls: &[&Self], ring: &TileRing<'_>, live: &[bool], out: &mut [Block<f32>])
+    where
+        Self: Sized,
+    {
+        for f in (0..ls.len()).filter(|&f| live[f]) {
+            ls[f].fill(ring, &mut out[f]);
+        }
+    }
 }
 
 impl Lattice for Field<f32> {
@@ -66,8 +75,9 @@ impl Lattice for Field<f32> {
     }
 }
 
-/// Component `.1` of a vector field.
-struct Component<'a>(&'a Field<Vec3>, usize);
+/// Component `.1` of a vector field; `.2` is a tile of the field's
+/// background (read where a ring tile is missing).
+struct Component<'a>(&'a Field<Vec3>, usize, &'a Tile<Vec3>);
 
 impl Lattice for Component<'_> {
     #[inline]
@@ -78,47 +88,68 @@ impl Lattice for Component<'_> {
     fn background(&self) -> f32 {
         self.0.background[self.1]
     }
-    /// As [`Block::refill`] of an f32 field, reading the component
-    /// straight from the vector field's tiles.
     fn fill(&self, ring: &TileRing<'_>, out: &mut Block<f32>) {
-        const H: usize = HALO as usize;
-        let (tiles, d) = (self.0.tiles(), self.1);
-        let bg = self.background();
-        // The three tiles along z of each of the 3×3 (x, y) ring columns.
-        let cols: [[Option<&Tile<Vec3>>; 3]; 9] = std::array::from_fn(|c| {
-            std::array::from_fn(|z| {
-                let o = IVec3::new(c as i32 / 3, c as i32 % 3, z as i32) - IVec3::ONE;
-                ring.neighbour(o).map(|s| &tiles[s])
-            })
-        });
-        // Copies `N` component values of `tile` from leaf offset `from`.
-        fn seg<const N: usize>(
-            row: &mut [f32],
-            t: Option<&Tile<Vec3>>,
-            from: usize,
-            d: usize,
-            bg: f32,
-        ) {
-            let row: &mut [f32; N] = (&mut row[..N]).try_into().expect("segment length");
-            match t {
-                Some(t) => {
-                    let src: &[Vec3; N] = t[from..from + N].try_into().expect("segment length");
-                    for (o, v) in row.iter_mut().zip(src) {
-                        *o = v[d];
-                    }
-                }
-                None => *row = [bg; N],
+        let vt = VelTiles::new(ring, self.0, self.2);
+        // A constant component per arm: `Vec3` indexing by a variable
+        // branches per read.
+        match self.1 {
+            0 => fill_components(&vt, [0], [out]),
+            1 => fill_components(&vt, [1], [out]),
+            _ => fill_components(&vt, [2], [out]),
+        }
+    }
+    /// All three components of one field, live, go in one sweep.
+    fn fill_live(ls: &[&Self], ring: &TileRing<'_>, live: &[bool], out: &mut [Block<f32>]) {
+        if let ([a, b, c], [oa, ob, oc]) = (ls, &mut *out) {
+            let same = std::ptr::eq(a.0, b.0) && std::ptr::eq(a.0, c.0) && std::ptr::eq(a.2, c.2);
+            let xyz = [a.1, b.1, c.1] == [0, 1, 2];
+            if same && xyz && live[..3].iter().all(|&l| l) {
+                let vt = VelTiles::new(ring, a.0, a.2);
+                fill_components(&vt, [0, 1, 2], [oa, ob, oc]);
+                return;
             }
         }
-        for (x, plane) in out.values_mut().chunks_exact_mut(EDGE * EDGE).enumerate() {
-            let (tx, lx) = split(x);
-            for (y, row) in plane.chunks_exact_mut(EDGE).enumerate() {
-                let (ty, ly) = split(y);
-                let [lo, mid, hi] = cols[tx * 3 + ty];
-                let from = (lx << 6) | (ly << 3);
-                seg::<H>(row, lo, from + 8 - H, d, bg);
-                seg::<8>(&mut row[H..], mid, from, d, bg);
-                seg::<H>(&mut row[H + 8..], hi, from, d, bg);
+        for f in (0..ls.len()).filter(|&f| live[f]) {
+            ls[f].fill(ring, &mut out[f]);
+        }
+    }
+}
+
+/// As [`Block::refill`] of an f32 field, for components `comps` of the
+/// vector field whose ring tiles are `vt` (every block row's source tiles
+/// looked up once for all of them).
+#[inline(always)]
+fn fill_components<const N: usize>(
+    vt: &VelTiles<'_>,
+    comps: [usize; N],
+    out: [&mut Block<f32>; N],
+) {
+    const H: usize = HALO as usize;
+    let mut out = out.map(|b| b.values_mut());
+    for x in 0..EDGE {
+        let (tx, lx) = split(x);
+        for y in 0..EDGE {
+            let (ty, ly) = split(y);
+            let col = (tx * 3 + ty) * 3;
+            let from = (lx << 6) | (ly << 3);
+            let row = |t: usize| -> &[Vec3; LANES] {
+                vt.tiles[col + t][from..from + LANES]
+                    .try_into()
+                    .expect("row")
+            };
+            // The block row, z = −HALO..8+HALO: the end of the lower tile's
+            // row, the centre's, the start of the upper one's.
+            let (lo, mid, hi) = (row(0), row(1), row(2));
+            let r = (x * EDGE + y) * EDGE;
+            for (o, &d) in out.iter_mut().zip(&comps) {
+                let o: &mut [f32; EDGE] = (&mut o[r..r + EDGE]).try_into().expect("row");
+                for z in 0..H {
+                    o[z] = lo[LANES - H + z][d];
+                    o[H + LANES + z] = hi[z][d];
+                }
+                for z in 0..LANES {
+                    o[H + z] = mid[z][d];
+                }
             }
         }
     }
@@ -704,9 +735,9 @@ impl Scratch {
             return None;
         }
         let vt = VelTiles::new(&ring, vel, bg);
-        for f in (0..srcs.len()).filter(|&f| live[f]) {
-            srcs[f].fill(&ring, &mut self.src[f]);
-            if let Some(fwd) = fwd {
+        L::fill_live(srcs, &ring, &live, &mut self.src);
+        if let Some(fwd) = fwd {
+            for f in (0..srcs.len()).filter(|&f| live[f]) {
                 self.fwd[f].refill(&ring, fwd[f]);
             }
         }
@@ -1022,7 +1053,8 @@ pub fn advect_velocity(
     let axes = [Some(0), Some(1), Some(2)];
     {
         let v = &*vel;
-        let comps = [Component(v, 0), Component(v, 1), Component(v, 2)];
+        let bg = [v.background; 512];
+        let comps = [0, 1, 2].map(|a| Component(v, a, &bg));
         let srcs: Vec<&Component<'_>> = comps.iter().collect();
         let [s0, s1, s2, s3] = &mut *scratch;
         backward(topo, v, &srcs, &axes, &mut [s0, s1, &mut *s2], None, k);
@@ -1183,14 +1215,22 @@ mod tests {
     fn component_fill_equals_the_vector_block() {
         let topo = region();
         let vel = varied_velocity(&topo);
+        let bg = [vel.background; 512];
+        let comps = [0, 1, 2].map(|d| Component(&vel, d, &bg));
+        let refs: Vec<&Component<'_>> = comps.iter().collect();
         for &centre in topo.coords() {
             let ring = TileRing::new(&topo, centre);
             let b = Block::gather(&ring, &vel);
+            // One at a time, and all three in one sweep.
+            let mut single = Block::filled(f32::NAN);
+            let mut all: Vec<Block<f32>> = (0..3).map(|_| Block::filled(f32::NAN)).collect();
+            Component::fill_live(&refs, &ring, &[true; 3], &mut all);
             for d in 0..3 {
-                let mut out = Block::filled(f32::NAN);
-                Component(&vel, d).fill(&ring, &mut out);
-                for (o, v) in out.values().iter().zip(b.values().iter()) {
-                    assert_eq!(o.to_bits(), v[d].to_bits(), "{centre} {d}");
+                comps[d].fill(&ring, &mut single);
+                for n in 0..BLOCK_LEN {
+                    let want = b.values()[n][d].to_bits();
+                    assert_eq!(single.values()[n].to_bits(), want, "{centre} {d}");
+                    assert_eq!(all[d].values()[n].to_bits(), want, "{centre} {d}");
                 }
             }
         }
