@@ -779,7 +779,7 @@ fn live_sources(ring: &TileRing<'_>, m: usize, empty: Option<&[Vec<bool>]>) -> [
 /// `axes[f]`: cell centres or one MAC face) sampled at its backtrace into
 /// `out[f]`. Consecutive lattices on the same axis share one backtrace
 /// (all scalars); the three velocity components each take their own but
-/// share the tile loop and the velocity block.
+/// share the tile loop and the ring's velocity tiles.
 ///
 /// `empty` marks tiles of each source holding only the background; a tile
 /// whose whole ring is empty stays empty (the backtrace stays inside the
@@ -1041,8 +1041,9 @@ pub fn advect_scalars(
 
 /// Advects the MAC velocity by itself; needs four scratch fields. The
 /// backward pass takes all three components at once (one tile loop, one
-/// velocity block); the correction takes one at a time, each writing into
-/// the scratch field the previous one no longer needs.
+/// sweep filling the three component blocks); the correction takes one at
+/// a time, each writing into the scratch field the previous one no longer
+/// needs.
 pub fn advect_velocity(
     topo: &Topology,
     vel: &mut Field<Vec3>,
