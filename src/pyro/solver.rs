@@ -242,23 +242,19 @@ impl PyroSolver {
         // hundreds of parallel loops then start in place, instead of each
         // handing its work to the pool and putting the calling thread to
         // sleep until it is done (a futex wake-up per loop).
-        let mut substeps_done = Ok(());
-        rayon::scope(|_| {
-            substeps_done = (|| {
-                for k in 0..substeps {
-                    self.substep = k;
-                    let s = self.step(state, sources, colliders, dt)?;
-                    report.times.add(&s.times);
-                    report.pressure_iterations += s.pressure.iterations;
-                    report.pressure_iterations_max =
-                        report.pressure_iterations_max.max(s.pressure.iterations);
-                    report.pressure_residual = report.pressure_residual.max(s.pressure.residual);
-                    report.max_speed = s.max_speed;
-                }
-                Ok(())
-            })();
-        });
-        substeps_done?;
+        rayon::scope(|_| -> Result<(), PyroError> {
+            for k in 0..substeps {
+                self.substep = k;
+                let s = self.step(state, sources, colliders, dt)?;
+                report.times.add(&s.times);
+                report.pressure_iterations += s.pressure.iterations;
+                report.pressure_iterations_max =
+                    report.pressure_iterations_max.max(s.pressure.iterations);
+                report.pressure_residual = report.pressure_residual.max(s.pressure.residual);
+                report.max_speed = s.max_speed;
+            }
+            Ok(())
+        })?;
         report.active_tiles = state.topo.len();
         report.active_voxels = state.topo.active_voxels();
         report.state_bytes = state.bytes();
