@@ -174,17 +174,18 @@ pub fn fbm(p: Vec3, seed: u32, octaves: u32) -> f32 {
     sum / norm
 }
 
-/// The vector potential ψ of three decorrelated noises, animated by
-/// `time` (the fourth dimension is folded in as a drift of the sample
-/// point), as the gradients ∇ψx, ∇ψy, ∇ψz.
-/// Offsets and seed changes of the three potential components.
+/// The vector potential ψ is three decorrelated noises: the offset of each
+/// component's sample point and the change to its seed.
 const POTENTIALS: [(Vec3, u32); 3] = [
     (Vec3::ZERO, 0),
     (Vec3::new(31.4, 17.3, 5.9), 0x5bd1_e995),
     (Vec3::new(-12.7, 43.1, 27.3), 0x1b87_3593),
 ];
 
-/// Position of potential `k`'s sample for noise-space point `p` at `time`.
+/// Position of potential component `k`'s sample for noise-space point `p`,
+/// animated by `time` (the fourth dimension is folded in as a drift of the
+/// sample point). The first component has no offset: adding a zero one
+/// would turn −0.0 into +0.0.
 #[inline]
 fn potential_point(p: Vec3, time: f32, k: usize) -> Vec3 {
     let q = p + Vec3::new(0.0, time, 0.5 * time);
@@ -195,14 +196,9 @@ fn potential_point(p: Vec3, time: f32, k: usize) -> Vec3 {
     }
 }
 
-fn potential_gradients(p: Vec3, time: f32, seed: u32) -> [Vec3; 3] {
-    std::array::from_fn(|k| {
-        perlin_with_gradient(potential_point(p, time, k), seed ^ POTENTIALS[k].1).1
-    })
-}
-
 /// [`curl`] for a run of nearby points: each potential component keeps
-/// its last noise cell ([`CachedNoise`]). The same bits as [`curl`].
+/// its last noise cell ([`CachedNoise`]). The same bits as [`curl`], which
+/// is this with nothing cached.
 #[derive(Debug, Clone)]
 pub struct CachedCurl {
     potentials: [CachedNoise; 3],
@@ -225,6 +221,7 @@ impl CachedCurl {
                 .with_gradient(potential_point(p, time, k))
                 .1
         });
+        // (∂ψz/∂y − ∂ψy/∂z, ∂ψx/∂z − ∂ψz/∂x, ∂ψy/∂x − ∂ψx/∂y)
         Vec3::new(gz.y - gy.z, gx.z - gz.x, gy.x - gx.y)
     }
 }
@@ -233,9 +230,7 @@ impl CachedCurl {
 /// from the potential's analytic gradients (three noise evaluations),
 /// derivatives taken in noise space. Magnitude is about 1.
 pub fn curl(p: Vec3, time: f32, frequency: f32, seed: u32) -> Vec3 {
-    let [gx, gy, gz] = potential_gradients(p * frequency, time, seed);
-    // (∂ψz/∂y − ∂ψy/∂z, ∂ψx/∂z − ∂ψz/∂x, ∂ψy/∂x − ∂ψx/∂y)
-    Vec3::new(gz.y - gy.z, gx.z - gz.x, gy.x - gx.y)
+    CachedCurl::new(seed).curl(p, time, frequency)
 }
 
 /// Seed of strand `strand`'s random stream (for [`random01`]), shared by
