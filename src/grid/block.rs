@@ -216,7 +216,7 @@ impl<T: GridValue> Block<T> {
 pub const STRIDE: [usize; 3] = [EDGE * EDGE, EDGE, 1];
 
 /// Block coordinate along one axis → (ring offset 0..3, coordinate in that tile).
-const SPLIT: [(usize, usize); EDGE] = {
+pub const SPLIT: [(usize, usize); EDGE] = {
     let mut out = [(0, 0); EDGE];
     let mut c = 0;
     while c < EDGE {

@@ -32,7 +32,7 @@
 use glam::{IVec3, Vec3};
 
 use crate::grid::block::{
-    block_index, Block, TileRing, BLOCK_LEN, EDGE, HALO, LEAF_BLOCK_INDEX, STRIDE,
+    block_index, Block, TileRing, BLOCK_LEN, EDGE, HALO, LEAF_BLOCK_INDEX, SPLIT, STRIDE,
 };
 use crate::grid::field::Tile;
 use crate::grid::{offset_to_local, voxel_offset, Field, Topology};
@@ -126,10 +126,8 @@ fn fill_components<const N: usize>(
 ) {
     const H: usize = HALO as usize;
     let mut out = out.map(|b| b.values_mut());
-    for x in 0..EDGE {
-        let (tx, lx) = split(x);
-        for y in 0..EDGE {
-            let (ty, ly) = split(y);
+    for (x, &(tx, lx)) in SPLIT.iter().enumerate() {
+        for (y, &(ty, ly)) in SPLIT.iter().enumerate() {
             let col = (tx * 3 + ty) * 3;
             let from = (lx << 6) | (ly << 3);
             let row = |t: usize| -> &[Vec3; LANES] {
@@ -153,13 +151,6 @@ fn fill_components<const N: usize>(
             }
         }
     }
-}
-
-/// Block coordinate along one axis → (ring offset 0..3, coordinate in that tile).
-#[inline(always)]
-fn split(c: usize) -> (usize, usize) {
-    let l = c as i32 - HALO;
-    (((l >> 3) + 1) as usize, (l & 7) as usize)
 }
 
 /// ⌊x⌋ without a libm call: the scalar reference of [`floor_lanes`].
