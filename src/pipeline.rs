@@ -249,6 +249,7 @@ fn cache_grids<'a>(
                 }
             };
             grid.half(half)
+                .clip((scene.output.clip >= 0.0).then_some(scene.output.clip))
         })
         .collect()
 }

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use firehair::grid::{offset_to_local, tile_origin, Field, Mask, Topology, Transform};
+use firehair::grid::{offset_to_local, tile_of, tile_origin, Field, Mask, Topology, Transform};
 use firehair::io::vdb::{
     self, FileOptions, GridClass, GridToWrite, MetaValue, ValueType, VectorType,
 };
@@ -469,6 +469,68 @@ fn inspect_reports_counts_ranges_bounds_and_compression() {
         "inspect: {} bytes, {:.2} bytes per active voxel (2 grids, half, zip)",
         r.file_bytes,
         r.file_bytes as f64 / d.active_voxels as f64
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn clipped_voxels_read_back_as_inactive_background_and_shrink_the_file() {
+    let dir = scratch("clip");
+    let (topo, mut density, _) = random_fields(7);
+    // Half the values fall within the clip, one tile entirely.
+    for (s, t) in density.tiles_mut().iter_mut().enumerate() {
+        for (n, v) in t.iter_mut().enumerate() {
+            if s == 3 || n % 2 == 0 {
+                *v *= 1e-8;
+            }
+        }
+    }
+    let clip = 1e-6;
+    let write = |name: &str, clip: Option<f32>| {
+        let path = dir.join(name);
+        let g = GridToWrite::scalar("density", &topo, &density)
+            .half(false)
+            .clip(clip);
+        vdb::write(&path, &[g], &options(Compression::Blosc)).unwrap();
+        path
+    };
+    let (full, clipped) = (write("full.vdb", None), write("clipped.vdb", Some(clip)));
+    let file = vdb::read(&clipped).unwrap();
+    let (t, d) = file.grid("density").unwrap().to_scalar_field().unwrap();
+    let mut kept = 0u64;
+    for (s, &c) in topo.coords().iter().enumerate() {
+        for n in topo.masks()[s].iter_on() {
+            let ijk = tile_origin(c) + offset_to_local(n);
+            let want = density.tiles()[s][n];
+            let got = t
+                .slot(tile_of(ijk))
+                .map(|ts| (t.masks()[ts].get(n), d.tiles()[ts][n]));
+            if want.abs() > clip {
+                kept += 1;
+                assert_eq!(got, Some((true, want)), "voxel {ijk}");
+            } else {
+                // Inactive (or its whole leaf left out): it reads as the background.
+                assert!(
+                    matches!(got, None | Some((false, 0.0))),
+                    "voxel {ijk}: {got:?}"
+                );
+            }
+        }
+    }
+    assert_eq!(t.active_voxels(), kept);
+    assert!(
+        t.slot(topo.coords()[3]).is_none(),
+        "an all-clipped leaf is left out"
+    );
+    let bytes = |p: &Path| std::fs::metadata(p).unwrap().len() as f64;
+    let ratio = bytes(&clipped) / bytes(&full);
+    eprintln!(
+        "clip {clip}: {kept} of {} voxels kept, file {ratio:.2} of unclipped",
+        topo.active_voxels()
+    );
+    assert!(
+        ratio < 0.75,
+        "clipped file is {ratio:.2} of the unclipped one"
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }

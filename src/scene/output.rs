@@ -60,6 +60,11 @@ parameters! {
         half_float: bool = true, "";
         /// Compression of grid data.
         compression: Compression = Compression::Blosc, "";
+        /// Voxels whose magnitude is at most `clip` are written inactive (they read as the
+        /// background, 0) and leaves with nothing else are left out, as Blender's cache *Clipping*
+        /// (same default): smaller, faster files whose active box hugs the fire. 0 drops exact
+        /// zeros only (lossless); a negative value keeps every simulated voxel active.
+        clip: f32 = 1e-6, "", -1.0 => 1e6;
     }
 }
 

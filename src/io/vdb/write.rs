@@ -15,6 +15,7 @@
 //! assert!(!path.exists());
 //! ```
 
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
@@ -23,7 +24,7 @@ use rayon::prelude::*;
 
 use super::ffi::{Grid, Writer};
 use super::{GridClass, MetaValue, VdbError, VectorType};
-use crate::grid::{offset_to_local, tile_origin, Field, GridValue, Topology, TILE_VOXELS};
+use crate::grid::{offset_to_local, tile_origin, Field, GridValue, Mask, Topology, TILE_VOXELS};
 use crate::io::atomic::{write_atomic_with, WriteError};
 use crate::scene::output::Compression;
 
@@ -67,6 +68,12 @@ pub struct GridToWrite<'a> {
     pub half: bool,
     /// Extra per-grid metadata.
     pub metadata: Vec<(String, MetaValue)>,
+    /// Write voxels within this distance of the background value (the
+    /// magnitude of their difference) as inactive, and leave out leaves with
+    /// nothing else: a reader samples the background there. `None` keeps
+    /// every voxel of the topology's masks; `Some(0.0)` drops exact
+    /// background values only (lossless); Blender clips its caches at 1e-6.
+    pub clip: Option<f32>,
 }
 
 impl<'a> GridToWrite<'a> {
@@ -80,6 +87,7 @@ impl<'a> GridToWrite<'a> {
             vector_type: VectorType::Invariant,
             half: true,
             metadata: Vec::new(),
+            clip: None,
         }
     }
 
@@ -93,12 +101,19 @@ impl<'a> GridToWrite<'a> {
             vector_type: VectorType::ContravariantRelative,
             half: true,
             metadata: Vec::new(),
+            clip: None,
         }
     }
 
     /// Sets half-float storage.
     pub fn half(mut self, on: bool) -> Self {
         self.half = on;
+        self
+    }
+
+    /// Sets the clip level (see [`GridToWrite::clip`]).
+    pub fn clip(mut self, clip: Option<f32>) -> Self {
+        self.clip = clip;
         self
     }
 
@@ -398,17 +413,56 @@ fn build(g: &GridToWrite) -> Result<Grid, String> {
     }
     let coords = g.topology.coords().iter().zip(g.topology.masks());
     for (slot, (&c, mask)) in coords.enumerate() {
-        if mask.is_empty() {
-            continue; // an all-inactive leaf would only cost space
-        }
+        let o = tile_origin(c);
         match g.data {
-            GridData::Scalar(f) => grid.add_leaf(tile_origin(c), &f.tiles()[slot], mask)?,
+            GridData::Scalar(f) => {
+                let (tile, mask) = clipped(&f.tiles()[slot], f.background, g.clip, mask);
+                if !mask.is_empty() {
+                    grid.add_leaf(o, &tile[..], &mask)?;
+                }
+            }
             GridData::Vector(f) => {
-                grid.add_leaf(tile_origin(c), vec3_floats(&f.tiles()[slot]), mask)?
+                let (tile, mask) = clipped(&f.tiles()[slot], f.background, g.clip, mask);
+                if !mask.is_empty() {
+                    grid.add_leaf(o, vec3_floats(&tile), &mask)?;
+                }
             }
         }
     }
     Ok(grid)
+}
+
+/// `tile` and `mask` as written with `clip`: the voxels within `clip` of
+/// the background leave the mask and take the background value (OpenVDB
+/// then stores the active values alone). The caller leaves out an
+/// all-inactive result: it would only cost space.
+fn clipped<'t, T: GridValue>(
+    tile: &'t [T; TILE_VOXELS],
+    background: T,
+    clip: Option<f32>,
+    mask: &Mask,
+) -> (Cow<'t, [T; TILE_VOXELS]>, Mask) {
+    let Some(clip) = clip else {
+        return (Cow::Borrowed(tile), *mask);
+    };
+    let mut out = *mask;
+    for (w, word) in out.0.iter_mut().enumerate() {
+        let values = &tile[64 * w..64 * (w + 1)];
+        let keep = values.iter().enumerate().fold(0u64, |bits, (b, &v)| {
+            bits | ((((v - background).magnitude() > clip) as u64) << b)
+        });
+        *word &= keep;
+    }
+    if out.is_full() {
+        return (Cow::Borrowed(tile), out);
+    }
+    let mut t = *tile;
+    for (n, v) in t.iter_mut().enumerate() {
+        if !out.get(n) {
+            *v = background;
+        }
+    }
+    (Cow::Owned(t), out)
 }
 
 /// A vector tile as its 1536 interleaved floats.
@@ -440,5 +494,32 @@ mod tests {
             .map(|(k, _)| k)
             .collect();
         assert_eq!(keys, RESERVED_FILE_KEYS.map(String::from));
+    }
+
+    #[test]
+    fn clipped_voxels_leave_the_mask() {
+        let mut tile = [0.0f32; TILE_VOXELS];
+        tile[3] = 1.0;
+        tile[64] = -0.0; // equals the background
+        tile[100] = -1e-7; // within the clip
+        tile[200] = 2e-6;
+        tile[511] = 2.0;
+        let mut mask = Mask::FULL;
+        mask.set(511, false); // inactive stays inactive
+        let on = |m: Mask| m.iter_on().collect::<Vec<_>>();
+        let (t, m) = clipped(&tile, 0.0, Some(1e-6), &mask);
+        assert_eq!(on(m), vec![3, 200]);
+        // Inactive voxels hold the background, so OpenVDB stores active values alone.
+        assert_eq!((t[100], t[200], t[511]), (0.0, 2e-6, 0.0));
+        assert_eq!(
+            on(clipped(&tile, 0.0, Some(0.0), &mask).1),
+            vec![3, 100, 200]
+        );
+        let (t, m) = clipped(&tile, 0.0, None, &mask);
+        assert!(matches!(t, Cow::Borrowed(_)) && m == mask);
+        let v = [Vec3::X; TILE_VOXELS];
+        assert_eq!(clipped(&v, Vec3::X, Some(0.0), &Mask::FULL).1, Mask::EMPTY);
+        let (t, m) = clipped(&v, Vec3::ZERO, Some(0.5), &Mask::FULL);
+        assert!(matches!(t, Cow::Borrowed(_)) && m.is_full());
     }
 }
