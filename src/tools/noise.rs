@@ -66,14 +66,19 @@ fn fade_derivative(t: f32) -> f32 {
     30.0 * t * t * (t - 1.0) * (t - 1.0)
 }
 
-/// A value and its gradient, interpolated as one: `a + (b − a) t` and its
-/// derivative by the product rule, `dt` being the gradient of `t`.
+/// A value and its gradient, interpolated as one along `axis`: `a + (b −
+/// a) t` and its derivative by the product rule, `dt` being ∂t/∂axis (t
+/// depends on that coordinate only).
+///
+/// The other two gradient components get no `0·(b − a)` term: adding that
+/// ±0 changes nothing, because no component here is ever −0 (corner
+/// gradients are +0 or ±1, t ≥ 0, and a sum is −0 only when both terms
+/// are), so skipping it gives the same bits for fewer operations.
 #[inline]
-fn lerp_with_gradient(a: (f32, Vec3), b: (f32, Vec3), t: f32, dt: Vec3) -> (f32, Vec3) {
-    (
-        a.0 + (b.0 - a.0) * t,
-        a.1 + (b.1 - a.1) * t + dt * (b.0 - a.0),
-    )
+fn lerp_with_gradient(a: (f32, Vec3), b: (f32, Vec3), t: f32, dt: f32, axis: usize) -> (f32, Vec3) {
+    let mut g = a.1 + (b.1 - a.1) * t;
+    g[axis] += dt * (b.0 - a.0);
+    (a.0 + (b.0 - a.0) * t, g)
 }
 
 /// Gradient noise at `p`, in about [−1, 1], zero at lattice points.
@@ -118,14 +123,13 @@ fn blend_with_gradient(f: Vec3, g: &[Vec3; 8]) -> (f32, Vec3) {
         let g = g[dx << 2 | dy << 1 | dz];
         (g.dot(f - Vec3::new(dx as f32, dy as f32, dz as f32)), g)
     };
-    let (ux, uy, uz) = (Vec3::X * du.x, Vec3::Y * du.y, Vec3::Z * du.z);
-    let x00 = lerp_with_gradient(corner(0, 0, 0), corner(1, 0, 0), u.x, ux);
-    let x10 = lerp_with_gradient(corner(0, 1, 0), corner(1, 1, 0), u.x, ux);
-    let x01 = lerp_with_gradient(corner(0, 0, 1), corner(1, 0, 1), u.x, ux);
-    let x11 = lerp_with_gradient(corner(0, 1, 1), corner(1, 1, 1), u.x, ux);
-    let y0 = lerp_with_gradient(x00, x10, u.y, uy);
-    let y1 = lerp_with_gradient(x01, x11, u.y, uy);
-    lerp_with_gradient(y0, y1, u.z, uz)
+    let x00 = lerp_with_gradient(corner(0, 0, 0), corner(1, 0, 0), u.x, du.x, 0);
+    let x10 = lerp_with_gradient(corner(0, 1, 0), corner(1, 1, 0), u.x, du.x, 0);
+    let x01 = lerp_with_gradient(corner(0, 0, 1), corner(1, 0, 1), u.x, du.x, 0);
+    let x11 = lerp_with_gradient(corner(0, 1, 1), corner(1, 1, 1), u.x, du.x, 0);
+    let y0 = lerp_with_gradient(x00, x10, u.y, du.y, 1);
+    let y1 = lerp_with_gradient(x01, x11, u.y, du.y, 1);
+    lerp_with_gradient(y0, y1, u.z, du.z, 2)
 }
 
 /// Noise with the corner gradients of the last cell it was asked about
@@ -282,6 +286,57 @@ mod tests {
             assert_eq!(
                 a.to_array().map(f32::to_bits),
                 b.to_array().map(f32::to_bits),
+                "{p}"
+            );
+        }
+    }
+
+    #[test]
+    fn blend_is_the_same_bits_as_the_full_vector_lerp() {
+        // The blend with every gradient component given its (zero-slope)
+        // product-rule term, as a Vec3 lerp would.
+        fn lerp(a: (f32, Vec3), b: (f32, Vec3), t: f32, dt: Vec3) -> (f32, Vec3) {
+            let d = b.0 - a.0;
+            (a.0 + d * t, a.1 + (b.1 - a.1) * t + dt * d)
+        }
+        for i in 0..20000u32 {
+            let p = Vec3::new(
+                (i as f32 * 0.0137).sin() * 7.0,
+                i as f32 * 0.0011 - 5.0,
+                (i % 97) as f32 * 0.25 - 12.0, // lands on lattice planes too
+            );
+            let b = p.floor();
+            let g = cell_gradients(IVec3::new(b.x as i32, b.y as i32, b.z as i32), i % 5);
+            let f = p - b;
+            let u = Vec3::new(fade(f.x), fade(f.y), fade(f.z));
+            let du = Vec3::new(
+                fade_derivative(f.x),
+                fade_derivative(f.y),
+                fade_derivative(f.z),
+            );
+            let c = |n: usize| {
+                let o = Vec3::new((n >> 2) as f32, (n >> 1 & 1) as f32, (n & 1) as f32);
+                (g[n].dot(f - o), g[n])
+            };
+            let (ux, uy, uz) = (Vec3::X * du.x, Vec3::Y * du.y, Vec3::Z * du.z);
+            let y0 = lerp(
+                lerp(c(0), c(4), u.x, ux),
+                lerp(c(2), c(6), u.x, ux),
+                u.y,
+                uy,
+            );
+            let y1 = lerp(
+                lerp(c(1), c(5), u.x, ux),
+                lerp(c(3), c(7), u.x, ux),
+                u.y,
+                uy,
+            );
+            let want = lerp(y0, y1, u.z, uz);
+            let got = blend_with_gradient(f, &g);
+            assert_eq!(got.0.to_bits(), want.0.to_bits(), "{p}");
+            assert_eq!(
+                got.1.to_array().map(f32::to_bits),
+                want.1.to_array().map(f32::to_bits),
                 "{p}"
             );
         }
