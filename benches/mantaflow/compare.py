@@ -2,10 +2,10 @@
 """Benchmark firehair against Blender 3.4's Mantaflow on the same shot, one after the other.
 
 Both simulate 30 strands on a sphere head as fire emitters, at the same voxel size, for the same
-frames. firehair runs first (release build) and writes its hair OBJ; Mantaflow then emits fire from
-tubes around those strands (frame 1's strands, held still: Mantaflow has no hair solver) with an
-adaptive domain. Prints per-frame wall time, peak resident memory and cache bytes for each, and
-the ratios.
+frames. firehair runs first (release build) and writes its hair OBJs; Mantaflow then emits fire
+from tubes around those strands, moving as firehair's did (one shape key per frame, blended
+linearly between frames; `--still` holds frame 1's strands instead), with an adaptive domain.
+Prints per-frame wall time, peak resident memory and cache bytes for each, and the ratios.
 
     python3 benches/mantaflow/compare.py --voxel-size 0.0159 --frames 12 --repeat 3
 
@@ -71,6 +71,8 @@ def main():
                     help="run the pair this many times, alternating, and report per-frame medians")
     ap.add_argument("--scene", default=None, help="firehair scene (default: the built-in one)")
     ap.add_argument("--work", default=None, help="scratch folder (default: a temporary one)")
+    ap.add_argument("--still", action="store_true",
+                    help="Mantaflow's emitters hold frame 1's strands (default: they move as firehair's)")
     args = ap.parse_args()
 
     work = args.work or tempfile.mkdtemp(prefix="firehair-bench-")
@@ -88,6 +90,8 @@ def main():
                  "-P", os.path.join(HERE, "mantaflow_fire.py"), "--",
                  "--strands", strands, "--voxel-size", str(args.voxel_size),
                  "--frames", str(args.frames), "--cache", manta_cache]
+    if not args.still:
+        manta_cmd.append("--animated")
 
     runs = []  # per run: (firehair frames, mantaflow frames, fh wall, fh cpu, manta wall, manta cpu)
     for _ in range(max(args.repeat, 1)):
@@ -108,7 +112,9 @@ def main():
     fh_med = {f: median([r[0][f] for r in runs]) for f in common}
     manta_med = {f: median([r[1][f] for r in runs]) for f in common}
     what = "per-frame median of %d runs" % len(runs) if len(runs) > 1 else "one run"
-    print(f"\nshot: 30 strands, voxel size {args.voxel_size} m, frames 2-{args.frames} ({what})")
+    emitters = "frame 1's strands held still" if args.still else "moving strands"
+    print(f"\nshot: 30 strands, voxel size {args.voxel_size} m, frames 2-{args.frames} ({what}; "
+          f"Mantaflow emits from {emitters})")
     print(f"{'frame':>5} {'firehair s':>11} {'mantaflow s':>12} {'speed-up':>9}")
     for f in common:
         print(f"{f:>5} {fh_med[f]:>11.3f} {manta_med[f]:>12.3f} {manta_med[f] / max(fh_med[f], 1e-9):>8.1f}x")

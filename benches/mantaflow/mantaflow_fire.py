@@ -3,13 +3,16 @@
 Runs inside `blender -b --factory-startup --python-exit-code 1 -P mantaflow_fire.py -- ARGS`.
 Builds the same shot firehair simulates: the strands of the hair OBJ that firehair wrote
 (two-vertex `l` segments) become tubes of the given radius, each tube a Mantaflow fire emitter;
-a gas domain with an adaptive region covers them at the same voxel size. Steps the simulation
-frame by frame (REPLAY cache) and prints one JSON line per frame with its wall time, then a
-summary line with peak resident memory and cache bytes.
+a gas domain with an adaptive region covers them at the same voxel size. With `--animated` the
+tubes move as firehair's strands did: frame f's OBJ (the frame-1 path with `.0001.` replaced by
+the frame) becomes a shape key, blended linearly between frames, so Mantaflow emits from the
+moving strands at every step. Steps the simulation frame by frame (REPLAY cache) and prints one
+JSON line per frame with its wall time, then a summary line with peak resident memory and cache
+bytes.
 
 Example:
     blender -b --factory-startup -P mantaflow_fire.py -- --strands out/firehair_hair.0001.obj \
-        --voxel-size 0.0159 --frames 12 --cache /tmp/manta
+        --animated --voxel-size 0.0159 --frames 12 --cache /tmp/manta
 """
 
 import argparse
@@ -25,7 +28,9 @@ import bpy
 def parse_args():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--strands", required=True, help="hair OBJ written by firehair")
+    p.add_argument("--strands", required=True, help="frame 1's hair OBJ written by firehair")
+    p.add_argument("--animated", action="store_true",
+                   help="move the tubes with every frame's hair OBJ (default: frame 1's, held still)")
     p.add_argument("--voxel-size", type=float, required=True, help="metres")
     p.add_argument("--frames", type=int, default=12)
     p.add_argument("--tube-radius", type=float, default=0.006, help="emitter tube radius, metres")
@@ -38,8 +43,8 @@ def clear_scene():
     bpy.ops.wm.read_factory_settings(use_empty=True)
 
 
-def import_strands(path, radius):
-    """OBJ line segments -> one tube mesh (curve with a bevel, converted to mesh)."""
+def read_strands(path):
+    """OBJ line segments -> (vertices, edges)."""
     verts, edges = [], []
     with open(path) as f:
         for line in f:
@@ -51,9 +56,15 @@ def import_strands(path, radius):
             elif parts[0] == "l":
                 idx = [int(x.split("/")[0]) - 1 for x in parts[1:]]
                 edges.extend(zip(idx, idx[1:]))
-    mesh = bpy.data.meshes.new("strands")
+    return verts, edges
+
+
+def import_strands(path, radius, name="strands"):
+    """OBJ line segments -> one tube mesh (curve with a bevel, converted to mesh)."""
+    verts, edges = read_strands(path)
+    mesh = bpy.data.meshes.new(name)
     mesh.from_pydata(verts, edges, [])
-    obj = bpy.data.objects.new("strands", mesh)
+    obj = bpy.data.objects.new(name, mesh)
     bpy.context.scene.collection.objects.link(obj)
     bpy.context.view_layer.objects.active = obj
     obj.select_set(True)
@@ -61,7 +72,33 @@ def import_strands(path, radius):
     obj.data.bevel_depth = radius
     obj.data.bevel_resolution = 1
     bpy.ops.object.convert(target="MESH")
+    obj.select_set(False)
     return obj, verts
+
+
+def animate_strands(obj, first_path, frames, radius):
+    """One shape key per frame f >= 2 (that frame's strands as tubes), weight 1 at f and 0 at
+    f +- 1, linear in between: the tubes move as the strands did, between frames too."""
+    obj.shape_key_add(name="frame1")
+    all_verts = []
+    for f in range(2, frames + 1):
+        path = first_path.replace(".0001.", f".{f:04d}.")
+        tmp, verts = import_strands(path, radius, name=f"tmp{f}")
+        all_verts.extend(verts)
+        if len(tmp.data.vertices) != len(obj.data.vertices):
+            sys.exit(f"{path}: {len(tmp.data.vertices)} tube vertices, frame 1 has {len(obj.data.vertices)}")
+        key = obj.shape_key_add(name=f"frame{f}", from_mix=False)
+        for kv, mv in zip(key.data, tmp.data.vertices):
+            kv.co = mv.co
+        bpy.data.objects.remove(tmp, do_unlink=True)
+        for at, value in ((f - 1, 0.0), (f, 1.0), (f + 1, 0.0)):
+            key.value = value
+            key.keyframe_insert("value", frame=at)
+    for fc in obj.data.shape_keys.animation_data.action.fcurves:
+        for kp in fc.keyframe_points:
+            kp.interpolation = "LINEAR"
+    bpy.context.view_layer.objects.active = obj
+    return all_verts
 
 
 def make_domain(verts, padding, voxel_size, cache):
@@ -113,6 +150,9 @@ def main():
     os.makedirs(args.cache, exist_ok=True)
     clear_scene()
     obj, verts = import_strands(args.strands, args.tube_radius)
+    if args.animated:
+        # The domain covers where the strands go over the shot.
+        verts = verts + animate_strands(obj, args.strands, args.frames, args.tube_radius)
     dom, voxel = make_domain(verts, args.padding, args.voxel_size, args.cache)
     make_emitter(obj)
     scene = bpy.context.scene
@@ -129,6 +169,7 @@ def main():
         "summary": True,
         "voxel_size": voxel,
         "resolution_max": dom.modifiers["Fluid"].domain_settings.resolution_max,
+        "animated": args.animated,
         "peak_rss_bytes": peak,
         "cache_bytes": dir_bytes(args.cache),
     }), flush=True)
