@@ -30,7 +30,7 @@ use glam::Vec3;
 use serde::Serialize;
 
 use crate::control::{ControlField, ControlFieldBuilder};
-use crate::grid::{Field, Topology, Transform};
+use crate::grid::{Field, Mask, Topology, Transform};
 use crate::hair::character::Collider as CharacterCollider;
 use crate::hair::{write_hair_frame, HairError, HairFrame, HairSimulation};
 use crate::io::vdb::{self, FileOptions, GridToWrite, VdbError};
@@ -224,6 +224,7 @@ fn cache_grids<'a>(
     scene: &Scene,
     state: &'a PyroState,
     vel: &'a Field<Vec3>,
+    vel_within: Option<&'a [Mask]>,
     control: &'a ControlField,
     fuel: &'a FuelSource,
 ) -> Vec<GridToWrite<'a>> {
@@ -240,7 +241,10 @@ fn cache_grids<'a>(
                 CacheGrid::Flame => GridToWrite::scalar("flame", t, &state.flame),
                 CacheGrid::Heat => GridToWrite::scalar("heat", t, &state.heat),
                 CacheGrid::Fuel => GridToWrite::scalar("fuel", t, &state.fuel),
-                CacheGrid::Vel => GridToWrite::vector("vel", t, vel),
+                CacheGrid::Vel => match vel_within {
+                    Some(w) => GridToWrite::vector("vel", t, vel).within(w),
+                    None => GridToWrite::vector("vel", t, vel),
+                },
                 CacheGrid::ControlVel => {
                     GridToWrite::vector("control_vel", &control.topo, &control.vel)
                 }
@@ -252,6 +256,23 @@ fn cache_grids<'a>(
                 .clip((scene.output.clip >= 0.0).then_some(scene.output.clip))
         })
         .collect()
+}
+
+/// Where the cache's `vel` is written when it is clipped: where any of the
+/// fire's scalar fields is kept (Blender clips velocity by the smoke), so
+/// motion blur and re-advection find it wherever there is something to see.
+fn vel_clip_masks(scene: &Scene, state: &PyroState) -> Option<Vec<Mask>> {
+    let o = &scene.output;
+    (o.clip >= 0.0 && o.grids.contains(&CacheGrid::Vel)).then(|| {
+        let fields = [
+            &state.density,
+            &state.temperature,
+            &state.flame,
+            &state.heat,
+            &state.fuel,
+        ];
+        vdb::clip_masks(&state.topo, &fields, o.clip)
+    })
 }
 
 /// The preview volume of the current fire state.
@@ -415,7 +436,15 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
 
                     let clock = Instant::now();
                     let vel = state.cell_centred_vel();
-                    let grids = cache_grids(scene, &state, &vel, &fire.control, &fire.fuel);
+                    let vel_within = vel_clip_masks(scene, &state);
+                    let grids = cache_grids(
+                        scene,
+                        &state,
+                        &vel,
+                        vel_within.as_deref(),
+                        &fire.control,
+                        &fire.fuel,
+                    );
                     let path = out.join(o.frame_file(frame));
                     let mut options = FileOptions::new(frame, o.fps, &hash);
                     options.compression = o.compression;

@@ -59,6 +59,15 @@ impl Mask {
         out
     }
 
+    /// Bitwise intersection.
+    pub fn intersection(&self, other: &Mask) -> Mask {
+        let mut out = *self;
+        for (a, b) in out.0.iter_mut().zip(other.0) {
+            *a &= b;
+        }
+        out
+    }
+
     /// Offsets of the active voxels, ascending.
     pub fn iter_on(&self) -> impl Iterator<Item = usize> + '_ {
         self.0.iter().enumerate().flat_map(|(w, &word)| {
@@ -90,5 +99,13 @@ mod tests {
         assert_eq!(m.count(), 3);
         assert!(Mask::FULL.is_full() && Mask::EMPTY.is_empty());
         assert_eq!(Mask::FULL.count(), 512);
+        let mut a = Mask::EMPTY;
+        a.set(0, true);
+        a.set(511, true);
+        assert_eq!(
+            a.intersection(&m).iter_on().collect::<Vec<_>>(),
+            vec![0, 511]
+        );
+        assert_eq!(a.intersection(&Mask::EMPTY), Mask::EMPTY);
     }
 }

@@ -62,8 +62,9 @@ parameters! {
         compression: Compression = Compression::Blosc, "";
         /// Voxels whose magnitude is at most `clip` are written inactive (they read as the
         /// background, 0) and leaves with nothing else are left out, as Blender's cache *Clipping*
-        /// (same default): smaller, faster files whose active box hugs the fire. 0 drops exact
-        /// zeros only (lossless); a negative value keeps every simulated voxel active.
+        /// (same default): smaller, faster files whose active box hugs the fire. `vel` is written
+        /// where any of density, temperature, flame, heat or fuel is kept (Blender clips velocity
+        /// by the smoke). 0 drops exact zeros only; a negative value keeps every simulated voxel.
         clip: f32 = 1e-6, "", -1.0 => 1e6;
     }
 }

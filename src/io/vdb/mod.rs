@@ -53,7 +53,7 @@ use serde::Serialize;
 pub use inspect::{inspect, FileReport, GridReport};
 pub use read::{read, Leaf, Leaves, VdbFile, VdbGrid};
 pub use write::{
-    prepare, write, write_with, FileOptions, GridData, GridToWrite, PreparedFile,
+    clip_masks, prepare, write, write_with, FileOptions, GridData, GridToWrite, PreparedFile,
     RESERVED_FILE_KEYS,
 };
 

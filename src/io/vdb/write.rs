@@ -74,6 +74,10 @@ pub struct GridToWrite<'a> {
     /// every voxel of the topology's masks; `Some(0.0)` drops exact
     /// background values only (lossless); Blender clips its caches at 1e-6.
     pub clip: Option<f32>,
+    /// Per topology slot, the only voxels that may be written (intersected
+    /// with the topology's masks), e.g. velocity where the smoke is: see
+    /// [`clip_masks`]. The others are written inactive with the background.
+    pub within: Option<&'a [Mask]>,
 }
 
 impl<'a> GridToWrite<'a> {
@@ -88,6 +92,7 @@ impl<'a> GridToWrite<'a> {
             half: true,
             metadata: Vec::new(),
             clip: None,
+            within: None,
         }
     }
 
@@ -102,6 +107,7 @@ impl<'a> GridToWrite<'a> {
             half: true,
             metadata: Vec::new(),
             clip: None,
+            within: None,
         }
     }
 
@@ -114,6 +120,12 @@ impl<'a> GridToWrite<'a> {
     /// Sets the clip level (see [`GridToWrite::clip`]).
     pub fn clip(mut self, clip: Option<f32>) -> Self {
         self.clip = clip;
+        self
+    }
+
+    /// Restricts the written voxels (see [`GridToWrite::within`]).
+    pub fn within(mut self, masks: &'a [Mask]) -> Self {
+        self.within = Some(masks);
         self
     }
 
@@ -334,6 +346,14 @@ fn validate(path: &Path, grids: &[GridToWrite], options: &FileOptions) -> Result
                 ),
             ));
         }
+        if let Some(w) = g.within {
+            if w.len() != len {
+                return Err(grid_err(
+                    &g.name,
+                    format!("`within` has {} masks, topology {len} tiles", w.len()),
+                ));
+            }
+        }
         match g.data {
             GridData::Scalar(f) => check_values(path, g, f)?,
             GridData::Vector(f) => check_values(path, g, f)?,
@@ -414,15 +434,20 @@ fn build(g: &GridToWrite) -> Result<Grid, String> {
     let coords = g.topology.coords().iter().zip(g.topology.masks());
     for (slot, (&c, mask)) in coords.enumerate() {
         let o = tile_origin(c);
+        let mask = &match g.within {
+            Some(w) => mask.intersection(&w[slot]),
+            None => *mask,
+        };
+        let clean = g.clip.is_some() || g.within.is_some();
         match g.data {
             GridData::Scalar(f) => {
-                let (tile, mask) = clipped(&f.tiles()[slot], f.background, g.clip, mask);
+                let (tile, mask) = clipped(&f.tiles()[slot], f.background, g.clip, mask, clean);
                 if !mask.is_empty() {
                     grid.add_leaf(o, &tile[..], &mask)?;
                 }
             }
             GridData::Vector(f) => {
-                let (tile, mask) = clipped(&f.tiles()[slot], f.background, g.clip, mask);
+                let (tile, mask) = clipped(&f.tiles()[slot], f.background, g.clip, mask, clean);
                 if !mask.is_empty() {
                     grid.add_leaf(o, vec3_floats(&tile), &mask)?;
                 }
@@ -432,19 +457,8 @@ fn build(g: &GridToWrite) -> Result<Grid, String> {
     Ok(grid)
 }
 
-/// `tile` and `mask` as written with `clip`: the voxels within `clip` of
-/// the background leave the mask and take the background value (OpenVDB
-/// then stores the active values alone). The caller leaves out an
-/// all-inactive result: it would only cost space.
-fn clipped<'t, T: GridValue>(
-    tile: &'t [T; TILE_VOXELS],
-    background: T,
-    clip: Option<f32>,
-    mask: &Mask,
-) -> (Cow<'t, [T; TILE_VOXELS]>, Mask) {
-    let Some(clip) = clip else {
-        return (Cow::Borrowed(tile), *mask);
-    };
+/// `mask` without the voxels of `tile` within `clip` of `background`.
+fn kept<T: GridValue>(tile: &[T; TILE_VOXELS], background: T, clip: f32, mask: &Mask) -> Mask {
     let mut out = *mask;
     for (w, word) in out.0.iter_mut().enumerate() {
         let values = &tile[64 * w..64 * (w + 1)];
@@ -453,7 +467,39 @@ fn clipped<'t, T: GridValue>(
         });
         *word &= keep;
     }
-    if out.is_full() {
+    out
+}
+
+/// Per slot of `topology`, the voxels where any of `fields` is farther than
+/// `clip` from its background: what a grid clipped at `clip` would write
+/// of them (for [`GridToWrite::within`]).
+pub fn clip_masks(topology: &Topology, fields: &[&Field<f32>], clip: f32) -> Vec<Mask> {
+    topology
+        .masks()
+        .par_iter()
+        .enumerate()
+        .map(|(s, m)| {
+            fields.iter().fold(Mask::EMPTY, |acc, f| {
+                acc.union(&kept(&f.tiles()[s], f.background, clip, m))
+            })
+        })
+        .collect()
+}
+
+/// `tile` and `mask` as written with `clip`: the voxels within `clip` of
+/// the background leave the mask; with `clean`, every voxel off the mask
+/// takes the background value (OpenVDB then stores the active values
+/// alone). The caller leaves out an all-inactive result: it would only
+/// cost space.
+fn clipped<'t, T: GridValue>(
+    tile: &'t [T; TILE_VOXELS],
+    background: T,
+    clip: Option<f32>,
+    mask: &Mask,
+    clean: bool,
+) -> (Cow<'t, [T; TILE_VOXELS]>, Mask) {
+    let out = clip.map_or(*mask, |c| kept(tile, background, c, mask));
+    if !clean || out.is_full() {
         return (Cow::Borrowed(tile), out);
     }
     let mut t = *tile;
@@ -497,6 +543,22 @@ mod tests {
     }
 
     #[test]
+    fn clip_masks_unite_the_kept_voxels_of_every_field() {
+        use crate::grid::Transform;
+        use glam::IVec3;
+        let mut topo = Topology::new(Transform::new(1.0, Vec3::ZERO));
+        topo.insert_tiles([IVec3::ZERO, IVec3::X]);
+        let (mut a, mut b) = (Field::new(&topo, 0.0f32), Field::new(&topo, 0.0f32));
+        a.set(&topo, IVec3::new(1, 0, 0), 1.0);
+        a.set(&topo, IVec3::new(2, 0, 0), 1e-7); // clipped
+        b.set(&topo, IVec3::new(1, 0, 0), -2.0);
+        b.set(&topo, IVec3::new(9, 0, 0), 3.0);
+        let m = clip_masks(&topo, &[&a, &b], 1e-6);
+        let on = |m: &Mask| m.iter_on().collect::<Vec<_>>();
+        assert_eq!((on(&m[0]), on(&m[1])), (vec![64], vec![64]));
+    }
+
+    #[test]
     fn clipped_voxels_leave_the_mask() {
         let mut tile = [0.0f32; TILE_VOXELS];
         tile[3] = 1.0;
@@ -507,19 +569,22 @@ mod tests {
         let mut mask = Mask::FULL;
         mask.set(511, false); // inactive stays inactive
         let on = |m: Mask| m.iter_on().collect::<Vec<_>>();
-        let (t, m) = clipped(&tile, 0.0, Some(1e-6), &mask);
+        let (t, m) = clipped(&tile, 0.0, Some(1e-6), &mask, true);
         assert_eq!(on(m), vec![3, 200]);
         // Inactive voxels hold the background, so OpenVDB stores active values alone.
         assert_eq!((t[100], t[200], t[511]), (0.0, 2e-6, 0.0));
         assert_eq!(
-            on(clipped(&tile, 0.0, Some(0.0), &mask).1),
+            on(clipped(&tile, 0.0, Some(0.0), &mask, true).1),
             vec![3, 100, 200]
         );
-        let (t, m) = clipped(&tile, 0.0, None, &mask);
+        let (t, m) = clipped(&tile, 0.0, None, &mask, false);
         assert!(matches!(t, Cow::Borrowed(_)) && m == mask);
         let v = [Vec3::X; TILE_VOXELS];
-        assert_eq!(clipped(&v, Vec3::X, Some(0.0), &Mask::FULL).1, Mask::EMPTY);
-        let (t, m) = clipped(&v, Vec3::ZERO, Some(0.5), &Mask::FULL);
+        assert_eq!(
+            clipped(&v, Vec3::X, Some(0.0), &Mask::FULL, true).1,
+            Mask::EMPTY
+        );
+        let (t, m) = clipped(&v, Vec3::ZERO, Some(0.5), &Mask::FULL, true);
         assert!(matches!(t, Cow::Borrowed(_)) && m.is_full());
     }
 }
