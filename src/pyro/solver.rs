@@ -482,7 +482,7 @@ fn apply_sources(state: &mut PyroState, src: &Sources, dt: f32) {
         for (n, v) in tile.iter_mut().enumerate() {
             let l = offset_to_local(n);
             for a in 0..3 {
-                v[a] = src.vel_mode.apply(v[a], at.face(l, a)[a], dt);
+                v[a] = src.vel_mode.apply(v[a], at.face_component(l, a), dt);
             }
         }
     });
@@ -521,7 +521,7 @@ fn apply_control(
                 let l = offset_to_local(n);
                 for a in 0..3 {
                     let w = wa.as_mut().map_or(1.0, |wa| wa.face(l, a));
-                    v[a] += gain * w * ca.face(l, a)[a];
+                    v[a] += gain * w * ca.face_component(l, a);
                 }
             }
         }),

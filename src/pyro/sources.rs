@@ -166,6 +166,22 @@ impl<'a, T: GridValue> SourceSampler<'a, T> {
     }
 }
 
+impl SourceSampler<'_, Vec3> {
+    /// Component `a` of [`face`](Self::face)`(l, a)`, the same bits, without
+    /// averaging the other two components of the aligned case.
+    #[inline]
+    pub fn face_component(&mut self, l: IVec3, a: usize) -> f32 {
+        match self {
+            Self::Aligned { tiles, background } => {
+                let here = Self::aligned(tiles, *background, l)[a];
+                let below = Self::aligned(tiles, *background, l - IVec3::AXES[a])[a];
+                (here + below) * 0.5
+            }
+            Self::Resampled { .. } => self.face(l, a)[a],
+        }
+    }
+}
+
 impl Sources {
     /// No sources on an empty topology with the given transform.
     pub fn empty(transform: crate::grid::Transform) -> Self {
@@ -236,5 +252,37 @@ impl Collider for CapsuleCollider {
     }
     fn velocity(&self, _: Vec3) -> Vec3 {
         self.velocity
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::offset_to_local;
+    use crate::tools::noise::random01;
+
+    #[test]
+    fn face_component_is_the_face_component_bit_for_bit() {
+        let pyro = Transform::new(0.1, Vec3::ZERO);
+        for source in [pyro, Transform::new(0.07, Vec3::splat(0.013))] {
+            let mut topo = Topology::new(source);
+            topo.insert_tiles([IVec3::ZERO, IVec3::NEG_X, IVec3::NEG_Z]);
+            let mut f = Field::new(&topo, Vec3::ZERO);
+            for (s, t) in f.tiles_mut().iter_mut().enumerate() {
+                for (n, v) in t.iter_mut().enumerate() {
+                    let k = (s * 512 + n) as u64 * 3;
+                    *v = Vec3::new(random01(1, k), random01(1, k + 1), random01(1, k + 2)) - 0.5;
+                }
+            }
+            let mut at = SourceSampler::new(&topo, &f, pyro, IVec3::ZERO);
+            let mut again = SourceSampler::new(&topo, &f, pyro, IVec3::ZERO);
+            for n in 0..TILE_VOXELS {
+                for a in 0..3 {
+                    let l = offset_to_local(n);
+                    let want = at.face(l, a)[a];
+                    assert_eq!(again.face_component(l, a).to_bits(), want.to_bits());
+                }
+            }
+        }
     }
 }
