@@ -431,6 +431,8 @@ fn build(g: &GridToWrite) -> Result<Grid, String> {
     for (k, v) in &g.metadata {
         grid.meta().set(k, v)?;
     }
+    // Voxels the clip or `within` turn off take the background value.
+    let clean = g.clip.is_some() || g.within.is_some();
     let coords = g.topology.coords().iter().zip(g.topology.masks());
     for (slot, (&c, mask)) in coords.enumerate() {
         let o = tile_origin(c);
@@ -438,7 +440,6 @@ fn build(g: &GridToWrite) -> Result<Grid, String> {
             Some(w) => mask.intersection(&w[slot]),
             None => *mask,
         };
-        let clean = g.clip.is_some() || g.within.is_some();
         match g.data {
             GridData::Scalar(f) => {
                 let (tile, mask) = clipped(&f.tiles()[slot], f.background, g.clip, mask, clean);
