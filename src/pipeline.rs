@@ -252,8 +252,7 @@ fn cache_grids<'a>(
                     GridToWrite::scalar("fuel_source", &fuel.topo, &fuel.emission)
                 }
             };
-            grid.half(half)
-                .clip((scene.output.clip >= 0.0).then_some(scene.output.clip))
+            grid.half(half).clip(scene.output.clip_level())
         })
         .collect()
 }
@@ -263,16 +262,17 @@ fn cache_grids<'a>(
 /// motion blur and re-advection find it wherever there is something to see.
 fn vel_clip_masks(scene: &Scene, state: &PyroState) -> Option<Vec<Mask>> {
     let o = &scene.output;
-    (o.clip >= 0.0 && o.grids.contains(&CacheGrid::Vel)).then(|| {
-        let fields = [
-            &state.density,
-            &state.temperature,
-            &state.flame,
-            &state.heat,
-            &state.fuel,
-        ];
-        vdb::clip_masks(&state.topo, &fields, o.clip)
-    })
+    let clip = o
+        .clip_level()
+        .filter(|_| o.grids.contains(&CacheGrid::Vel))?;
+    let fields = [
+        &state.density,
+        &state.temperature,
+        &state.flame,
+        &state.heat,
+        &state.fuel,
+    ];
+    Some(vdb::clip_masks(&state.topo, &fields, clip))
 }
 
 /// The preview volume of the current fire state.

@@ -4,6 +4,7 @@
 //! use firehair::scene::OutputParameters;
 //! let o = OutputParameters::default();
 //! assert_eq!(o.frame_file(7), "firehair.0007.vdb");
+//! assert_eq!(o.clip_level(), Some(1e-6));
 //! ```
 
 use crate::{param_enum, parameters};
@@ -70,6 +71,11 @@ parameters! {
 }
 
 impl OutputParameters {
+    /// The clip level the cache is written with (`clip`; negative: none).
+    pub fn clip_level(&self) -> Option<f32> {
+        (self.clip >= 0.0).then_some(self.clip)
+    }
+
     /// File name of a frame's cache.
     pub fn frame_file(&self, frame: u32) -> String {
         format!("{}.{frame:04}.vdb", self.name)
