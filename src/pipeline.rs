@@ -187,6 +187,9 @@ pub fn pyro_sources(scene: &Scene, control: &ControlField, fuel: &FuelSource) ->
     let mut topo = Topology::new(fuel.topo.transform);
     topo.union(&fuel.topo);
     topo.union(&control.topo);
+    if let Some((mask_topo, _)) = &control.mask {
+        topo.union(mask_topo);
+    }
     let f = &scene.fuel;
     let mut s = Sources::empty(fuel.topo.transform);
     s.fuel = Some(fuel.fuel.copied_onto(&fuel.topo, &topo));
@@ -207,6 +210,10 @@ pub fn pyro_sources(scene: &Scene, control: &ControlField, fuel: &FuelSource) ->
             }
         }
         s.control_weight = Some(w);
+        s.control_mode = scene.control.velocity_mode;
+    }
+    if let Some((mask_topo, mask)) = &control.mask {
+        s.strand_mask = Some(mask.copied_onto(mask_topo, &topo));
     }
     s.topo = topo;
     s

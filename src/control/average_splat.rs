@@ -65,7 +65,12 @@ pub fn splat_average(
     let dx = transform.voxel_size;
     if !(dx > 0.0 && dx.is_finite()) {
         let (vel, weight) = (Field::new(&topo, Vec3::ZERO), Field::new(&topo, 0.0));
-        return ControlField { topo, vel, weight };
+        return ControlField {
+            topo,
+            vel,
+            weight,
+            mask: None,
+        };
     }
     let h = kernel_radius(sample_distance, dx) / dx; // index units
     let h2 = h * h;
@@ -149,7 +154,12 @@ pub fn splat_average(
         weight.tiles_mut()[s] = **w;
         vel.tiles_mut()[s] = **v;
     }
-    ControlField { topo, vel, weight }
+    ControlField {
+        topo,
+        vel,
+        weight,
+        mask: None,
+    }
 }
 
 #[cfg(test)]

@@ -43,6 +43,7 @@
 
 pub mod average_splat;
 pub mod parameters;
+pub mod strand_mask;
 pub mod wang2016_scatter;
 
 use glam::Vec3;
@@ -65,6 +66,9 @@ pub struct ControlField {
     pub vel: Field<Vec3>,
     /// Sum of kernel weights of those points (0 outside the tubes).
     pub weight: Field<f32>,
+    /// The strand mask ([`strand_mask`]): 0 in the tubes, 1 away from every
+    /// strand, on its own topology (background 1).
+    pub mask: Option<(Topology, Field<f32>)>,
 }
 
 /// Builds control fields, owning the scratch memory reused between calls.
@@ -73,6 +77,7 @@ pub struct ControlFieldBuilder {
     per_strand: Vec<Vec<ControlPoint>>,
     scratch: Vec<Scratch>,
     points: Vec<ControlPoint>,
+    polylines: Vec<Vec<Vec3>>,
     bins: TileBins,
 }
 
@@ -107,12 +112,22 @@ impl ControlFieldBuilder {
         for s in &self.per_strand {
             self.points.extend_from_slice(s);
         }
-        average_splat::splat_average(
+        let mut field = average_splat::splat_average(
             &self.points,
             transform,
             params.sample_distance,
             &mut self.bins,
-        )
+        );
+        self.polylines.clear();
+        self.polylines
+            .extend(frame.strands.iter().map(|s| s.points.clone()));
+        field.mask = Some(strand_mask::strand_mask(
+            &self.polylines,
+            params,
+            transform,
+            &mut self.bins,
+        ));
+        field
     }
 
     /// The point cloud of the last build, strand by strand (for display

@@ -43,5 +43,12 @@ parameters! {
         /// How the field's velocity combines with the fire's (thesis Fig 8.24b: add; fuel and
         /// temperature are never sourced from the control field).
         velocity_mode: SourceMode = SourceMode::Add, "";
+        /// Where the strand mask starts to rise, in tube radii from the strand (inside it the
+        /// mask is 0 and the pyro stage's `strand_cooling` does nothing).
+        mask_inner: f32 = 0.5, "tube radii", 0.0 => 100.0;
+        /// Where the strand mask reaches 1, in tube radii: beyond it the fire is off the hair and
+        /// `strand_cooling` acts in full. Fire leaving a tip dies within (mask_outer − mask_inner)
+        /// tube radii.
+        mask_outer: f32 = 1.5, "tube radii", 0.0 => 100.0;
     }
 }

@@ -47,6 +47,7 @@ pub mod shaping;
 pub mod solver;
 pub mod sources;
 pub mod state;
+pub mod strand_confinement;
 pub mod voxels;
 
 pub use parameters::{BudgetMode, GuideMode, Preconditioner, PyroParameters, Scheme};

@@ -133,6 +133,12 @@ parameters! {
         pressure_max_iterations: u32 = 400, "", 1 => 100000;
         /// Fraction of temperature lost per second: T ← T·e^(−cooling·dt).
         cooling: f32 = 5.0, "1/s", 0.0 => 1000.0;
+        /// Strand confinement: extra cooling of temperature, flame, heat and fuel, per second, times the
+        /// strand mask (0 in the control tubes, 1 beyond `control.mask_outer`): fire that leaves the
+        /// hair dies within a few centimetres instead of gathering into a plume. 0 = the thesis.
+        strand_cooling: f32 = 0.0, "1/s", 0.0 => 10000.0;
+        /// Strand confinement of smoke: extra dissipation of density, per second, times the strand mask.
+        strand_dissipation: f32 = 0.0, "1/s", 0.0 => 10000.0;
         /// Local-contrast sharpening of density and flame (total kept), per substep.
         sharpening: f32 = 0.0, "", 0.0 => 1.0;
         /// Value of density, flame, fuel or temperature that keeps a tile alive.

@@ -32,8 +32,8 @@ use crate::pyro::sources::{Collider, SourceSampler};
 use crate::pyro::state::fit;
 use crate::pyro::voxels::{par_tiles, set_components, tile_max, Neighbours};
 use crate::pyro::{
-    combustion, container, fedkiw2001_vorticity, forces, shaping, GuideMode, PyroParameters,
-    PyroState, SourceMode, Sources,
+    combustion, container, fedkiw2001_vorticity, forces, shaping, strand_confinement, GuideMode,
+    PyroParameters, PyroState, SourceMode, Sources,
 };
 
 /// Why the pyro run stopped.
@@ -368,8 +368,10 @@ impl PyroSolver {
         );
         lap(&mut times.projection);
 
-        // 7. Shaping: dissipation, cooling, sharpening.
+        // 7. Shaping: dissipation, cooling, sharpening; strand confinement
+        //    (fire off the hair cools and dies).
         shaping::shape(&p, state, &mut self.scratch[0], dt);
+        strand_confinement::confine(&p, state, sources, &mut self.scratch[0], dt);
         lap(&mut times.shaping);
 
         state.step_index += 1;
@@ -488,10 +490,18 @@ fn apply_sources(state: &mut PyroState, src: &Sources, dt: f32) {
     });
 }
 
-/// Stage 5: the control field's velocity at `ratio` (thesis §7.2), added
-/// (`add`: u += ratio·w·c·dt/control_time, the full control velocity once
-/// per `control_time`) or as a turn toward its direction keeping the
-/// fire's speed (`direction`, thesis §9.1 future work).
+/// Stage 5: the control field's velocity at `ratio` (thesis §7.2), by the
+/// control's `velocity_mode`, with `w` the tube coverage (0..1):
+///
+/// - `add` (the thesis), by `guide_mode`: added (`add`: u += ratio·w·c·dt/
+///   control_time, the full control velocity once per `control_time`) or as a
+///   turn toward its direction keeping the fire's speed (`direction`, thesis
+///   §9.1 future work);
+/// - `set`: a blend toward the control velocity, u += (c − u)·w·(1 −
+///   e^(−ratio·dt/control_time)): inside the tubes the fire moves *at* the
+///   strands' velocity instead of gaining it every frame, so a control strong
+///   enough to steer does not make the fire race (thesis §9.1's drawback);
+/// - `max`: per component, u ← u + (max(u, ratio·c) − u)·w.
 fn apply_control(
     p: &PyroParameters,
     state: &mut PyroState,
@@ -509,6 +519,38 @@ fn apply_control(
     let gain = p.ratio * dt / p.control_time;
     let topo = &state.topo;
     let weight = src.control_weight.as_ref();
+    if matches!(src.control_mode, SourceMode::Set | SourceMode::Max) {
+        // `set`: blend toward the control velocity at the rate `ratio /
+        // control_time` (weighted by the tube coverage); `max`: where the
+        // tube covers the face, the larger of the component and `ratio` ×
+        // the control's.
+        let set = src.control_mode == SourceMode::Set;
+        let blend = 1.0 - (-gain).exp();
+        par_tiles(topo, &mut state.vel, |slot, origin, tile| {
+            if !tile_overlaps(topo, origin, bbox) {
+                return;
+            }
+            let tc = topo.coords()[slot];
+            let mut ca = SourceSampler::new(&src.topo, cv, topo.transform, tc);
+            let mut wa = weight.map(|w| SourceSampler::new(&src.topo, w, topo.transform, tc));
+            for (n, v) in tile.iter_mut().enumerate() {
+                let l = offset_to_local(n);
+                for a in 0..3 {
+                    let w = wa.as_mut().map_or(1.0, |wa| wa.face(l, a)).clamp(0.0, 1.0);
+                    if w <= 0.0 {
+                        continue;
+                    }
+                    let c = ca.face_component(l, a);
+                    v[a] = if set {
+                        v[a] + (c - v[a]) * (w * blend)
+                    } else {
+                        v[a] + (v[a].max(p.ratio * c) - v[a]) * w
+                    };
+                }
+            }
+        });
+        return;
+    }
     match p.guide_mode {
         GuideMode::Add => par_tiles(topo, &mut state.vel, |slot, origin, tile| {
             if !tile_overlaps(topo, origin, bbox) {

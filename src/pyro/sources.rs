@@ -39,6 +39,12 @@ pub struct Sources {
     pub control_vel: Option<Field<Vec3>>,
     /// Control field weight (0..1); 1 everywhere when absent.
     pub control_weight: Option<Field<f32>>,
+    /// How the control velocity combines with the fire's (`add` steers by
+    /// `guide_mode`; `set` blends toward it; `max` keeps the larger).
+    pub control_mode: SourceMode,
+    /// The strand mask (0 in the control tubes, 1 away from the strands;
+    /// background 1) that strand confinement reads; no confinement when absent.
+    pub strand_mask: Option<Field<f32>>,
     /// Mode of `fuel`.
     pub fuel_mode: SourceMode,
     /// Mode of `temperature`.
@@ -193,6 +199,8 @@ impl Sources {
             vel: None,
             control_vel: None,
             control_weight: None,
+            control_mode: SourceMode::Add,
+            strand_mask: None,
             fuel_mode: SourceMode::Add,
             temperature_mode: SourceMode::Max,
             density_mode: SourceMode::Add,
