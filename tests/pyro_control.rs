@@ -66,3 +66,75 @@ fn direction_mode_turns_the_flame_without_adding_speed() {
         "direction mode did not turn the flame down: {dir} vs {free}"
     );
 }
+
+/// The velocity at the middle of the control capsule after `frames` frames
+/// with the control combined by `mode`, and the control velocity there.
+fn tube_velocity(mode: firehair::pyro::SourceMode, ratio: f32, vel: Vec3) -> Vec3 {
+    let p = PyroParameters {
+        voxel_size: 0.05,
+        ratio,
+        buoyancy_lift: 4.0,
+        ..Default::default()
+    };
+    let src = pyro_common::fuel_sphere(p.voxel_size, SOURCE, 0.1, 20.0, 1.0);
+    let mut src = pyro_common::with_control_capsule(
+        src,
+        SOURCE,
+        SOURCE - Vec3::new(0.0, 0.5, 0.0),
+        0.12,
+        vel,
+    );
+    src.control_mode = mode;
+    let mut state = PyroState::new(Transform::new(p.voxel_size, Vec3::ZERO));
+    let mut solver = PyroSolver::new(&p);
+    for frame in 0..3 {
+        solver
+            .advance_frame(&mut state, &src, &[], frame, 1.0 / 24.0)
+            .unwrap();
+    }
+    let mid = state
+        .topo
+        .transform
+        .world_to_index(SOURCE - Vec3::new(0.0, 0.25, 0.0))
+        .round()
+        .as_ivec3();
+    state.vel.get(&state.topo, mid)
+}
+
+#[test]
+fn set_mode_moves_the_fire_at_the_control_velocity() {
+    use firehair::pyro::SourceMode;
+    let c = Vec3::new(0.0, -1.0, 0.0);
+    // Full coverage at ratio 1: after the projection the face velocity is set
+    // to the control's (the next projection then starts from it).
+    let set = tube_velocity(SourceMode::Set, 1.0, c);
+    println!("set: {set:?}");
+    assert!((set - c).length() < 1e-5, "set left {set:?}, wanted {c:?}");
+    // Half the blend: halfway between the fire's own velocity and the control.
+    let half = tube_velocity(SourceMode::Set, 0.5, c);
+    assert!(half.y > -0.99 && half.y < -0.2, "ratio 0.5 gave {half:?}");
+    // `add` keeps adding the control every frame: the fire races past it.
+    let add = tube_velocity(SourceMode::Add, 1.0, c);
+    println!("add: {add:?}");
+    assert!(add.y < -1.5, "add gave {add:?}");
+}
+
+#[test]
+fn max_mode_keeps_the_larger_component() {
+    use firehair::pyro::SourceMode;
+    // Below the source the gas is still: a 0.2 m/s upward control raises
+    // it to 0.2 m/s, a 3 m/s one to 3 (less what the projection moves).
+    let free = tube_velocity(SourceMode::None, 1.0, Vec3::new(0.0, 0.2, 0.0));
+    let slow = tube_velocity(SourceMode::Max, 1.0, Vec3::new(0.0, 0.2, 0.0));
+    let fast = tube_velocity(SourceMode::Max, 1.0, Vec3::new(0.0, 3.0, 0.0));
+    println!("none: {free:?}, max 0.2: {slow:?}, max 3: {fast:?}");
+    assert!(
+        free.y.abs() < 0.05,
+        "the gas below the source moves: {free:?}"
+    );
+    assert!(slow.y > 0.15 && slow.y < 0.25, "max 0.2 gave {slow:?}");
+    assert!(fast.y > 2.0, "max 3 gave {fast:?}");
+    // A downward control never pulls the gas down (set would, to −3 m/s).
+    let down = tube_velocity(SourceMode::Max, 1.0, Vec3::new(0.0, -3.0, 0.0));
+    assert!(down.y > -0.1, "max pulled the gas down: {down:?}");
+}

@@ -40,9 +40,12 @@ parameters! {
         /// Kernel radius with which each point reaches the voxels around it (thesis Fluid Source
         /// "sample distance"); never less than 0.87 voxel, so each point reaches its nearest voxel.
         sample_distance: f32 = 0.01, "m", 0.0 => 1.0;
-        /// How the field's velocity combines with the fire's (thesis Fig 8.24b: add; fuel and
-        /// temperature are never sourced from the control field).
-        velocity_mode: SourceMode = SourceMode::Add, "";
+        /// How the field's velocity combines with the fire's. `set` (default): inside the tubes the
+        /// fire moves at the strands' velocity (blended by tube coverage × `pyro.ratio`, after the
+        /// pressure projection), so the control steers without making the fire race (thesis §9.1).
+        /// `add`: the thesis' Fig 8.24b, added at `pyro.ratio` by `pyro.guide_mode`. `max`: the
+        /// larger per component. Fuel and temperature are never sourced from the control field.
+        velocity_mode: SourceMode = SourceMode::Set, "";
         /// Where the strand mask starts to rise, in tube radii from the strand (inside it the
         /// mask is 0 and the pyro stage's `strand_cooling` does nothing).
         mask_inner: f32 = 0.5, "tube radii", 0.0 => 100.0;

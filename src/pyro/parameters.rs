@@ -67,7 +67,8 @@ parameters! {
         dissipation: f32 = 0.4, "1/s", 0.0 => 1.0;
         /// Shredding strength along the temperature gradient, per second (thesis §8.3.2 default 0.02).
         shredding: f32 = 0.02, "1/s", 0.0 => 10.0;
-        /// Weight of the control field's velocity against the fire's own (thesis 1:1).
+        /// Weight of the control field against the fire's own (thesis 1:1): scales the control
+        /// velocity (`add`, `max`), its blend (`set`) and the strand confinement; 0 = no control field.
         ratio: f32 = 1.0, "", 0.0 => 100.0;
         /// How the control field steers the fire: add (thesis) or direction (turn without speeding up).
         guide_mode: GuideMode = GuideMode::Add, "";
@@ -135,10 +136,11 @@ parameters! {
         cooling: f32 = 5.0, "1/s", 0.0 => 1000.0;
         /// Strand confinement: extra cooling of temperature, flame, heat and fuel, per second, times the
         /// strand mask (0 in the control tubes, 1 beyond `control.mask_outer`): fire that leaves the
-        /// hair dies within a few centimetres instead of gathering into a plume. 0 = the thesis.
-        strand_cooling: f32 = 0.0, "1/s", 0.0 => 10000.0;
+        /// hair dies within a few centimetres instead of gathering into a plume. Acts at `ratio`.
+        /// 0 = the thesis (no confinement).
+        strand_cooling: f32 = 60.0, "1/s", 0.0 => 10000.0;
         /// Strand confinement of smoke: extra dissipation of density, per second, times the strand mask.
-        strand_dissipation: f32 = 0.0, "1/s", 0.0 => 10000.0;
+        strand_dissipation: f32 = 60.0, "1/s", 0.0 => 10000.0;
         /// Local-contrast sharpening of density and flame (total kept), per substep.
         sharpening: f32 = 0.0, "", 0.0 => 1.0;
         /// Value of density, flame, fuel or temperature that keeps a tile alive.

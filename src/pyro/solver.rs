@@ -347,8 +347,12 @@ impl PyroSolver {
         );
         lap(&mut times.forces);
 
-        // 5. Control field: the strands' velocity steers the fire at `ratio`.
-        apply_control(&p, state, sources, &mut self.scratch, dt);
+        // 5. Control field: the strands' velocity steers the fire at `ratio`
+        //    (`add`, `max`; `set` comes after the projection, 6b).
+        let guide_after_projection = sources.control_mode == SourceMode::Set;
+        if !guide_after_projection {
+            apply_control(&p, state, sources, &mut self.scratch, dt);
+        }
         lap(&mut times.control);
 
         // 6. Pressure projection to the gas-release divergence target.
@@ -367,6 +371,13 @@ impl PyroSolver {
             p.pressure_preconditioner,
         );
         lap(&mut times.projection);
+
+        // 6b. Guided transport (`set`): inside the tubes the fire moves at the
+        //     strands' velocity; the next projection sees it as the fire's own.
+        if guide_after_projection {
+            apply_control(&p, state, sources, &mut self.scratch, dt);
+            lap(&mut times.control);
+        }
 
         // 7. Shaping: dissipation, cooling, sharpening; strand confinement
         //    (fire off the hair cools and dies).
@@ -513,7 +524,7 @@ fn apply_control(
     let Some(bbox) = padded_bbox(&src.topo, src.topo.transform.voxel_size) else {
         return;
     };
-    if p.ratio == 0.0 {
+    if p.ratio == 0.0 || src.control_mode == SourceMode::None {
         return;
     }
     let gain = p.ratio * dt / p.control_time;
@@ -525,7 +536,7 @@ fn apply_control(
         // tube covers the face, the larger of the component and `ratio` ×
         // the control's.
         let set = src.control_mode == SourceMode::Set;
-        let blend = 1.0 - (-gain).exp();
+        let blend = p.ratio;
         par_tiles(topo, &mut state.vel, |slot, origin, tile| {
             if !tile_overlaps(topo, origin, bbox) {
                 return;
@@ -542,7 +553,7 @@ fn apply_control(
                     }
                     let c = ca.face_component(l, a);
                     v[a] = if set {
-                        v[a] + (c - v[a]) * (w * blend)
+                        v[a] + (c - v[a]) * (w * blend).min(1.0)
                     } else {
                         v[a] + (v[a].max(p.ratio * c) - v[a]) * w
                     };

@@ -86,3 +86,68 @@ pub fn confine(
     scale(cool, &mut state.fuel);
     scale(diss, &mut state.density);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Transform;
+    use glam::{IVec3, Vec3};
+
+    /// A state of one tile of temperature, fuel and density 1, and sources
+    /// whose strand mask is 0 on the tile's lower half (x < 4) and 1 above.
+    fn setup() -> (PyroState, Sources, Field<f32>) {
+        let t = Transform::new(0.01, Vec3::ZERO);
+        let mut state = PyroState::new(t);
+        state.insert_tiles([IVec3::ZERO]);
+        for f in [&mut state.temperature, &mut state.fuel, &mut state.density] {
+            f.fill(1.0);
+        }
+        let mut sources = Sources::empty(t);
+        sources.topo.insert_tiles([IVec3::ZERO]);
+        let mut m = Field::new(&sources.topo, 1.0f32);
+        for n in 0..512 {
+            let l = offset_to_local(n);
+            m.tiles_mut()[0][n] = if l.x < 4 { 0.0 } else { 1.0 };
+        }
+        sources.strand_mask = Some(m);
+        let scratch = Field::new(&state.topo, 0.0f32);
+        (state, sources, scratch)
+    }
+
+    #[test]
+    fn fire_off_the_strands_decays_at_the_rate_and_fire_on_them_is_kept() {
+        let (mut state, sources, mut scratch) = setup();
+        let p = PyroParameters {
+            strand_cooling: 40.0,
+            strand_dissipation: 10.0,
+            ..Default::default()
+        };
+        let dt = 0.01;
+        for _ in 0..10 {
+            confine(&p, &mut state, &sources, &mut scratch, dt);
+        }
+        let (on, off) = (IVec3::new(1, 3, 3), IVec3::new(6, 3, 3));
+        for f in [&state.temperature, &state.fuel] {
+            assert_eq!(f.get(&state.topo, on), 1.0);
+            let want = (-40.0f32 * 0.1).exp();
+            assert!((f.get(&state.topo, off) - want).abs() < 1e-5);
+        }
+        let want = (-10.0f32 * 0.1).exp();
+        assert!((state.density.get(&state.topo, off) - want).abs() < 1e-5);
+    }
+
+    #[test]
+    fn ratio_zero_or_no_mask_confines_nothing() {
+        let (mut state, mut sources, mut scratch) = setup();
+        let p = PyroParameters {
+            strand_cooling: 40.0,
+            ratio: 0.0,
+            ..Default::default()
+        };
+        confine(&p, &mut state, &sources, &mut scratch, 0.1);
+        let p = PyroParameters { ratio: 1.0, ..p };
+        sources.strand_mask = None;
+        confine(&p, &mut state, &sources, &mut scratch, 0.1);
+        assert_eq!(state.temperature.get(&state.topo, IVec3::new(6, 3, 3)), 1.0);
+    }
+}
