@@ -159,5 +159,33 @@ fn run(cli: Cli) -> Result<(), Failure> {
             cli::render::render_files(&files, &scene.render, &out, progress_mode(cli.quiet))
                 .map_err(Failure::run)
         }
+        Command::Score {
+            inputs,
+            json,
+            frames,
+            scene,
+            set,
+        } => {
+            let range = frames
+                .as_deref()
+                .map(parse_frames)
+                .transpose()
+                .map_err(Failure::input)?;
+            let explicit = scene
+                .as_deref()
+                .map(|p| load_scene(Some(p), &set))
+                .transpose()?;
+            let files = cli::score::cache_files(&inputs, range).map_err(Failure::input)?;
+            let report =
+                cli::score::score_files(&files, explicit.as_ref(), &set).map_err(Failure::input)?;
+            if json {
+                let text = serde_json::to_string_pretty(&report)
+                    .map_err(|e| Failure::run(format!("cannot format JSON: {e}")))?;
+                println!("{text}");
+            } else {
+                print!("{}", cli::score::text(&report));
+            }
+            Ok(())
+        }
     }
 }

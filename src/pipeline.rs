@@ -6,7 +6,10 @@
 //! `output.grids` names), `<out>/<name>_hair.<frame:04>.obj` with its
 //! velocity sidecar, and one JSON line in `<out>/<name>.log.jsonl` (time per
 //! stage, active voxels, bytes per active voxel, resident memory, pressure
-//! iterations and residual, max speed, substeps).
+//! iterations and residual, max speed, substeps, and the fire-follows-hair
+//! [`score`](crate::tools::score) of the frame's fire and strands). Before
+//! the first frame it writes the effective scene, every value with the
+//! defaults filled in, to `<out>/<name>.scene.toml`.
 //!
 //! Two sides run at once: the hair side (hair → control field and fuel
 //! source → pyro sources) works one frame ahead on its own thread while
@@ -42,6 +45,7 @@ use crate::scene::output::CacheGrid;
 use crate::scene::source_mode::SourceMode;
 use crate::scene::Scene;
 use crate::source::{FuelSource, FuelSourceBuilder};
+use crate::tools::score::{self, FireHairScore, ScoreParameters};
 
 /// How `simulate` runs.
 #[derive(Debug, Clone)]
@@ -126,8 +130,13 @@ struct LogLine {
     rss_bytes: u64,
     cache_bytes: u64,
     bytes_per_active_voxel: f64,
+    /// Time to score the frame, s (part of the fire side's time).
+    score_seconds: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pyro: Option<FrameReport>,
+    /// How the fire follows the hair (`firehair score` reads the same from the cache).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    score: Option<FireHairScore>,
 }
 
 /// Writes a finished frame's log line (its cache file is on disk, `bytes`
@@ -146,8 +155,13 @@ fn emit_line(
     writeln!(log, "{json}").map_err(|e| io_err(log_path, e))?;
     let status = match &line.pyro {
         Some(r) => format!(
-            "{} substeps, {} voxels, {:.1} B/voxel, {:.2} s",
-            r.substeps, r.active_voxels, r.bytes_per_active_voxel, line.seconds
+            "{} substeps, {} voxels, {:.1} B/voxel, follow {:.2} near {:.2}, {:.2} s",
+            r.substeps,
+            r.active_voxels,
+            r.bytes_per_active_voxel,
+            line.score.map_or(0.0, |s| s.follow),
+            line.score.map_or(0.0, |s| s.near),
+            line.seconds
         ),
         None => format!("hair {:.2} s", line.seconds),
     };
@@ -275,6 +289,39 @@ fn vel_clip_masks(scene: &Scene, state: &PyroState) -> Option<Vec<Mask>> {
     Some(vdb::clip_masks(&state.topo, &fields, clip))
 }
 
+/// The score of the fire after a frame against that frame's strands, from
+/// the voxels the cache keeps (see [`score`]).
+fn frame_score(
+    scene: &Scene,
+    state: &PyroState,
+    vel: &Field<Vec3>,
+    hair: &HairFrame,
+) -> FireHairScore {
+    let strands: Vec<&[Vec3]> = hair.strands.iter().map(|s| s.points.as_slice()).collect();
+    score::score(
+        &state.topo,
+        Some(&state.temperature),
+        Some(&state.flame),
+        Some(vel),
+        &strands,
+        &ScoreParameters::from_scene(scene),
+    )
+}
+
+/// Writes the effective scene (every value, defaults filled in) atomically:
+/// what `firehair scene --from` prints, so the run can be repeated and a
+/// cache's readers know its parameters.
+fn write_scene(scene: &Scene, path: &Path) -> Result<(), PipelineError> {
+    let text = format!(
+        "# The effective scene of this run, written by `firehair simulate`.\n{}",
+        crate::scene::reference::commented_scene(scene)
+    );
+    crate::io::atomic::write_atomic(path, |tmp| {
+        std::fs::write(tmp, &text).map_err(|e| e.to_string())
+    })
+    .map_err(|e| io_err(path, e.reason))
+}
+
 /// The preview volume of the current fire state.
 fn preview_volume(state: &PyroState) -> Volume {
     let mut v = Volume::new(state.topo.clone());
@@ -370,6 +417,7 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
         std::fs::create_dir_all(&render_dir).map_err(|e| io_err(&render_dir, e))?;
     }
     let name = &scene.output.name;
+    write_scene(scene, &out.join(format!("{name}.scene.toml")))?;
     let log_path = out.join(format!("{name}.log.jsonl"));
     let mut log = std::fs::File::create(&log_path).map_err(|e| io_err(&log_path, e))?;
 
@@ -418,7 +466,9 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                     rss_bytes: 0,
                     cache_bytes: 0,
                     bytes_per_active_voxel: 0.0,
+                    score_seconds: 0.0,
                     pyro: None,
+                    score: None,
                 };
                 if let Some(fire) = inputs.fire {
                     line.control_seconds = fire.control_seconds;
@@ -436,6 +486,9 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
 
                     let clock = Instant::now();
                     let vel = state.cell_centred_vel();
+                    let score_clock = Instant::now();
+                    line.score = Some(frame_score(scene, &state, &vel, &inputs.hair));
+                    line.score_seconds = score_clock.elapsed().as_secs_f64();
                     let vel_within = vel_clip_masks(scene, &state);
                     let grids = cache_grids(
                         scene,
@@ -473,7 +526,7 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                             )?;
                         }
                     }
-                    line.cache_seconds = clock.elapsed().as_secs_f64();
+                    line.cache_seconds = clock.elapsed().as_secs_f64() - line.score_seconds;
 
                     if opts.render {
                         let clock = Instant::now();

@@ -98,6 +98,36 @@ pub enum Command {
         #[arg(long, value_name = "N")]
         threads: Option<usize>,
     },
+    /// Score how well the fire of a cache follows its hair (follow, near, cover, along).
+    ///
+    /// For each frame DIR/X.<frame>.vdb: E = render.temperature_weight × temperature +
+    /// render.flame_weight × flame (what the preview shows as flame; E at most 1e-6, the
+    /// cache's default clip, counts as none) is measured against the strands of
+    /// DIR/X_hair.<frame>.obj, with R = control.tube_thickness. follow: share of E within R
+    /// of a strand; near: share within 4R (the rest is plume or cloud off the hair); cover:
+    /// share of strand length with E at least 10% of E's 99th percentile in the nearest
+    /// voxel's 3x3x3 neighbourhood; along: E-weighted mean cosine, within R, of the fire's
+    /// velocity (grid vel) and the strand's root-to-tip tangent (flipped by control.reverse).
+    /// Without fire every share is 0. The scene is --scene, else DIR/X.scene.toml (written by
+    /// simulate), else the built-in one. Prints a line per frame and the min and mean over
+    /// the frames.
+    Score {
+        /// Cache folders or .vdb files.
+        #[arg(required = true, value_name = "CACHE_DIR|FILE.vdb")]
+        inputs: Vec<PathBuf>,
+        /// Print JSON (per-frame numbers and the summary) instead of text.
+        #[arg(long)]
+        json: bool,
+        /// Frames to score from a cache folder, "A-B" or "A".
+        #[arg(long, value_name = "A-B")]
+        frames: Option<String>,
+        /// Scene for R, the weights of E and reverse (default: DIR/X.scene.toml, else built-in).
+        #[arg(long, value_name = "SCENE")]
+        scene: Option<PathBuf>,
+        /// Override a scene value, e.g. --set control.tube_thickness=0.03 (repeatable).
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<String>,
+    },
 }
 
 /// Parses "A-B" or "A" into an inclusive frame range.

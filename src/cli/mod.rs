@@ -4,5 +4,6 @@
 pub mod args;
 pub mod inspect;
 pub mod render;
+pub mod score;
 
 pub use args::{Cli, Command};

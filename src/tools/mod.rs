@@ -9,6 +9,8 @@
 //! - [`tile_bins`]: items binned by the tiles they touch, for
 //!   thread-count-independent rasterizing.
 //! - [`prune`]: retire tiles whose fields are all below a threshold.
+//! - [`segment_grid`]: line segments binned in a uniform hash grid.
+//! - [`score`]: the fire-follows-hair score (follow, near, cover, along).
 
 pub mod activate;
 pub mod dilate;
@@ -16,4 +18,6 @@ pub mod noise;
 pub mod prune;
 pub mod resample;
 pub mod sample;
+pub mod score;
+pub mod segment_grid;
 pub mod tile_bins;
