@@ -305,12 +305,18 @@ fn frame_score(
     hair: &HairFrame,
 ) -> FireHairScore {
     let strands: Vec<&[Vec3]> = hair.strands.iter().map(|s| s.points.as_slice()).collect();
-    score::score(
+    let motion: Vec<&[Vec3]> = hair
+        .strands
+        .iter()
+        .map(|s| s.velocities.as_slice())
+        .collect();
+    score::score_moving(
         &state.topo,
         Some(&state.temperature),
         Some(&state.flame),
         Some(vel),
         &strands,
+        Some(&motion),
         &ScoreParameters::from_scene(scene),
     )
 }

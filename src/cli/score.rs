@@ -12,7 +12,7 @@ use firehair::grid::{Field, GridValue, Topology};
 use firehair::io::obj::ObjData;
 use firehair::io::vdb::{self, VdbError, VdbFile};
 use firehair::scene::Scene;
-use firehair::tools::score::{score, FireHairScore, ScoreParameters};
+use firehair::tools::score::{score_moving, FireHairScore, ScoreParameters};
 use glam::Vec3;
 use serde::Serialize;
 
@@ -39,8 +39,10 @@ pub struct Stats {
     pub near: f64,
     /// cover.
     pub cover: f64,
-    /// along.
+    /// along (relative to the hair's motion).
     pub along: f64,
+    /// along in the world frame.
+    pub along_world: f64,
     /// Total of E.
     pub emission: f64,
     /// Voxels with fire.
@@ -67,24 +69,26 @@ pub struct Report {
     pub summary: Summary,
 }
 
-fn stats(s: &FireHairScore) -> [f64; 6] {
+fn stats(s: &FireHairScore) -> [f64; 7] {
     [
         s.follow as f64,
         s.near as f64,
         s.cover as f64,
         s.along as f64,
+        s.along_world as f64,
         s.emission,
         s.voxels as f64,
     ]
 }
 
-fn from_array(a: [f64; 6]) -> Stats {
-    let [follow, near, cover, along, emission, voxels] = a;
+fn from_array(a: [f64; 7]) -> Stats {
+    let [follow, near, cover, along, along_world, emission, voxels] = a;
     Stats {
         follow,
         near,
         cover,
         along,
+        along_world,
         emission,
         voxels,
     }
@@ -94,7 +98,7 @@ impl Summary {
     /// Min and mean over `frames` (zeros when empty).
     pub fn of(frames: &[FrameScore]) -> Summary {
         let n = frames.len();
-        let (mut min, mut sum) = ([f64::INFINITY; 6], [0.0f64; 6]);
+        let (mut min, mut sum) = ([f64::INFINITY; 7], [0.0f64; 7]);
         for f in frames {
             for (k, v) in stats(&f.score).into_iter().enumerate() {
                 min[k] = min[k].min(v);
@@ -102,7 +106,7 @@ impl Summary {
             }
         }
         if n == 0 {
-            min = [0.0; 6];
+            min = [0.0; 7];
         }
         Summary {
             frames: n,
@@ -194,6 +198,41 @@ pub fn read_strands(path: &Path) -> Result<Vec<Vec<Vec3>>, String> {
         .collect())
 }
 
+/// The strands' per-vertex velocities from the sidecar beside their OBJ
+/// (`X_hair.0024.json`, written with it); `None` when there is none, and
+/// then `along` is measured in the world frame.
+pub fn read_strand_velocities(obj: &Path) -> Result<Option<Vec<Vec<Vec3>>>, String> {
+    let path = obj.with_extension("json");
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let bad = |why: &str| format!("{}: {why}", path.display());
+    let text = std::fs::read_to_string(&path).map_err(|e| bad(&e.to_string()))?;
+    let doc: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(&format!("not JSON: {e}")))?;
+    let strands = doc["strands"]
+        .as_array()
+        .ok_or_else(|| bad("no `strands` list"))?;
+    strands
+        .iter()
+        .map(|s| {
+            s["velocities"]
+                .as_array()
+                .ok_or_else(|| bad("a strand has no `velocities`"))?
+                .iter()
+                .map(|v| {
+                    let c = |k: usize| v.get(k).and_then(|x| x.as_f64()).map(|x| x as f32);
+                    match (c(0), c(1), c(2)) {
+                        (Some(x), Some(y), Some(z)) => Ok(Vec3::new(x, y, z)),
+                        _ => Err(bad("a velocity is not [x, y, z]")),
+                    }
+                })
+                .collect()
+        })
+        .collect::<Result<Vec<Vec<Vec3>>, String>>()
+        .map(Some)
+}
+
 /// A grid of the file as a field on its own topology, or an error naming both.
 fn grid<T: GridValue>(
     file: &VdbFile,
@@ -212,7 +251,9 @@ fn grid<T: GridValue>(
 
 /// Scores one cache file against its strands.
 pub fn score_file(path: &Path, p: &ScoreParameters) -> Result<FireHairScore, String> {
-    let strands = read_strands(&strands_file(path))?;
+    let obj = strands_file(path);
+    let strands = read_strands(&obj)?;
+    let velocities = read_strand_velocities(&obj)?;
     let file = vdb::read(path).map_err(|e| e.to_string())?;
     let scalar = |name: &str, why: &str| grid(&file, name, why, |g| g.to_scalar_field());
     let temperature = (p.temperature_weight != 0.0)
@@ -245,12 +286,13 @@ pub fn score_file(path: &Path, p: &ScoreParameters) -> Result<FireHairScore, Str
         |g: &Option<(Topology, Field<f32>)>| g.as_ref().map(|(t, f)| f.copied_onto(t, &topo));
     let (temperature, flame) = (onto(&temperature), onto(&flame));
     let vel = vel.1.copied_onto(&vel.0, &topo);
-    Ok(score(
+    Ok(score_moving(
         &topo,
         temperature.as_ref(),
         flame.as_ref(),
         Some(&vel),
         &strands,
+        velocities.as_deref(),
         p,
     ))
 }
@@ -299,19 +341,30 @@ pub fn score_files(
 
 /// The report as text: a line per frame, then the minimum and the mean.
 pub fn text(r: &Report) -> String {
-    let mut s = String::from("frame   follow   near  cover   along     emission     voxels\n");
-    let row = |s: &mut String, label: &str, v: [f64; 6]| {
+    let mut s =
+        String::from("frame   follow   near  cover   along  along_world     emission     voxels\n");
+    let row = |s: &mut String, label: &str, v: [f64; 7]| {
         let _ = writeln!(
             s,
-            "{label:>5}  {:7.4}  {:5.3}  {:5.3}  {:6.3}  {:11.4e}  {:9.0}",
-            v[0], v[1], v[2], v[3], v[4], v[5]
+            "{label:>5}  {:7.4}  {:5.3}  {:5.3}  {:6.3}  {:11.3}  {:11.4e}  {:9.0}",
+            v[0], v[1], v[2], v[3], v[4], v[5], v[6]
         );
     };
     for f in &r.frames {
         let label = f.frame.map_or_else(|| "-".to_string(), |n| n.to_string());
         row(&mut s, &label, stats(&f.score));
     }
-    let st = |x: &Stats| [x.follow, x.near, x.cover, x.along, x.emission, x.voxels];
+    let st = |x: &Stats| {
+        [
+            x.follow,
+            x.near,
+            x.cover,
+            x.along,
+            x.along_world,
+            x.emission,
+            x.voxels,
+        ]
+    };
     row(&mut s, "min", st(&r.summary.min));
     row(&mut s, "mean", st(&r.summary.mean));
     s

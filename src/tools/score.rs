@@ -18,10 +18,17 @@
 //!   strands are sampled at the midpoints of equal pieces at most half a
 //!   voxel long.
 //! - **along**: E-weighted mean cosine, over the voxels within R, between the
-//!   fire's cell-centred velocity and the root-to-tip unit tangent of the
-//!   nearest centreline segment (`control.reverse` flips it; of equally near
-//!   segments the first, nearest the root of the first strand, counts). A
-//!   voxel slower than [`STILL_SPEED`] contributes cosine 0.
+//!   fire's cell-centred velocity *relative to the hair* (minus the strand's
+//!   own velocity at the nearest centreline point, when the strands'
+//!   velocities are given: [`score_moving`]) and the root-to-tip unit tangent
+//!   of the nearest centreline segment (`control.reverse` flips it; of equally
+//!   near segments the first, nearest the root of the first strand, counts). A
+//!   voxel slower than [`STILL_SPEED`] contributes cosine 0. Relative, because
+//!   on a walking or dancing character the head's motion (up to several m/s
+//!   on the dance) is in the fire's world velocity too: a flame streaming down
+//!   a strand of a moving head flows *along the hair* whatever the head does.
+//! - **along_world**: the same with the world-frame velocity (equal to along
+//!   on a still head).
 //! - **emission** and **voxels**: the total of E and the number of voxels above the floor.
 //!
 //! Without fire every share is 0 (follow, near, cover, along) and nothing is ever NaN.
@@ -118,8 +125,11 @@ pub struct FireHairScore {
     pub near: f32,
     /// Share of strand length with fire at it, 0..=1.
     pub cover: f32,
-    /// E-weighted mean cosine of velocity and strand tangent within R, −1..=1.
+    /// E-weighted mean cosine of the velocity relative to the hair and the
+    /// strand tangent within R, −1..=1.
     pub along: f32,
+    /// The same with the world-frame velocity, −1..=1.
+    pub along_world: f32,
     /// Total of E over the voxels.
     pub emission: f64,
     /// Voxels with E above the floor.
@@ -128,13 +138,28 @@ pub struct FireHairScore {
 
 /// Scores the fire on `topo` (the fields must be on it; a missing field
 /// counts as 0, a missing velocity gives `along` 0) against `strands`
-/// (world-space polylines, root first).
+/// (world-space polylines, root first), whose own motion is unknown: `along`
+/// is then the world-frame `along_world`.
 pub fn score<S: AsRef<[Vec3]> + Sync>(
     topo: &Topology,
     temperature: Option<&Field<f32>>,
     flame: Option<&Field<f32>>,
     vel: Option<&Field<Vec3>>,
     strands: &[S],
+    p: &ScoreParameters,
+) -> FireHairScore {
+    score_moving::<S, S>(topo, temperature, flame, vel, strands, None, p)
+}
+
+/// As [`score`], with each strand vertex's velocity (`strand_velocities[i][k]`
+/// of vertex k of strand i, m/s): `along` is measured relative to the hair.
+pub fn score_moving<S: AsRef<[Vec3]> + Sync, V: AsRef<[Vec3]> + Sync>(
+    topo: &Topology,
+    temperature: Option<&Field<f32>>,
+    flame: Option<&Field<f32>>,
+    vel: Option<&Field<Vec3>>,
+    strands: &[S],
+    strand_velocities: Option<&[V]>,
     p: &ScoreParameters,
 ) -> FireHairScore {
     let e = emission_field(topo, temperature, flame, p);
@@ -147,15 +172,25 @@ pub fn score<S: AsRef<[Vec3]> + Sync>(
     let r = if r.is_finite() { r } else { 0.0 };
     let ctx_r4 = NEAR_RADII * r;
     let sign = if p.reverse { -1.0 } else { 1.0 };
-    let segments: Vec<Segment> = strands
-        .iter()
-        .flat_map(|s| s.as_ref().windows(2))
-        .filter_map(|w| Segment::new(tr.world_to_index(w[0]), tr.world_to_index(w[1])))
-        .map(|mut s| {
-            s.tangent *= sign;
-            s
-        })
-        .collect();
+    let mut segments: Vec<Segment> = Vec::new();
+    // The hair's velocity at each segment's ends (zero when unknown).
+    let mut motion: Vec<(Vec3, Vec3)> = Vec::new();
+    for (i, s) in strands.iter().enumerate() {
+        let s = s.as_ref();
+        let v = strand_velocities
+            .and_then(|v| v.get(i))
+            .map(|v| v.as_ref())
+            .filter(|v| v.len() == s.len());
+        for k in 0..s.len().saturating_sub(1) {
+            let Some(mut seg) = Segment::new(tr.world_to_index(s[k]), tr.world_to_index(s[k + 1]))
+            else {
+                continue;
+            };
+            seg.tangent *= sign;
+            segments.push(seg);
+            motion.push(v.map_or((Vec3::ZERO, Vec3::ZERO), |v| (v[k], v[k + 1])));
+        }
+    }
     let reach = ctx_r4 + 2.0 * SLACK;
     let grid = match topo.index_bbox() {
         Some((lo, hi)) => SegmentGrid::build(
@@ -170,6 +205,7 @@ pub fn score<S: AsRef<[Vec3]> + Sync>(
     };
     let ctx = Context {
         segments: &segments,
+        motion: &motion,
         r,
         r2: r * r,
         r4: ctx_r4,
@@ -197,6 +233,7 @@ pub fn score<S: AsRef<[Vec3]> + Sync>(
         total.near += s.near;
         total.follow += s.follow;
         total.along += s.along;
+        total.along_world += s.along_world;
         total.voxels += s.voxels;
     }
     let share = |part: f64, whole: f64| {
@@ -212,6 +249,7 @@ pub fn score<S: AsRef<[Vec3]> + Sync>(
         near: share(total.near, total.emission),
         cover: threshold.map_or(0.0, |t| cover(topo, &e, strands, t)),
         along: share(total.along, total.follow),
+        along_world: share(total.along_world, total.follow),
         emission: total.emission,
         voxels: total.voxels,
     }
@@ -248,8 +286,10 @@ struct TileSums {
     emission: f64,
     near: f64,
     follow: f64,
-    /// Σ E·cos over the voxels within R.
+    /// Σ E·cos over the voxels within R (velocity relative to the hair).
     along: f64,
+    /// Σ E·cos with the world-frame velocity.
+    along_world: f64,
     voxels: u64,
 }
 
@@ -270,6 +310,8 @@ struct Scratch {
 /// What every tile reads.
 struct Context<'a> {
     segments: &'a [Segment],
+    /// The hair's velocity at each segment's ends, m/s.
+    motion: &'a [(Vec3, Vec3)],
     /// R, 4R and their squares, voxels.
     r: f32,
     r2: f32,
@@ -443,7 +485,12 @@ fn voxel(
     if best <= ctx.r2 {
         t.sums.follow += e as f64;
         if let Some(v) = t.vel {
-            t.sums.along += e as f64 * cosine(v[n], ctx.segments[arg as usize].tangent) as f64;
+            let seg = &ctx.segments[arg as usize];
+            let (va, vb) = ctx.motion[arg as usize];
+            let u = ((p - seg.a).dot(seg.d) * seg.inv_len2).clamp(0.0, 1.0);
+            let hair = va + (vb - va) * u;
+            t.sums.along += e as f64 * cosine(v[n] - hair, seg.tangent) as f64;
+            t.sums.along_world += e as f64 * cosine(v[n], seg.tangent) as f64;
         }
     }
 }

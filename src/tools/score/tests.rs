@@ -419,3 +419,46 @@ fn the_score_is_the_same_for_any_thread_count() {
     assert_eq!(one, run(2));
     assert_eq!(one, run(5));
 }
+
+#[test]
+fn along_is_measured_relative_to_the_moving_hair() {
+    let (topo, t, s) = thin_tube();
+    let strands = [s.clone()];
+    // The hair moves sideways at 3 m/s; the fire moves with it and streams
+    // along it at 1 m/s: along the hair exactly, though its world velocity
+    // is mostly sideways (cos = 1/√10).
+    let motion = [vec![Vec3::Y * 3.0; s.len()]];
+    let vel = field(&topo, |_| Vec3::Y * 3.0 + Vec3::X);
+    let p = params(2.5);
+    let sc = score_moving(
+        &topo,
+        Some(&t),
+        None,
+        Some(&vel),
+        &strands,
+        Some(&motion),
+        &p,
+    );
+    assert!(close(sc.along, 1.0, 1e-6), "{sc:?}");
+    assert!(close(sc.along_world, 0.1f32.sqrt(), 1e-6), "{sc:?}");
+    // The hair's velocity is interpolated along a segment: a strand whose
+    // root is still and whose tip moves at 2 m/s moves at 1 m/s halfway.
+    let n = s.len();
+    let ramp = [(0..n)
+        .map(|k| Vec3::Y * 2.0 * k as f32 / (n - 1) as f32)
+        .collect::<Vec<_>>()];
+    let two = [vec![s[0], s[n - 1]]];
+    let ramp2 = [vec![ramp[0][0], ramp[0][n - 1]]];
+    let a = score_moving(&topo, Some(&t), None, Some(&vel), &strands, Some(&ramp), &p);
+    let b = score_moving(&topo, Some(&t), None, Some(&vel), &two, Some(&ramp2), &p);
+    assert!(close(a.along, b.along, 1e-5), "{a:?} vs {b:?}");
+    assert!(a.along < 1.0 && a.along > sc.along_world);
+    // Without velocities, or with a mismatched count, along is the world one.
+    let bad = [vec![Vec3::ZERO; 1]];
+    let w = score_moving(&topo, Some(&t), None, Some(&vel), &strands, Some(&bad), &p);
+    assert_eq!(w.along, w.along_world);
+    assert_eq!(
+        score(&topo, Some(&t), None, Some(&vel), &strands, &p).along,
+        w.along
+    );
+}
