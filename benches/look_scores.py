@@ -33,9 +33,12 @@ def main():
     ap.add_argument("--looks", default=",".join(LOOKS))
     ap.add_argument("--ratios", default="1,0")
     ap.add_argument("--set", action="append", default=[], help="extra scene override for every run")
+    ap.add_argument("--exe", default=None, help="firehair binary (default: build the release one)")
     a = ap.parse_args()
-    subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=ROOT, check=True)
-    exe = os.path.join(ROOT, "target", "release", "firehair")
+    exe = a.exe
+    if exe is None:
+        subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=ROOT, check=True)
+        exe = os.path.join(ROOT, "target", "release", "firehair")
     work = a.work or tempfile.mkdtemp(prefix="firehair_looks_")
     rows = []
     for look in a.looks.split(","):
