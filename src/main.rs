@@ -11,7 +11,7 @@ use firehair::pipeline::{simulate, SimulateOptions};
 use firehair::progress::ProgressMode;
 use firehair::scene::{reference, Scene};
 
-use cli::args::parse_frames;
+use cli::args::{parse_frame_list, parse_frames};
 use cli::{Cli, Command};
 
 /// A failure to report: the message and the exit code.
@@ -141,23 +141,34 @@ fn run(cli: Cli) -> Result<(), Failure> {
             Ok(())
         }
         Command::Render {
-            input,
+            inputs,
             scene,
             frames,
             out,
+            sheet,
             set,
             threads,
         } => {
-            let scene = load_scene(scene.as_deref(), &set)?;
-            let range = frames
+            let ranges = frames
                 .as_deref()
-                .map(parse_frames)
+                .map(parse_frame_list)
                 .transpose()
                 .map_err(Failure::input)?;
             thread_pool(threads)?;
-            let files = cli::render::cache_files(&input, range).map_err(Failure::input)?;
-            cli::render::render_files(&files, &scene.render, &out, progress_mode(cli.quiet))
-                .map_err(Failure::run)
+            let job = cli::render::RenderJob {
+                inputs: &inputs,
+                frames: ranges.as_deref(),
+                scene: scene.as_deref(),
+                overrides: &set,
+                out: &out,
+                sheet: sheet.as_deref(),
+                label: &cli::render::default_label,
+                mode: progress_mode(cli.quiet),
+            };
+            cli::render::render(&job).map_err(|f| match f {
+                cli::render::RenderFailure::Input(m) => Failure::input(m),
+                cli::render::RenderFailure::Run(m) => Failure::run(m),
+            })
         }
     }
 }

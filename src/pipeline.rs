@@ -477,7 +477,10 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
 
                     if opts.render {
                         let clock = Instant::now();
-                        let img = render::render(&preview_volume(&state), &scene.render)?;
+                        // The character where the fire's colliders were this frame.
+                        let shapes: Vec<_> = fire.colliders.iter().map(|c| c.shape).collect();
+                        let volume = preview_volume(&state);
+                        let img = render::render_with_character(&volume, &scene.render, &shapes)?;
                         let stem = format!("{name}.{frame:04}");
                         render::cache::write_images(&img, &render_dir, &stem)?;
                         line.render_seconds = clock.elapsed().as_secs_f64();

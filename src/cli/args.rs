@@ -78,19 +78,30 @@ pub enum Command {
         #[arg(long, value_name = "SCENE")]
         from: Option<PathBuf>,
     },
-    /// Render preview images (multi-layer EXR and sRGB PNG) of a cache.
+    /// Render preview images (multi-layer EXR and sRGB PNG) of caches, with the character.
+    ///
+    /// Each cache file DIR/X.<frame>.vdb is rendered with the scene --scene,
+    /// else DIR/X.scene.toml (written by simulate), else the built-in one.
+    /// Several inputs write into OUT/<input name>/; with --sheet they are laid
+    /// side by side, e.g. `firehair render A B C D --frames 24,48 --sheet fig.png`
+    /// (a column per cache, a row per frame, thesis Fig 8.31).
     Render {
-        /// A cache folder or one .vdb file.
-        input: PathBuf,
-        /// Scene whose [render] section sets the camera and shading (default: built-in).
+        /// Cache folders or .vdb files.
+        #[arg(required = true, value_name = "INPUT")]
+        inputs: Vec<PathBuf>,
+        /// Scene whose [render] and [character] sections are used for every input
+        /// (default: each cache's own DIR/<name>.scene.toml, else built-in).
         #[arg(long)]
         scene: Option<PathBuf>,
-        /// Frames to render from a cache folder, "A-B" or "A".
-        #[arg(long, value_name = "A-B")]
+        /// Frames to render: "A-B", "A", or a list such as "24,48" or "1-12,24".
+        #[arg(long, value_name = "LIST")]
         frames: Option<String>,
         /// Output folder for the images.
         #[arg(long, short, default_value = "render")]
         out: PathBuf,
+        /// Also write a labelled sheet PNG here: a column per cache, a row per frame.
+        #[arg(long, value_name = "FILE.png")]
+        sheet: Option<PathBuf>,
         /// Override a scene value, e.g. --set render.width=1280 (repeatable).
         #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
         set: Vec<String>,
@@ -117,6 +128,17 @@ pub fn parse_frames(text: &str) -> Result<(u32, u32), String> {
     Ok((a, b))
 }
 
+/// Parses a comma-separated list of "A-B" or "A" into inclusive frame ranges.
+pub fn parse_frame_list(text: &str) -> Result<Vec<(u32, u32)>, String> {
+    text.split(',')
+        .map(|part| {
+            parse_frames(part).map_err(|_| {
+                format!("--frames {text}: expected A-B, A or a list of them, e.g. 24,48 or 1-12,24")
+            })
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -128,6 +150,11 @@ mod tests {
         assert!(parse_frames("9-3").is_err());
         assert!(parse_frames("a-b").is_err());
         assert!(parse_frames("-3").is_err());
+        assert_eq!(parse_frame_list("24,48"), Ok(vec![(24, 24), (48, 48)]));
+        assert_eq!(parse_frame_list("1-12, 24"), Ok(vec![(1, 12), (24, 24)]));
+        assert_eq!(parse_frame_list("5"), Ok(vec![(5, 5)]));
+        assert!(parse_frame_list("24,").is_err());
+        assert!(parse_frame_list("9-3,1").is_err());
     }
 
     #[test]

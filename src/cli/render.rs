@@ -1,18 +1,58 @@
-//! `firehair render`: preview images of a cache folder or one `.vdb` file.
+//! `firehair render`: preview images of cache folders or `.vdb` files, with
+//! the character of each cache's scene, and a labelled sheet of several
+//! caches side by side (thesis Fig 8.31: a column per cache, a row per frame).
+//!
+//! Each cache file's scene is `--scene` when given, else the effective scene
+//! `simulate` wrote beside it (`DIR/X.scene.toml` for `DIR/X.0024.vdb`), else
+//! the built-in default; `--set` applies to whichever is used.
 
+use std::collections::{BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
+use firehair::hair::character::Shape;
 use firehair::progress::{Progress, ProgressMode};
-use firehair::render::{cache, contact_sheet, RenderParameters};
+use firehair::render::cache::{self, cache_name, frame_of, scene_file_for, CharacterAtFrames};
+use firehair::render::sheet::{labelled_sheet, Raster, SheetCell};
+use firehair::render::{contact_sheet, RenderParameters};
+use firehair::scene::Scene;
 
-/// The frame number of `<name>.<frame>.vdb`, if the name has one.
-pub fn frame_of(path: &Path) -> Option<u32> {
-    let stem = path.file_stem()?.to_str()?;
-    stem.rsplit('.').next()?.parse().ok()
+/// Why `render` stopped: bad input (exit 2) or a failed run (exit 1).
+#[derive(Debug, Clone, PartialEq)]
+pub enum RenderFailure {
+    /// A missing folder, a bad scene, colliding outputs.
+    Input(String),
+    /// Reading, rendering or writing failed.
+    Run(String),
 }
 
-/// The `.vdb` files to render, sorted by frame, filtered by an inclusive range.
-pub fn cache_files(input: &Path, frames: Option<(u32, u32)>) -> Result<Vec<PathBuf>, String> {
+/// What to render and where.
+pub struct RenderJob<'a> {
+    /// Cache folders or `.vdb` files.
+    pub inputs: &'a [PathBuf],
+    /// Inclusive frame ranges to render (all frames when `None`).
+    pub frames: Option<&'a [(u32, u32)]>,
+    /// `--scene`: one scene for every cache instead of each one's own.
+    pub scene: Option<&'a Path>,
+    /// `--set` overrides, applied to every scene.
+    pub overrides: &'a [String],
+    /// Output folder of the per-frame images.
+    pub out: &'a Path,
+    /// Where to write the labelled sheet, if anywhere.
+    pub sheet: Option<&'a Path>,
+    /// The label of a sheet cell from its cache file and frame.
+    pub label: &'a dyn Fn(&Path, u32) -> String,
+    /// Progress display.
+    pub mode: ProgressMode,
+}
+
+/// The label of a sheet cell until the caller passes another: the cache's
+/// name, then its frame.
+pub fn default_label(file: &Path, frame: u32) -> String {
+    format!("{}\nframe {frame}", cache_name(file))
+}
+
+/// The `.vdb` files to render, sorted by frame, filtered by inclusive ranges.
+pub fn cache_files(input: &Path, frames: Option<&[(u32, u32)]>) -> Result<Vec<PathBuf>, String> {
     if input.is_file() {
         return Ok(vec![input.to_path_buf()]);
     }
@@ -22,7 +62,7 @@ pub fn cache_files(input: &Path, frames: Option<(u32, u32)>) -> Result<Vec<PathB
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "vdb"))
         .filter(|p| match (frames, frame_of(p)) {
-            (Some((a, b)), Some(f)) => (a..=b).contains(&f),
+            (Some(ranges), Some(f)) => ranges.iter().any(|&(a, b)| (a..=b).contains(&f)),
             (Some(_), None) => false,
             (None, _) => true,
         })
@@ -34,46 +74,210 @@ pub fn cache_files(input: &Path, frames: Option<(u32, u32)>) -> Result<Vec<PathB
     Ok(files)
 }
 
-/// Renders every file to `out/<stem>.exr|png` and, for several frames, a contact sheet.
-pub fn render_files(
-    files: &[PathBuf],
-    params: &RenderParameters,
-    out: &Path,
-    mode: ProgressMode,
-) -> Result<(), String> {
-    std::fs::create_dir_all(out)
-        .map_err(|e| format!("{}: cannot create the output folder: {e}", out.display()))?;
-    let mut progress = Progress::new(mode, files.len() as u64);
-    let mut thumbs = Vec::new();
-    for f in files {
-        let img = cache::render_vdb(f, params).map_err(|e| e.to_string())?;
-        let stem = f
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "frame".into());
-        let [exr, _png] = cache::write_images(&img, out, &stem).map_err(|e| e.to_string())?;
-        progress.frame_done(
-            frame_of(f).unwrap_or(0),
-            &format!("wrote {}", exr.display()),
-        );
-        if files.len() > 1 {
-            // Thumbnails about 320 px wide keep the sheet readable at a glance.
-            thumbs.push(img.downscale((params.width / 320).max(1)));
+/// A cache's render settings: its scene's `[render]` and its character.
+struct Look {
+    params: RenderParameters,
+    character: Option<CharacterAtFrames>,
+}
+
+/// Finds and loads each cache file's scene once.
+struct Looks<'a> {
+    job: &'a RenderJob<'a>,
+    by_scene: HashMap<PathBuf, Look>,
+}
+
+impl Looks<'_> {
+    fn look(&mut self, file: &Path, progress: &mut Progress) -> Result<&Look, RenderFailure> {
+        let own = scene_file_for(file);
+        let key = match self.job.scene {
+            Some(s) => s.to_path_buf(),
+            None if own.is_file() => own.clone(),
+            None => PathBuf::new(), // the built-in scene
+        };
+        if !self.by_scene.contains_key(&key) {
+            let input = |e: String| RenderFailure::Input(e);
+            let mut scene = if key.as_os_str().is_empty() {
+                progress.log(&format!(
+                    "{}: not found, the built-in default scene sets the camera and character",
+                    own.display()
+                ));
+                Scene::builtin()
+            } else {
+                Scene::load(&key).map_err(|e| input(e.to_string()))?
+            };
+            for o in self.job.overrides {
+                scene.apply_override(o).map_err(|e| input(e.to_string()))?;
+            }
+            let character = match scene.render.character {
+                true => Some(
+                    CharacterAtFrames::new(&scene)
+                        .map_err(|e| input(format!("{}: the character: {e}", key.display())))?,
+                ),
+                false => None,
+            };
+            let look = Look {
+                params: scene.render,
+                character,
+            };
+            self.by_scene.insert(key.clone(), look);
+        }
+        Ok(&self.by_scene[&key])
+    }
+}
+
+/// The character's shapes of a look at a file's frame (none without a frame number).
+fn shapes(look: &Look, file: &Path) -> Vec<Shape> {
+    match (&look.character, frame_of(file)) {
+        (Some(c), Some(frame)) => c.shapes(frame),
+        _ => Vec::new(),
+    }
+}
+
+/// A folder name for each input's images when there are several: its last
+/// path component (a file's stem), which must differ between inputs.
+fn image_folders(job: &RenderJob<'_>) -> Result<Vec<PathBuf>, RenderFailure> {
+    if job.inputs.len() == 1 {
+        return Ok(vec![job.out.to_path_buf()]);
+    }
+    let mut seen = HashMap::new();
+    let mut out = Vec::new();
+    for input in job.inputs {
+        let name = match input.is_file() {
+            true => input.file_stem(),
+            false => input.file_name(),
+        }
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "cache".into());
+        if let Some(other) = seen.insert(name.clone(), input) {
+            return Err(RenderFailure::Input(format!(
+                "{} and {} would both write their images to {}: give the inputs different names",
+                other.display(),
+                input.display(),
+                job.out.join(&name).display()
+            )));
+        }
+        out.push(job.out.join(name));
+    }
+    Ok(out)
+}
+
+/// One sheet column: a cache (a name within an input) and its frames.
+struct Column {
+    name: String,
+    frames: HashMap<u32, (PathBuf, Raster)>,
+}
+
+/// Renders every input's files to `<folder>/<stem>.exr|png` (the output
+/// folder, or one subfolder per input when there are several), a contact
+/// sheet per input of several frames, and the labelled sheet if asked.
+pub fn render(job: &RenderJob<'_>) -> Result<(), RenderFailure> {
+    let run = |e: String| RenderFailure::Run(e);
+    let mut inputs = Vec::new();
+    for input in job.inputs {
+        inputs.push(cache_files(input, job.frames).map_err(RenderFailure::Input)?);
+    }
+    let folders = image_folders(job)?;
+    let total = inputs.iter().map(Vec::len).sum::<usize>();
+    let mut progress = Progress::new(job.mode, total as u64);
+    let mut looks = Looks {
+        job,
+        by_scene: HashMap::new(),
+    };
+    let mut columns: Vec<Column> = Vec::new();
+    for (files, folder) in inputs.iter().zip(&folders) {
+        std::fs::create_dir_all(folder).map_err(|e| {
+            run(format!(
+                "{}: cannot create the output folder: {e}",
+                folder.display()
+            ))
+        })?;
+        let first_column = columns.len();
+        let mut thumbs = Vec::new();
+        for f in files {
+            let look = looks.look(f, &mut progress)?;
+            let img = cache::render_vdb_with_character(f, &look.params, &shapes(look, f))
+                .map_err(|e| run(e.to_string()))?;
+            let stem = f
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "frame".into());
+            let [exr, _png] =
+                cache::write_images(&img, folder, &stem).map_err(|e| run(e.to_string()))?;
+            let frame = frame_of(f).unwrap_or(0);
+            progress.frame_done(frame, &format!("wrote {}", exr.display()));
+            if job.sheet.is_some() {
+                let name = cache_name(f);
+                let at = match columns[first_column..].iter().position(|c| c.name == name) {
+                    Some(k) => first_column + k,
+                    None => {
+                        columns.push(Column {
+                            name,
+                            frames: HashMap::new(),
+                        });
+                        columns.len() - 1
+                    }
+                };
+                let cell = (f.clone(), Raster::from_image(&img));
+                columns[at].frames.insert(frame, cell);
+            }
+            if files.len() > 1 {
+                // Thumbnails about 320 px wide keep the sheet readable at a glance.
+                thumbs.push(img.downscale((look.params.width / 320).max(1)));
+            }
+        }
+        if thumbs.len() > 1 {
+            let cols = (thumbs.len() as f64).sqrt().ceil() as u32;
+            let sheet = contact_sheet(&thumbs, cols).map_err(|e| run(e.to_string()))?;
+            let path = folder.join("contact_sheet.png");
+            sheet.write_png(&path).map_err(|e| run(e.to_string()))?;
+            progress.log(&format!("contact sheet: {}", path.display()));
         }
     }
-    if thumbs.len() > 1 {
-        let cols = (thumbs.len() as f64).sqrt().ceil() as u32;
-        let sheet = contact_sheet(&thumbs, cols).map_err(|e| e.to_string())?;
-        let path = out.join("contact_sheet.png");
-        sheet.write_png(&path).map_err(|e| e.to_string())?;
-        progress.log(&format!("contact sheet: {}", path.display()));
+    if let Some(path) = job.sheet {
+        write_sheet(&columns, job.label, path).map_err(run)?;
+        progress.log(&format!(
+            "sheet of {} cache(s): {}",
+            columns.len(),
+            path.display()
+        ));
     }
     progress.finish(&format!(
-        "rendered {} frame(s) into {}",
-        files.len(),
-        out.display()
+        "rendered {total} frame(s) into {}",
+        job.out.display()
     ));
     Ok(())
+}
+
+/// Lays the columns out with a row per frame any of them has.
+fn write_sheet(
+    columns: &[Column],
+    label: &dyn Fn(&Path, u32) -> String,
+    path: &Path,
+) -> Result<(), String> {
+    let frames: BTreeSet<u32> = columns
+        .iter()
+        .flat_map(|c| c.frames.keys().copied())
+        .collect();
+    let rows: Vec<Vec<SheetCell>> = frames
+        .iter()
+        .map(|&frame| {
+            columns
+                .iter()
+                .map(|c| match c.frames.get(&frame) {
+                    Some((file, raster)) => SheetCell {
+                        image: Some(raster.clone()),
+                        label: label(file, frame),
+                    },
+                    None => SheetCell {
+                        image: None,
+                        label: format!("{}\nno frame {frame}", c.name),
+                    },
+                })
+                .collect()
+        })
+        .collect();
+    let sheet = labelled_sheet(&rows).map_err(|e| e.to_string())?;
+    sheet.write_png(path).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]
@@ -84,5 +288,9 @@ mod tests {
     fn frame_numbers_come_from_the_name() {
         assert_eq!(frame_of(Path::new("out/firehair.0024.vdb")), Some(24));
         assert_eq!(frame_of(Path::new("out/shot.vdb")), None);
+        assert_eq!(
+            default_label(Path::new("out/soft_long_dance.0024.vdb"), 24),
+            "soft_long_dance\nframe 24"
+        );
     }
 }

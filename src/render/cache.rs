@@ -1,17 +1,33 @@
 //! Rendering straight from the cache: read a frame's `.vdb`, build a
-//! [`Volume`] from its density, temperature, flame and heat grids, render,
-//! and write `<stem>.exr` and `<stem>.png` beside each other.
+//! [`Volume`] from its density, temperature, flame and heat grids, render
+//! it with the character where it was at that frame, and write
+//! `<stem>.exr` and `<stem>.png` beside each other.
+//!
+//! The scene of a cache file `DIR/X.0024.vdb` is `DIR/X.scene.toml`
+//! ([`scene_file_for`]), the effective scene `simulate` writes beside it.
+//! The character of frame F is posed at the time the pipeline simulated
+//! it to: [`HairSimulation::frame_time`]`(F)` plus one frame
+//! ([`CharacterAtFrames`]).
 //!
 //! ```no_run
 //! use firehair::render::{cache, RenderParameters};
-//! let img = cache::render_vdb(std::path::Path::new("out/firehair.0024.vdb"), &RenderParameters::default()).unwrap();
+//! use firehair::scene::Scene;
+//! let path = std::path::Path::new("out/firehair.0024.vdb");
+//! assert_eq!(cache::scene_file_for(path), std::path::Path::new("out/firehair.scene.toml"));
+//! let character = cache::CharacterAtFrames::new(&Scene::builtin()).unwrap();
+//! let shapes = character.shapes(cache::frame_of(path).unwrap());
+//! let img = cache::render_vdb_with_character(path, &RenderParameters::default(), &shapes).unwrap();
 //! cache::write_images(&img, std::path::Path::new("render"), "firehair.0024").unwrap();
 //! ```
 
 use std::path::{Path, PathBuf};
 
-use super::{render, Image, RenderError, RenderParameters, Volume};
+use super::{render_with_character, Image, RenderError, RenderParameters, Volume};
+use crate::hair::character::Shape;
+use crate::hair::parameters::{Scalp, StrandSource};
+use crate::hair::HairSimulation;
 use crate::io::vdb::{self, Leaves};
+use crate::scene::Scene;
 
 /// Grids the renderer reads, by their cache names.
 pub const RENDERED_GRIDS: [&str; 4] = ["density", "temperature", "flame", "heat"];
@@ -46,10 +62,85 @@ pub fn load_volume(path: &Path) -> Result<Volume, CacheRenderError> {
     Ok(Volume::from_grids(grids)?)
 }
 
-/// Renders one cached frame.
+/// Renders one cached frame (the volume alone).
 pub fn render_vdb(path: &Path, params: &RenderParameters) -> Result<Image, CacheRenderError> {
+    render_vdb_with_character(path, params, &[])
+}
+
+/// Renders one cached frame with the character's `shapes` (see
+/// [`render_with_character`]).
+pub fn render_vdb_with_character(
+    path: &Path,
+    params: &RenderParameters,
+    shapes: &[Shape],
+) -> Result<Image, CacheRenderError> {
     let volume = load_volume(path)?;
-    Ok(render(&volume, params)?)
+    Ok(render_with_character(&volume, params, shapes)?)
+}
+
+/// The frame number of `<name>.<frame>.vdb`, if the name has one.
+pub fn frame_of(path: &Path) -> Option<u32> {
+    let stem = path.file_stem()?.to_str()?;
+    let (_, frame) = stem.rsplit_once('.')?;
+    frame.parse().ok()
+}
+
+/// The cache's name: `X` of `X.0024.vdb` (the whole stem without a frame number).
+pub fn cache_name(path: &Path) -> String {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    match (frame_of(path), stem.rsplit_once('.')) {
+        (Some(_), Some((name, _))) => name.to_string(),
+        _ => stem,
+    }
+}
+
+/// The effective scene `simulate` writes beside a cache: `DIR/X.scene.toml`
+/// for `DIR/X.0024.vdb`.
+pub fn scene_file_for(path: &Path) -> PathBuf {
+    let dir = path.parent().unwrap_or(Path::new(""));
+    dir.join(format!("{}.scene.toml", cache_name(path)))
+}
+
+/// The character of a scene at the frames of its cache, on the pipeline's
+/// clock: frame F is where the hair side simulated to,
+/// `HairSimulation::frame_time(F) + 1 / fps`. The hair itself is not
+/// needed, so the simulation behind the clock has one unsettled helix
+/// strand (no groom or curve files are read; a BVH motion file is).
+#[derive(Debug)]
+pub struct CharacterAtFrames {
+    hair: HairSimulation,
+    frame_dt: f32,
+}
+
+impl CharacterAtFrames {
+    /// The character and clock of `scene`.
+    pub fn new(scene: &Scene) -> Result<Self, String> {
+        let mut clock = scene.clone();
+        clock.groom.strands = 1;
+        clock.groom.scalp = Scalp::Sphere;
+        clock.hair.source = StrandSource::Helix;
+        clock.hair.divisions = 3;
+        clock.hair.sag_free = false;
+        let hair = HairSimulation::new(&clock).map_err(|e| e.to_string())?;
+        Ok(Self {
+            hair,
+            frame_dt: 1.0 / scene.output.fps,
+        })
+    }
+
+    /// The time (s) the pipeline simulated frame `frame` to.
+    pub fn time(&self, frame: u32) -> f32 {
+        self.hair.frame_time(frame) + self.frame_dt
+    }
+
+    /// Head sphere, neck and torso capsules at frame `frame`.
+    pub fn shapes(&self, frame: u32) -> Vec<Shape> {
+        let colliders = self.hair.character().colliders(self.time(frame));
+        colliders.into_iter().map(|c| c.shape).collect()
+    }
 }
 
 /// Writes `dir/<stem>.exr` (layers) and `dir/<stem>.png` (sRGB beauty); returns both paths.
@@ -59,4 +150,41 @@ pub fn write_images(img: &Image, dir: &Path, stem: &str) -> Result<[PathBuf; 2],
     img.write_exr(&exr)?;
     img.write_png(&png)?;
     Ok([exr, png])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_frames_and_scene_files() {
+        let p = Path::new("out/soft_long_dance.0024.vdb");
+        assert_eq!(frame_of(p), Some(24));
+        assert_eq!(cache_name(p), "soft_long_dance");
+        assert_eq!(
+            scene_file_for(p),
+            Path::new("out/soft_long_dance.scene.toml")
+        );
+        let q = Path::new("shot.vdb");
+        assert_eq!((frame_of(q), cache_name(q)), (None, "shot".to_string()));
+        assert_eq!(scene_file_for(q), Path::new("shot.scene.toml"));
+        assert_eq!(cache_name(Path::new("a.b.0003.vdb")), "a.b");
+    }
+
+    #[test]
+    fn the_character_is_where_the_pipeline_put_it() {
+        let mut scene = Scene::builtin();
+        scene.output.frame_start = 5;
+        scene.output.fps = 25.0;
+        scene.character.walk_speed = 1.0;
+        let c = CharacterAtFrames::new(&scene).unwrap();
+        // Frame 5 ends one frame after the start: 1/25 s.
+        assert!((c.time(5) - 0.04).abs() < 1e-6 && (c.time(30) - 1.04).abs() < 1e-5);
+        let head = crate::hair::Character::new(&scene.character)
+            .unwrap()
+            .colliders(c.time(30))[0]
+            .shape;
+        assert_eq!(c.shapes(30)[0], head);
+        assert_eq!(c.shapes(30).len(), 3);
+    }
 }

@@ -1,11 +1,13 @@
 //! A rendered frame's layers and how they leave the program: a multi-layer
 //! half-float EXR that Nuke reads (`R,G,B,A` beauty, `emission.R/G/B`,
-//! `smoke.R/G/B`, `strands.R/G/B/A` when drawn), an sRGB PNG of the beauty
-//! over black, and a contact sheet of downscaled frames. Files are written
-//! atomically.
+//! `smoke.R/G/B`, `character.R/G/B/A` and `strands.R/G/B/A` when drawn), an
+//! sRGB PNG of the beauty over black, and a contact sheet of downscaled
+//! frames. Files are written atomically.
 //!
-//! Layers are linear and premultiplied; beauty = emission + smoke, with the
-//! strand layer seen through the volume (`strands · (1 − alpha)`).
+//! Layers are linear and premultiplied; beauty = emission + smoke (the fire
+//! in front of the character) over the surfaces behind it:
+//! `beauty = fire + (1 − alpha) · (strands + (1 − strands.a) · character)`,
+//! alpha likewise, so the character's silhouette has beauty alpha 1.
 //!
 //! ```
 //! use firehair::render::{contact_sheet, Image};
@@ -42,6 +44,9 @@ pub struct Image {
     pub alpha: Vec<f32>,
     /// Strand layer, premultiplied RGBA (empty when strands are not drawn).
     pub strands: Vec<Vec4>,
+    /// Character layer: the shaded head, neck and torso, premultiplied RGBA
+    /// (empty when the character is not drawn).
+    pub character: Vec<Vec4>,
 }
 
 impl Image {
@@ -55,16 +60,25 @@ impl Image {
             smoke: vec![Vec3::ZERO; n],
             alpha: vec![0.0; n],
             strands: Vec::new(),
+            character: Vec::new(),
         }
+    }
+
+    /// The optional RGBA layers by EXR name, drawn or not.
+    fn rgba_layers(&self) -> [(&'static str, &Vec<Vec4>); 2] {
+        [("character", &self.character), ("strands", &self.strands)]
+    }
+
+    fn rgba_layers_mut(&mut self) -> [&mut Vec<Vec4>; 2] {
+        [&mut self.character, &mut self.strands]
     }
 
     /// Beauty RGBA of pixel `i` (premultiplied).
     pub fn beauty(&self, i: usize) -> Vec4 {
-        let v = (self.emission[i] + self.smoke[i]).extend(self.alpha[i]);
-        match self.strands.get(i) {
-            Some(s) => v + *s * (1.0 - self.alpha[i]),
-            None => v,
-        }
+        let fire = (self.emission[i] + self.smoke[i]).extend(self.alpha[i]);
+        let strands = self.strands.get(i).copied().unwrap_or(Vec4::ZERO);
+        let character = self.character.get(i).copied().unwrap_or(Vec4::ZERO);
+        fire + (strands + character * (1.0 - strands.w)) * (1.0 - self.alpha[i])
     }
 
     /// Writes the multi-layer half-float EXR (ZIP compressed).
@@ -88,12 +102,14 @@ impl Image {
                 half(&|i| self.smoke[i][c]),
             ));
         }
-        if self.strands.len() == n {
-            for (c, name) in ["R", "G", "B", "A"].iter().enumerate() {
-                list.push(AnyChannel::new(
-                    format!("strands.{name}").as_str(),
-                    half(&|i| self.strands[i][c]),
-                ));
+        for (layer, data) in self.rgba_layers() {
+            if data.len() == n {
+                for (c, name) in ["R", "G", "B", "A"].iter().enumerate() {
+                    list.push(AnyChannel::new(
+                        format!("{layer}.{name}").as_str(),
+                        half(&|i| data[i][c]),
+                    ));
+                }
             }
         }
         let layer = exr::prelude::Layer::new(
@@ -134,22 +150,26 @@ impl Image {
         let f = factor.max(1);
         let (w, h) = ((self.width / f).max(1), (self.height / f).max(1));
         let mut out = Image::new(w, h);
-        let has_strands = self.strands.len() == self.alpha.len();
-        if has_strands {
-            out.strands = vec![Vec4::ZERO; (w * h) as usize];
+        let drawn = self.rgba_layers().map(|(_, l)| l.len() == self.alpha.len());
+        for (layer, &on) in out.rgba_layers_mut().into_iter().zip(&drawn) {
+            if on {
+                *layer = vec![Vec4::ZERO; (w * h) as usize];
+            }
         }
+        let src = self.rgba_layers().map(|(_, l)| l);
         for y in 0..h {
             for x in 0..w {
                 let o = (y * w + x) as usize;
                 let mut count = 0.0;
+                let mut sums = [Vec4::ZERO; 2];
                 for sy in (y * f)..((y + 1) * f).min(self.height) {
                     for sx in (x * f)..((x + 1) * f).min(self.width) {
                         let i = (sy * self.width + sx) as usize;
                         out.emission[o] += self.emission[i];
                         out.smoke[o] += self.smoke[i];
                         out.alpha[o] += self.alpha[i];
-                        if has_strands {
-                            out.strands[o] += self.strands[i];
+                        for (sum, l) in sums.iter_mut().zip(&src) {
+                            *sum += l.get(i).copied().unwrap_or(Vec4::ZERO);
                         }
                         count += 1.0;
                     }
@@ -158,8 +178,10 @@ impl Image {
                 out.emission[o] *= inv;
                 out.smoke[o] *= inv;
                 out.alpha[o] *= inv;
-                if has_strands {
-                    out.strands[o] *= inv;
+                for (layer, sum) in out.rgba_layers_mut().into_iter().zip(sums) {
+                    if let Some(px) = layer.get_mut(o) {
+                        *px = sum * inv;
+                    }
                 }
             }
         }
@@ -190,9 +212,11 @@ pub fn contact_sheet(frames: &[Image], cols: u32) -> Result<Image, RenderError> 
     let (tw, th) = (thumbs[0].width, thumbs[0].height);
     let rows = (frames.len() as u32).div_ceil(cols);
     let mut sheet = Image::new(tw * cols, th * rows);
-    let strands = thumbs.iter().any(|t| !t.strands.is_empty());
-    if strands {
-        sheet.strands = vec![Vec4::ZERO; sheet.alpha.len()];
+    let n = sheet.alpha.len();
+    for k in 0..2 {
+        if thumbs.iter().any(|t| !t.rgba_layers()[k].1.is_empty()) {
+            *sheet.rgba_layers_mut()[k] = vec![Vec4::ZERO; n];
+        }
     }
     for (n, t) in thumbs.iter().enumerate() {
         let (cx, cy) = (n as u32 % cols * tw, n as u32 / cols * th);
@@ -205,8 +229,11 @@ pub fn contact_sheet(frames: &[Image], cols: u32) -> Result<Image, RenderError> 
                 sheet.emission[o] = t.emission[i];
                 sheet.smoke[o] = t.smoke[i];
                 sheet.alpha[o] = t.alpha[i];
-                if let (true, Some(s)) = (strands, t.strands.get(i)) {
-                    sheet.strands[o] = *s;
+                let src = t.rgba_layers().map(|(_, l)| l.get(i).copied());
+                for (layer, px) in sheet.rgba_layers_mut().into_iter().zip(src) {
+                    if let (Some(out), Some(px)) = (layer.get_mut(o), px) {
+                        *out = px;
+                    }
                 }
             }
         }

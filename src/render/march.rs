@@ -16,6 +16,11 @@
 //! smoke of albedo 1 facing the light reads `light_color` (as `vdb_render`).
 //! Alpha is `1 − mean(T)`. Rows run in parallel; each pixel is independent.
 //!
+//! With the character ([`render_with_character`]), a ray stops at its first
+//! hit with the head sphere or the neck and torso capsules
+//! ([`super::character`]): only fire in front of the surface is marched, and
+//! the shaded surface is the `character` layer the beauty puts under it.
+//!
 //! ```
 //! use firehair::grid::{Field, Topology, Transform};
 //! use firehair::render::{render, RenderParameters, Volume};
@@ -31,16 +36,18 @@
 //! assert!(img.alpha[16 * 32 + 16] > 0.9 && img.alpha[0] == 0.0);
 //! ```
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
 use super::amanatides1987_dda::Occupancy;
+use super::character;
 use super::image::Image;
 use super::parameters::Shading;
 use super::shadow::light_transmittance;
 use super::volume::{Sampler, Volume};
 use super::wyman2013_blackbody::Blackbody;
 use super::{camera::Camera, RenderError, RenderParameters};
+use crate::hair::character::Shape;
 use crate::tools::noise::random01;
 
 /// One ray's result.
@@ -56,8 +63,22 @@ pub struct RayResult {
 
 /// Renders the volume with the camera, light and shading of `p`.
 pub fn render(v: &Volume, p: &RenderParameters) -> Result<Image, RenderError> {
+    render_with_character(v, p, &[])
+}
+
+/// Renders the volume and, when `p.character` is set, the character's
+/// `shapes` (head sphere, neck and torso capsules at the frame's time) as
+/// an opaque surface: each ray's march stops at its first hit with them, so
+/// fire behind the character is hidden and fire in front is composited over
+/// it (the `character` layer, counted in the beauty and its alpha).
+pub fn render_with_character(
+    v: &Volume,
+    p: &RenderParameters,
+    shapes: &[Shape],
+) -> Result<Image, RenderError> {
     v.validate()?;
     let cam = Camera::new(p)?;
+    let shapes = if p.character { shapes } else { &[] };
     let ext = p.absorption + p.scattering;
     let light = v
         .density
@@ -71,26 +92,39 @@ pub fn render(v: &Volume, p: &RenderParameters) -> Result<Image, RenderError> {
         blackbody: Blackbody::default(),
     };
     let (w, h) = (p.width as usize, p.height as usize);
+    let voxel = v.topo.transform.voxel_size;
     let mut img = Image::new(p.width, p.height);
-    let rows: Vec<Vec<RayResult>> = (0..h)
+    let rows: Vec<Vec<(RayResult, Vec4)>> = (0..h)
         .into_par_iter()
         .map(|y| {
             let mut s = Sampler::new(v, ctx.light);
             (0..w)
                 .map(|x| {
+                    let (hit, surface) = match shapes {
+                        [] => (None, Vec4::ZERO),
+                        _ => character::pixel(&cam, p, shapes, x as u32, y as u32),
+                    };
+                    // The march is in index space: world distance / voxel size.
+                    let t_max = hit.map_or(f32::INFINITY, |h| h.t / voxel);
                     let jitter = random01(p.seed, (y * w + x) as u64);
                     let d = cam.direction(x as f32 + 0.5, y as f32 + 0.5);
-                    ctx.march(&mut s, cam.position, d, jitter)
+                    (ctx.march(&mut s, cam.position, d, jitter, t_max), surface)
                 })
                 .collect()
         })
         .collect();
+    if !shapes.is_empty() {
+        img.character = vec![Vec4::ZERO; w * h];
+    }
     for (y, row) in rows.into_iter().enumerate() {
-        for (x, r) in row.into_iter().enumerate() {
+        for (x, (r, surface)) in row.into_iter().enumerate() {
             let i = y * w + x;
             img.emission[i] = r.emission;
             img.smoke[i] = r.smoke;
             img.alpha[i] = 1.0 - (r.transmittance.x + r.transmittance.y + r.transmittance.z) / 3.0;
+            if let Some(c) = img.character.get_mut(i) {
+                *c = surface;
+            }
         }
     }
     Ok(img)
@@ -117,8 +151,8 @@ struct Context<'a> {
 }
 
 impl Context<'_> {
-    /// Marches the world ray `o + t d` (d unit).
-    fn march(&self, s: &mut Sampler<'_>, o: Vec3, d: Vec3, jitter: f32) -> RayResult {
+    /// Marches the world ray `o + t d` (d unit) up to index-space distance `t_max`.
+    fn march(&self, s: &mut Sampler<'_>, o: Vec3, d: Vec3, jitter: f32, t_max: f32) -> RayResult {
         let p = self.p;
         let tf = &self.v.topo.transform;
         let oi = tf.world_to_index(o);
@@ -130,7 +164,7 @@ impl Context<'_> {
             ..Default::default()
         };
         let emits = self.v.temperature.is_some() || self.v.flame.is_some();
-        for (t0, t1) in self.occ.spans(oi, d, f32::INFINITY) {
+        for (t0, t1) in self.occ.spans(oi, d, t_max) {
             let mut k = ((t0 / step) - jitter).ceil();
             loop {
                 let t = (k + jitter) * step;
@@ -198,7 +232,9 @@ pub fn flame_color(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grid::{Field, Topology, Transform};
     use crate::render::parameters::default_flame_ramp;
+    use glam::IVec3;
 
     #[test]
     fn ramp_mode_gives_the_ramp_at_its_control_points() {
@@ -212,6 +248,92 @@ mod tests {
             assert_eq!(flame_color(&p, &bb, 0.0, Some(u * 2.0)), c);
             assert_eq!(flame_color(&p, &bb, u * 2.0, None), c); // heat falls back to temperature
         }
+    }
+
+    /// A slab of flame three tiles wide (x from −0.575 to 0.575 m), one
+    /// tall and deep, centred on the z axis at `z`.
+    fn flame_at(z: f32) -> Volume {
+        let mut topo = Topology::new(Transform::new(0.05, Vec3::new(-0.175, -0.175, z - 0.175)));
+        topo.insert_tiles([IVec3::NEG_X, IVec3::ZERO, IVec3::X]);
+        let mut v = Volume::new(topo);
+        let mut t = Field::new(&v.topo, 0.0f32);
+        t.fill(1.0);
+        v.temperature = Some(t);
+        v
+    }
+
+    fn head_params() -> RenderParameters {
+        RenderParameters {
+            width: 33,
+            height: 33,
+            fov: 30.0,
+            camera_position: Vec3::new(0.0, 0.0, 2.0),
+            camera_look_at: Vec3::ZERO,
+            ..Default::default()
+        }
+    }
+
+    const HEAD: [Shape; 1] = [Shape::Sphere {
+        centre: Vec3::ZERO,
+        radius: 0.2,
+    }];
+
+    #[test]
+    fn the_head_hides_fire_behind_it_and_not_fire_in_front() {
+        let p = head_params();
+        let centre = 16 * 33 + 16; // on the axis
+                                   // Behind: the flame shows without the character, not with it.
+        let behind = flame_at(-0.5);
+        let bare = render(&behind, &p).unwrap();
+        assert!(bare.emission[centre].x > 0.1);
+        let img = render_with_character(&behind, &p, &HEAD).unwrap();
+        assert_eq!(img.emission[centre], Vec3::ZERO);
+        assert_eq!(img.alpha[centre], 0.0);
+        let surface = img.character[centre];
+        assert_eq!(surface.w, 1.0);
+        // The head faces the camera (normal +z); the light comes from (0.5, 1, 0.5).
+        let lambert = Vec3::Z.dot(p.light_direction.normalize()) + p.character_ambient;
+        let want = p.character_color * p.light_color * lambert;
+        assert!((surface.truncate() - want).abs().max_element() < 0.01 * want.x);
+        assert_eq!(img.beauty(centre), surface);
+        // Off the silhouette (the ray passes 0.39 m from the head's centre) the flame shows.
+        assert!(img.emission[16 * 33 + 4].x > 0.1 && img.character[16 * 33 + 4].w == 0.0);
+
+        // In front: the same flame as without the character, over the surface.
+        let front = flame_at(0.5);
+        let bare = render(&front, &p).unwrap();
+        let img = render_with_character(&front, &p, &HEAD).unwrap();
+        assert!(img.emission[centre].x > 0.1);
+        assert_eq!(img.emission[centre], bare.emission[centre]);
+        let b = img.beauty(centre);
+        let a = img.alpha[centre];
+        assert!((b.w - 1.0).abs() < 1e-6, "{b}");
+        assert!(
+            (b.x - (img.emission[centre].x + (1.0 - a) * img.character[centre].x)).abs() < 1e-6
+        );
+    }
+
+    #[test]
+    fn alpha_is_one_on_the_silhouette_and_the_flag_turns_it_off() {
+        let p = head_params();
+        let img = render_with_character(&flame_at(-3.0), &p, &HEAD).unwrap();
+        // The head's radius spans 0.2 / (2 tan 15°) · 16.5 ≈ 6 px around the centre.
+        for (x, y) in [(16, 16), (12, 16), (16, 20), (19, 13)] {
+            assert_eq!(img.beauty(y * 33 + x).w, 1.0, "({x}, {y})");
+        }
+        assert_eq!(img.beauty(0).w, 0.0);
+        let edge = img
+            .character
+            .iter()
+            .filter(|c| c.w > 0.0 && c.w < 1.0)
+            .count();
+        assert!(edge > 0, "the silhouette is anti-aliased");
+        let off = RenderParameters {
+            character: false,
+            ..p
+        };
+        let img = render_with_character(&flame_at(-3.0), &off, &HEAD).unwrap();
+        assert!(img.character.is_empty() && img.beauty(16 * 33 + 16).w < 1.0);
     }
 
     #[test]

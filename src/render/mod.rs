@@ -23,17 +23,20 @@
 pub mod amanatides1987_dda;
 pub mod cache;
 pub mod camera;
+pub mod character;
 pub mod df3;
+pub mod font;
 pub mod image;
 pub mod march;
 pub mod parameters;
 pub mod shadow;
+pub mod sheet;
 pub mod strands;
 pub mod volume;
 pub mod wyman2013_blackbody;
 
 pub use image::{contact_sheet, Image};
-pub use march::{render, render_with_strands};
+pub use march::{render, render_with_character, render_with_strands};
 pub use parameters::{RenderParameters, Shading};
 pub use volume::Volume;
 

@@ -80,5 +80,11 @@ parameters! {
         strand_width: f32 = 1.5, "px", 0.0 => 64.0;
         /// Strand layer colour (linear RGB).
         strand_color: Vec3 = Vec3::new(0.9, 0.75, 0.5), "";
+        /// Draw the character (head sphere, neck and torso capsules) as a shaded surface that hides the fire behind it.
+        character: bool = true, "";
+        /// Character albedo (linear RGB; dark, so the fire reads over it).
+        character_color: Vec3 = Vec3::splat(0.08), "", 0.0 => 1.0;
+        /// Ambient light on the character, as a fraction of light_color added to the Lambert term.
+        character_ambient: f32 = 0.3, "", 0.0 => 10.0;
     }
 }
