@@ -230,28 +230,32 @@ mod tests {
 
     #[test]
     fn a_label_draws_its_glyph_pixels_on_a_dark_box() {
-        // A mid-grey image, "T1" at scale 2 with the box at (10, 20).
+        // A mid-grey image, "L7" over "-" at scale 2 with the box at (10, 20).
         let mut r = Raster::new(80, 70, [100, 100, 100]);
-        draw_label(&mut r, 10, 20, "T1\n-", 2);
-        let (w, h) = label_size("T1\n-", 2);
+        draw_label(&mut r, 10, 20, "L7\n-", 2);
+        let (w, h) = label_size("L7\n-", 2);
         assert_eq!((w, h), (2 * (11 + 4), 2 * (16 + 4)));
-        // Text origin: box + padding (4 px at scale 2).
+        // Text origin: box + padding (4 px at scale 2); font pixel (gx, gy)
+        // covers image pixels tx + 2 gx .. + 1, ty + 2 gy .. + 1.
         let (tx, ty) = (14, 24);
-        // "T": the whole top row (x 0..5), then the stem at column 2.
-        for gx in 0..5 {
-            assert_eq!(
-                r.pixel(tx + 2 * gx + 1, ty + 1),
-                TEXT_COLOR,
-                "T top, column {gx}"
-            );
+        let at = |gx: u32, gy: u32| r.pixel(tx + 2 * gx + 1, ty + 2 * gy + 1);
+        let dark = [25, 25, 25]; // the box: 100 × 0.25
+                                 // "L": column 0 on every row, the bottom row full, nothing else.
+        for gy in 0..7 {
+            assert_eq!(at(0, gy), TEXT_COLOR, "L row {gy}");
         }
-        assert_eq!(r.pixel(tx + 2 * 2, ty + 2 * 6 + 1), TEXT_COLOR); // T stem, bottom row
-        assert_eq!(r.pixel(tx, ty + 2 * 6), [25, 25, 25]); // beside the stem: the box
-                                                           // "1" starts one advance (12 px) right: its top pixel is column 2.
-        assert_eq!(r.pixel(tx + 12 + 4, ty), TEXT_COLOR);
-        assert_eq!(r.pixel(tx + 12, ty), [25, 25, 25]);
-        // "-" on the second line (9 rows down): its middle row, row 3.
-        assert_eq!(r.pixel(tx, ty + 2 * (9 + 3)), TEXT_COLOR);
+        assert_eq!((at(4, 6), at(4, 0), at(1, 3)), (TEXT_COLOR, dark, dark));
+        // "7" one advance (6 font pixels) right: a full top row, then the right column.
+        assert_eq!(
+            (at(6, 0), at(10, 0), at(10, 1)),
+            (TEXT_COLOR, TEXT_COLOR, TEXT_COLOR)
+        );
+        assert_eq!((at(6, 1), at(11, 0)), (dark, dark));
+        // "-" on the second line (9 font rows down): its middle row, row 3.
+        assert_eq!(
+            (at(0, 12), at(4, 12), at(0, 11)),
+            (TEXT_COLOR, TEXT_COLOR, dark)
+        );
         // Outside the box the image is untouched.
         assert_eq!(r.pixel(9, 20), [100, 100, 100]);
         assert_eq!(r.pixel(10 + w, 20), [100, 100, 100]);
