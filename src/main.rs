@@ -162,7 +162,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 overrides: &set,
                 out: &out,
                 sheet: sheet.as_deref(),
-                label: &cli::render::default_label,
+                label: &cli::score::sheet_label,
                 mode: progress_mode(cli.quiet),
             };
             cli::render::render(&job).map_err(|f| match f {

@@ -75,7 +75,11 @@ fn holds(tag: &str, rows: &[[f64; 5]], follow: f64, near: f64, cover: f64, along
     assert!(!late.is_empty(), "{tag}: no frames from 12 on");
     for r in late {
         let f = r[0];
-        assert!(r[1] >= follow, "{tag} frame {f}: follow {} < {follow}", r[1]);
+        assert!(
+            r[1] >= follow,
+            "{tag} frame {f}: follow {} < {follow}",
+            r[1]
+        );
         assert!(r[2] >= near, "{tag} frame {f}: near {} < {near}", r[2]);
         assert!(r[3] >= cover, "{tag} frame {f}: cover {} < {cover}", r[3]);
         assert!(r[4] >= along, "{tag} frame {f}: along {} < {along}", r[4]);

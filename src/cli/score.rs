@@ -16,7 +16,7 @@ use firehair::tools::score::{score_moving, FireHairScore, ScoreParameters};
 use glam::Vec3;
 use serde::Serialize;
 
-use super::render::frame_of;
+use firehair::render::cache::frame_of;
 
 /// One scored frame.
 #[derive(Debug, Clone, Serialize)]
@@ -337,6 +337,23 @@ pub fn score_files(
     }
     let summary = Summary::of(&frames);
     Ok(Report { frames, summary })
+}
+
+/// The label of a cell of `render --sheet` (thesis Fig 8.31): the cache's
+/// name and frame, then its score (scene beside the cache), or why there is
+/// none.
+pub fn sheet_label(file: &Path, frame: u32) -> String {
+    let head = super::render::default_label(file, frame).replace('\n', " ");
+    match score_files(&[file.to_path_buf()], None, &[]) {
+        Ok(r) => {
+            let s = &r.frames[0].score;
+            format!(
+                "{head}\nfollow {:.2} near {:.2}\ncover {:.2} along {:.2}",
+                s.follow, s.near, s.cover, s.along
+            )
+        }
+        Err(_) => format!("{head}\nno score (no strands or vel)"),
+    }
 }
 
 /// The report as text: a line per frame, then the minimum and the mean.
