@@ -125,3 +125,172 @@ fn render_writes_exr_png_and_a_contact_sheet() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+fn firehair(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_firehair"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// The values of one channel of an EXR file.
+fn channel(path: &std::path::Path, name: &str) -> Option<Vec<f32>> {
+    let img = exr::prelude::read_all_flat_layers_from_file(path).unwrap();
+    let ch = img.layer_data[0]
+        .channel_data
+        .list
+        .iter()
+        .find(|c| c.name.to_string() == name)?;
+    Some(
+        (0..ch.sample_data.len())
+            .map(|i| ch.sample_data.value_by_flat_index(i).to_f32())
+            .collect(),
+    )
+}
+
+const SMALL: [&str; 4] = ["--set", "render.width=64", "--set", "render.height=36"];
+
+#[test]
+fn render_reads_the_scene_beside_the_cache() {
+    let dir = cache("scene");
+    let out_dir = dir.join("images");
+    let (o, d) = (out_dir.to_str().unwrap(), dir.to_str().unwrap());
+    let run = |extra: &[&str]| {
+        let mut args = vec!["render", d, "--out", o, "--quiet"];
+        args.extend(SMALL);
+        args.extend(extra);
+        let out = firehair(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        channel(&out_dir.join("shot.0001.exr"), "character.A")
+    };
+    // No shot.scene.toml: the built-in scene, whose camera frames the head.
+    let alpha = run(&[]).expect("the built-in scene draws the character");
+    assert!(alpha.contains(&1.0));
+    // shot.scene.toml (the name simulate writes for shot.<frame>.vdb) turns it off.
+    std::fs::write(dir.join("shot.scene.toml"), "[render]\ncharacter = false\n").unwrap();
+    assert_eq!(run(&[]), None);
+    // --scene wins over the file beside the cache.
+    let scene = dir.join("other.toml");
+    std::fs::write(&scene, "[render]\ncharacter = true\n").unwrap();
+    assert!(run(&["--scene", scene.to_str().unwrap()]).is_some());
+    // A bad scene beside the cache is a user error naming it.
+    std::fs::write(dir.join("shot.scene.toml"), "[render]\ncharacter = 3\n").unwrap();
+    let mut args = vec!["render", d, "--out", o, "--quiet"];
+    args.extend(SMALL);
+    let out = firehair(&args);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("shot.scene.toml"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn render_lays_caches_side_by_side_on_a_labelled_sheet() {
+    let (a, b) = (cache("sheet_a"), cache("sheet_b"));
+    let out_dir = a.join("images");
+    let sheet = a.join("sheet.png");
+    let mut args = vec![
+        "render",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--frames",
+        "1,2",
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--sheet",
+        sheet.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend(SMALL);
+    let out = firehair(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Each input's images in its own folder.
+    for d in [&a, &b] {
+        let sub = out_dir.join(d.file_name().unwrap());
+        assert!(sub.join("shot.0002.exr").is_file(), "{}", sub.display());
+    }
+    // Two columns, two rows of 64×36 cells with 4 px gaps: the PNG header's size.
+    let png = std::fs::read(&sheet).unwrap();
+    let be = |i: usize| u32::from_be_bytes(png[i..i + 4].try_into().unwrap());
+    assert_eq!((be(16), be(20)), (2 * 68 + 4, 2 * 40 + 4));
+    // Two inputs with the same folder name would overwrite each other's images.
+    let twin = a.join("twin").join(b.file_name().unwrap());
+    std::fs::create_dir_all(&twin).unwrap();
+    std::fs::copy(b.join("shot.0001.vdb"), twin.join("shot.0001.vdb")).unwrap();
+    let out = firehair(&[
+        "render",
+        b.to_str().unwrap(),
+        twin.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    std::fs::remove_dir_all(&a).unwrap();
+    std::fs::remove_dir_all(&b).unwrap();
+}
+
+#[test]
+fn simulate_render_and_render_pose_the_character_alike() {
+    let dir = std::env::temp_dir().join(format!("fh-cli-sim-render-{}", std::process::id()));
+    let sets = [
+        "pyro.voxel_size=0.03",
+        "groom.strands=4",
+        "control.samples=100",
+        "render.width=64",
+        "render.height=36",
+        "character.walk_speed=0.8",
+    ];
+    let mut args = vec![
+        "simulate",
+        "--out",
+        dir.to_str().unwrap(),
+        "--frames",
+        "1-3",
+    ];
+    args.extend(["--render", "--quiet"]);
+    for s in &sets {
+        args.extend(["--set", s]);
+    }
+    let out = firehair(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let again = dir.join("again");
+    let mut args = vec![
+        "render",
+        dir.to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+    ];
+    args.push("--quiet");
+    for s in &sets {
+        args.extend(["--set", s]);
+    }
+    let out = firehair(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Walking at 0.8 m/s the head moves 3 cm a frame: the same layer means the same time.
+    let layer = |p: std::path::PathBuf| channel(&p, "character.A").unwrap();
+    let first = layer(dir.join("render/firehair.0001.exr"));
+    for f in 1..=3 {
+        let name = format!("firehair.{f:04}.exr");
+        let a = layer(dir.join("render").join(&name));
+        assert_eq!(a, layer(again.join(&name)), "frame {f}");
+        assert!(a.contains(&1.0));
+        if f > 1 {
+            assert_ne!(a, first, "the character moves between frames");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

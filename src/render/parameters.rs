@@ -38,10 +38,10 @@ parameters! {
         width: u32 = 640, "px", 16 => 16384;
         /// Image height.
         height: u32 = 360, "px", 16 => 16384;
-        /// Camera position.
-        camera_position: Vec3 = Vec3::new(0.0, 1.95, 1.9), "m";
+        /// Camera position (the default frames the default scene's fire region, 1.25 to 2.5 m high, from the front).
+        camera_position: Vec3 = Vec3::new(0.0, 1.9, 2.5), "m";
         /// The point the camera looks at.
-        camera_look_at: Vec3 = Vec3::new(0.0, 1.95, 0.0), "m";
+        camera_look_at: Vec3 = Vec3::new(0.0, 1.9, 0.0), "m";
         /// The direction that is up in the image.
         camera_up: Vec3 = Vec3::Y, "";
         /// Vertical field of view.
