@@ -104,6 +104,9 @@ impl Raster {
 
     /// Copies `src` with its top-left at (`x`, `y`), clipped.
     pub fn blit(&mut self, src: &Raster, x: u32, y: u32) {
+        if x >= self.width {
+            return;
+        }
         for sy in 0..src.height {
             let ty = y + sy;
             if ty >= self.height {
@@ -212,6 +215,14 @@ mod tests {
         assert_eq!(s.pixel(x + 4 + 1, y + 4), [3, 3, 3]); // the backing box over MISSING
         assert_eq!(s.pixel(x, y), MISSING);
         assert!(labelled_sheet(&[vec![cell(None, "x")]]).is_err());
+        // Blits off the raster are clipped.
+        let mut r = Raster::new(4, 4, [0; 3]);
+        r.blit(&Raster::new(3, 3, [9; 3]), 2, 3);
+        r.blit(&Raster::new(3, 3, [9; 3]), 4, 0);
+        assert_eq!(
+            (r.pixel(3, 3), r.pixel(1, 3), r.pixel(3, 2)),
+            ([9; 3], [0; 3], [0; 3])
+        );
         assert!(labelled_sheet(&[vec![], vec![]]).is_err());
     }
 
