@@ -30,7 +30,7 @@ parameters! {
         /// moves with the hair so the fire keeps up with a moving head, 0 = tangents only.
         follow_motion: f32 = 1.0, "", 0.0 => 100.0;
         /// Curl-noise speed added to each point (Bridson et al. 2007), evaluated at the scattered position.
-        noise_amplitude: f32 = 0.06, "m/s", 0.0 => 1000.0;
+        noise_amplitude: f32 = 0.3, "m/s", 0.0 => 1000.0;
         /// Curl-noise spatial frequency (features ≈ 1 / frequency).
         noise_frequency: f32 = 8.0, "1/m", 0.0 => 10000.0;
         /// How fast the curl noise evolves.
