@@ -19,7 +19,11 @@
 //! Root glue (the thesis' wireglue): vertex 0 and segment 0 have zero inverse
 //! mass and follow the head. Collisions push vertices out of spheres and
 //! capsules to their thickness, with Coulomb friction against the collider's
-//! rigid motion. The solver owns only scratch memory; `step` borrows the rod.
+//! rigid motion. Then, if `StepEnv::max_strain` is set, a strain-limiting
+//! pass ([`super::provot1995_strain_limit`]) brings every segment back within
+//! `±max_strain` of its rest length, mass-weighted, before velocities are
+//! taken from positions (so they follow the correction). The solver owns
+//! only scratch memory; `step` borrows the rod.
 //!
 //! ```
 //! use firehair::hair::kugelstadt2016_cosserat::{CosseratSolver, Rod, RodMaterial, StepEnv};
@@ -37,6 +41,7 @@
 use glam::{DMat3, DQuat, DVec3};
 
 use super::character::Collider;
+use super::provot1995_strain_limit::{limit_strain, StrainReport, SWEEPS};
 
 /// Material constants of a rod.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -290,6 +295,9 @@ pub struct StepEnv<'a> {
     pub root: Option<(DVec3, DQuat)>,
     /// Reference rigid motion for damping: (linear velocity of the origin, angular velocity).
     pub reference: (DVec3, DVec3),
+    /// Segment strain limit `|l − l₀|/l₀` enforced after the solve and the
+    /// collisions ([`super::provot1995_strain_limit`]); 0 = off.
+    pub max_strain: f64,
 }
 
 /// Scratch memory for [`CosseratSolver::step`].
@@ -303,6 +311,7 @@ pub struct CosseratSolver {
     dinv: Vec<DMat3>,
     upper: Vec<f64>,
     lambda_root: DVec3,
+    strain: StrainReport,
 }
 
 fn pure(v: DVec3) -> DQuat {
@@ -315,11 +324,18 @@ fn add_q(a: DQuat, b: DQuat) -> DQuat {
 }
 
 impl CosseratSolver {
+    /// What the strain limit found and did in the last [`Self::step`] (its
+    /// `worst` is the strain the solve and collisions left; all 0 when off).
+    pub fn strain_report(&self) -> StrainReport {
+        self.strain
+    }
+
     /// Advances `rod` by one substep of `h` seconds with `iterations`
     /// constraint iterations.
     pub fn step(&mut self, rod: &mut Rod, env: &StepEnv, h: f64, iterations: u32) {
         let n = rod.x.len();
         let m = rod.q.len();
+        self.strain = StrainReport::default();
         if n < 2 {
             return;
         }
@@ -359,6 +375,14 @@ impl CosseratSolver {
             self.solve_bend(rod, h);
         }
         self.collide(rod, env, h);
+        // Strain limiting before velocities are taken, so they follow it.
+        self.strain = limit_strain(
+            &mut rod.x,
+            &rod.inv_mass,
+            &rod.rest_length,
+            env.max_strain,
+            SWEEPS,
+        );
         // Velocities from positions, then damping relative to the reference motion.
         let decay = (-env.damping * h).exp();
         let (v0, w0) = env.reference;

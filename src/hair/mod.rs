@@ -9,6 +9,7 @@
 //! - [`helix`]: strand authoring; [`groom`]: roots and copies;
 //! - [`character`]: motion and colliders;
 //! - [`kugelstadt2016_cosserat`]: the rod solver;
+//! - [`provot1995_strain_limit`]: the strain-limiting pass after it;
 //! - [`simulation`]: [`HairSimulation`], the driver and per-frame output.
 
 pub mod bvh;
@@ -17,6 +18,7 @@ pub mod groom;
 pub mod helix;
 pub mod kugelstadt2016_cosserat;
 pub mod parameters;
+pub mod provot1995_strain_limit;
 pub mod simulation;
 pub mod strand;
 

@@ -166,6 +166,12 @@ parameters! {
         substeps: u32 = 150, "", 1 => 100000;
         /// Constraint iterations per substep.
         iterations: u32 = 1, "", 1 => 1000;
+        /// Segment strain limit |l − l₀|/l₀: after each substep's rod solve and collisions, a segment
+        /// longer or shorter than its rest length by more than this fraction is brought back to it,
+        /// mass-weighted with the roots held (Provot 1995 strain limiting); velocities follow the
+        /// correction. 0 turns the pass off. A solve that moves a segment by over 50 % in one substep
+        /// is reported as unstable, not limited.
+        max_strain: f32 = 0.005, "", 0.0 => 0.5;
         /// Make the groomed shape the equilibrium under gravity (rest curvature compensates the weight).
         sag_free: bool = true, "";
         /// Sag-free refinement passes on the solver's own fixed point (each settles the strand for 0.4 s

@@ -79,6 +79,13 @@ pub enum HairError {
 pub const MAX_HAIR_SPEED: f64 = 1000.0;
 /// Distance from the root, in strand lengths, beyond which a vertex is a runaway.
 pub const MAX_HAIR_REACH: f64 = 10.0;
+/// Segment strain |l − l₀|/l₀ the rod solve may leave in one substep, before
+/// the strain limit (`hair.max_strain`) clips it. Every substep starts inside
+/// the limit, so more means the solve diverged, which the limit would
+/// otherwise hide (the strand stays bounded but flails: frames turned
+/// 170° from their segments). Healthy shots stay below 0.08, even at
+/// E = 1 kPa; diverging ones reach 5 to 30 within a frame.
+pub const MAX_SOLVE_STRAIN: f64 = 0.5;
 
 /// Why `rod` is unstable, if it is: a non-finite value, a vertex farther
 /// than [`MAX_HAIR_REACH`] strand lengths from the root or faster than
@@ -309,8 +316,19 @@ impl HairSimulation {
                         colliders,
                         root: Some((*tr + *rot * *pos, (*rot * *frame).normalize())),
                         reference: *reference,
+                        max_strain: p.max_strain as f64,
                     };
                     solver.step(rod, &env, h, iterations);
+                    let strain = solver.strain_report();
+                    if strain.worst > MAX_SOLVE_STRAIN {
+                        let reason = format!(
+                            "the rod solve changed segment {} by {:.0}% of its length in one substep \
+                             (the strain limit would hide it)",
+                            strain.worst_segment,
+                            100.0 * strain.worst
+                        );
+                        return Some((k as u64, reason));
+                    }
                     if let Some(reason) = rod_instability(rod) {
                         return Some((k as u64, reason));
                     }
