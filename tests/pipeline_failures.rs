@@ -119,7 +119,15 @@ fn binary_rejects_a_bad_scene_with_exit_code_2_and_one_line() {
 #[test]
 fn a_run_failing_mid_shot_keeps_the_finished_frames_whole_and_logged() {
     let dir = temp("midshot");
-    let scene = coarse(&["output.frame_end=8", "pyro.max_active_voxels=40000"]);
+    // The thesis' setting (no confinement, control added): its plume keeps
+    // growing, so the budget is reached mid-shot.
+    let scene = coarse(&[
+        "output.frame_end=8",
+        "pyro.max_active_voxels=40000",
+        "control.velocity_mode=add",
+        "pyro.strand_cooling=0",
+        "pyro.strand_dissipation=0",
+    ]);
     let mut opts = SimulateOptions::new(&dir);
     opts.progress = ProgressMode::Quiet;
     let err = simulate(&scene, &opts).unwrap_err();
