@@ -1,7 +1,8 @@
 //! Rows as lanes: the eight voxels along z at one tile-local (x, y) are
 //! contiguous in a tile and in a padded block, so the advection kernels work
-//! on them as one `[f32; 8]` and the compiler vectorises the lane loops. The
-//! lane-wise floor here is bit for bit the scalar one for every input.
+//! on them as one `[f32; 8]`: the loops here the compiler vectorises, the
+//! hot sums, bounds and limiter are written out in `simd`. The lane-wise
+//! floor here is bit for bit the scalar one for every input.
 //!
 //! ```ignore
 //! // (private module: the kernels' own building blocks)

@@ -14,6 +14,9 @@
 //!   from the ring's velocity tiles.
 //! - `gathers`: the lattices advected (a scalar field, or one component of
 //!   the velocity) and how each fills its padded block.
+//! - `simd`: the lane sums, bounds and limiter written in SSE2 on x86-64
+//!   (the plain loops elsewhere), so their vectorisation does not depend on
+//!   the compiler's mood.
 //! - `scratch`: what one pass reads (the step and the group of
 //!   lattices), the per-thread padded blocks and the tile prologue.
 //!
@@ -37,6 +40,7 @@ mod lanes;
 mod row_cells;
 mod scratch;
 pub mod selle2008_maccormack;
+mod simd;
 mod velocity_rows;
 
 /// Shared inputs of the kernel tests.

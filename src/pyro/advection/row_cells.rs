@@ -16,6 +16,7 @@ use glam::IVec3;
 
 use super::gathers::Lattice;
 use super::lanes::{floor_lanes, mul3, sum_start, Lanes, LANES};
+use super::simd::{add_products, widen};
 use crate::grid::block::{block_index, Block, TileRing, BLOCK_LEN, EDGE, HALO, STRIDE};
 use crate::grid::voxel_offset;
 
@@ -270,9 +271,7 @@ impl RowCells {
         let c = self.corners(block);
         let mut acc = [sum_start(); LANES];
         for (w, c) in self.weight.iter().zip(&c) {
-            for ((a, &w), &c) in acc.iter_mut().zip(w).zip(c) {
-                *a += w * c;
-            }
+            add_products(&mut acc, w, c);
         }
         acc
     }
@@ -284,11 +283,7 @@ impl RowCells {
         let mut lo = [f32::INFINITY; LANES];
         let mut hi = [f32::NEG_INFINITY; LANES];
         for row in &c {
-            for lane in 0..LANES {
-                let v = row[lane];
-                lo[lane] = if v < lo[lane] { v } else { lo[lane] };
-                hi[lane] = if v > hi[lane] { v } else { hi[lane] };
-            }
+            widen(&mut lo, &mut hi, row);
         }
         (lo, hi)
     }

@@ -24,7 +24,7 @@
 //!
 //! The code follows the equations: `trace` is the backtrace (the one place
 //! an RK2 trace would change), `backward` gives φ̂, `correct` gives the
-//! limited φⁿ⁺¹ (`limit`), `advect_group` runs them in order (another
+//! limited φⁿ⁺¹ (`limit_lanes`), `advect_group` runs them in order (another
 //! scheme such as BFECC would be another arm there). The row
 //! kernels they call work on eight voxels at once (see the
 //! [module](super) overview); every fast path is tested bit for bit against
@@ -51,6 +51,7 @@ use super::gathers::{Component, Lattice, VelTiles};
 use super::lanes::{row_position, Lanes, LANES};
 use super::row_cells::{dot, range, Corners, RowCells};
 use super::scratch::{empty_tiles, Group, Scratch, Step, MAX_GROUP};
+use super::simd::limit_lanes;
 use super::velocity_rows::row_velocity;
 use crate::grid::block::LEAF_BLOCK_INDEX;
 use crate::grid::field::Tile;
@@ -68,29 +69,6 @@ pub use crate::pyro::parameters::Scheme;
 #[inline(always)]
 fn trace(vt: &VelTiles<'_>, l: IVec3, axis: Option<usize>, k: f32) -> [Lanes; 3] {
     row_velocity(vt, l.x, l.y, axis, k)
-}
-
-/// The limited MacCormack value: `corrected` kept in `lo..=hi` by the
-/// scheme's rule.
-#[inline(always)]
-fn limit(hat: f32, corrected: f32, lo: f32, hi: f32, scheme: Scheme) -> f32 {
-    if scheme == Scheme::MacCormackRevert {
-        if corrected < lo || corrected > hi {
-            hat
-        } else {
-            corrected
-        }
-    } else {
-        // clamp without its lo ≤ hi assertion (all-NaN corners give
-        // lo > hi); a NaN stays NaN so the substep's check catches it.
-        if corrected < lo {
-            lo
-        } else if corrected > hi {
-            hi
-        } else {
-            corrected
-        }
-    }
 }
 
 /// Advects a group of lattices: the backward pass into `fwd`, then
@@ -191,7 +169,8 @@ fn correct_tile<L: Lattice>(
     slot: usize,
     tiles: &mut [&mut Tile<f32>],
 ) {
-    let (srcs, axes, k, scheme) = (group.srcs, group.axes, step.k, step.scheme);
+    let (srcs, axes, k) = (group.srcs, group.axes, step.k);
+    let revert = step.scheme == Scheme::MacCormackRevert;
     let origin = tile_origin(step.topo.coords()[slot]);
     let Some((ring, live, vt)) = scr.load(step, group, bg, slot, Some(fwd), tiles) else {
         return;
@@ -216,26 +195,22 @@ fn correct_tile<L: Lattice>(
             let (src, fb) = (&scr.src[f], &scr.fwd[f]);
             let hat: &Lanes = fb.values()[i0..i0 + LANES].try_into().expect("row");
             let here: &Lanes = src.values()[i0..i0 + LANES].try_into().expect("row");
-            let (lo, hi) = back.range(src);
-            let again = ahead.sample(fb);
-            let row: &mut Lanes = (&mut t[n0..n0 + LANES]).try_into().expect("row");
-            for lane in 0..LANES {
-                let corrected = hat[lane] + 0.5 * (here[lane] - again[lane]);
-                row[lane] = limit(hat[lane], corrected, lo[lane], hi[lane], scheme);
-            }
+            // The range of φⁿ's backtrace corners and φ̂ at the forward trace.
+            let (mut lo, mut hi) = back.range(src);
+            let mut again = ahead.sample(fb);
             if !(back.all_inside() && ahead.all_inside()) {
-                // The rare cells leaving the block: the voxel again,
-                // corners read tile by tile.
+                // The rare cells leaving the block: their corners read tile
+                // by tile.
                 for lane in (0..LANES).filter(|&z| !(back.inside[z] && ahead.inside[z])) {
                     let (b, a) = (back.cell(lane), ahead.cell(lane));
                     let b = Corners::new(origin, &b).read(&ring, src, srcs[f]);
                     let c = Corners::new(origin, &a).read(&ring, fb, fwd[f]);
-                    let (lo, hi) = range(&b);
-                    let again = dot(&a.weight, &c);
-                    let corrected = hat[lane] + 0.5 * (here[lane] - again);
-                    row[lane] = limit(hat[lane], corrected, lo, hi, scheme);
+                    (lo[lane], hi[lane]) = range(&b);
+                    again[lane] = dot(&a.weight, &c);
                 }
             }
+            let row: &mut Lanes = (&mut t[n0..n0 + LANES]).try_into().expect("row");
+            *row = limit_lanes(hat, here, &again, &lo, &hi, revert);
         }
     }
 }
