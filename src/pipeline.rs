@@ -31,7 +31,6 @@
 //! println!("{} frames", summary.frames);
 //! ```
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -45,7 +44,7 @@ use crate::io::output::CacheGrid;
 use crate::io::vdb::{self, FileOptions, GridToWrite, VdbError};
 use crate::io::write_behind::{WriteBehind, Written};
 use crate::progress::{Progress, ProgressMode};
-use crate::pyro::{self, FrameReport, PyroError, PyroSolver, PyroState};
+use crate::pyro::{self, PyroError, PyroSolver, PyroState};
 use crate::render::{self, RenderError, Volume};
 use crate::scene::Scene;
 use crate::source::FuelSource;
@@ -53,10 +52,13 @@ use crate::tools::score::{self, FireHairScore};
 
 mod hair_side;
 mod resume;
+mod run_log;
 
 pub use hair_side::pyro_sources;
 use hair_side::{hair_side, HairJob};
 pub use resume::{program_version, ABORT_AT};
+pub use run_log::memory_usage;
+use run_log::{emit_line, LogLine};
 
 /// How `simulate` runs.
 #[derive(Debug, Clone)]
@@ -143,83 +145,6 @@ pub struct RunSummary {
     pub cache_bytes: u64,
     /// Largest active voxel count of a frame.
     pub max_active_voxels: u64,
-}
-
-/// One line of the run log.
-#[derive(Debug, Clone, Serialize)]
-struct LogLine {
-    frame: u32,
-    /// Wall time of the frame, s: from the end of the previous frame to the
-    /// end of this one (the hair side builds the next frame meanwhile, so
-    /// the stage times of a frame add up to more than this).
-    seconds: f64,
-    hair_seconds: f64,
-    control_seconds: f64,
-    fuel_seconds: f64,
-    cache_seconds: f64,
-    render_seconds: f64,
-    control_voxels: u64,
-    fuel_voxels: u64,
-    rss_bytes: u64,
-    cache_bytes: u64,
-    bytes_per_active_voxel: f64,
-    /// Time to score the frame, s (part of the fire side's time).
-    score_seconds: f64,
-    /// Time to encode the frame's checkpoint on the fire side, s (it is
-    /// written behind, with the cache).
-    checkpoint_seconds: f64,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pyro: Option<FrameReport>,
-    /// How the fire follows the hair (`firehair score` reads the same from the cache).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    score: Option<FireHairScore>,
-}
-
-/// Writes a finished frame's log line (its cache file is on disk, `bytes`
-/// long) and reports it.
-fn emit_line(
-    log: &mut std::fs::File,
-    log_path: &Path,
-    progress: &mut Progress,
-    summary: &mut RunSummary,
-    mut line: LogLine,
-    bytes: u64,
-) -> Result<(), PipelineError> {
-    line.cache_bytes = bytes;
-    summary.cache_bytes += bytes;
-    let json = serde_json::to_string(&line).unwrap_or_default();
-    writeln!(log, "{json}").map_err(|e| io_err(log_path, e))?;
-    let status = match &line.pyro {
-        Some(r) => format!(
-            "{} substeps, {} voxels, {:.1} B/voxel, follow {:.2} near {:.2}, {:.2} s",
-            r.substeps,
-            r.active_voxels,
-            r.bytes_per_active_voxel,
-            line.score.map_or(0.0, |s| s.follow),
-            line.score.map_or(0.0, |s| s.near),
-            line.seconds
-        ),
-        None => format!("hair {:.2} s", line.seconds),
-    };
-    progress.frame_done(line.frame, &status);
-    summary.frames += 1;
-    Ok(())
-}
-
-/// The resident and peak resident memory of this process, bytes (Linux; 0 elsewhere).
-pub fn memory_usage() -> (u64, u64) {
-    let Ok(status) = std::fs::read_to_string("/proc/self/status") else {
-        return (0, 0);
-    };
-    let field = |name: &str| {
-        status
-            .lines()
-            .find_map(|l| l.strip_prefix(name))
-            .and_then(|r| r.split_whitespace().next())
-            .and_then(|kb| kb.parse::<u64>().ok())
-            .map_or(0, |kb| kb * 1024)
-    };
-    (field("VmRSS:"), field("VmHWM:"))
 }
 
 fn io_err(path: &Path, e: impl ToString) -> PipelineError {

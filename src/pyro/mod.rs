@@ -38,8 +38,10 @@
 //! ```
 
 pub mod advection;
+mod apply_sources;
 pub mod combustion;
 pub mod container;
+mod control_velocity;
 pub mod fedkiw2001_vorticity;
 pub mod forces;
 pub mod mcadams2010_multigrid;

@@ -21,19 +21,21 @@
 
 use std::time::Instant;
 
-use glam::{IVec3, Vec3};
+use glam::Vec3;
 use serde::Serialize;
 
 use crate::grid::neighbours::Neighbours;
-use crate::grid::par::{par_tiles, set_components, tile_max};
-use crate::grid::{offset_to_local, Accessor, Field, Topology};
+use crate::grid::par::tile_max;
+use crate::grid::{Field, Topology};
 use crate::pyro::advection::selle2008_maccormack::{advect_scalars, advect_velocity};
+use crate::pyro::apply_sources::apply_sources;
+use crate::pyro::control_velocity::apply_control;
 use crate::pyro::pcg_projection::{self, Projection, ProjectionReport, ProjectionScratch};
 use crate::pyro::poisson::Cells;
-use crate::pyro::sources::{Collider, SourceSampler};
+use crate::pyro::sources::Collider;
 use crate::pyro::state::fit;
 use crate::pyro::{
-    combustion, container, fedkiw2001_vorticity, forces, shaping, strand_confinement, GuideMode,
+    combustion, container, fedkiw2001_vorticity, forces, shaping, strand_confinement,
     PyroParameters, PyroState, SourceMode, Sources,
 };
 
@@ -439,201 +441,5 @@ impl PyroSolver {
         }
         self.neighbours = Neighbours::new(topo);
         self.cells = Cells::classify(topo, &self.neighbours, colliders);
-    }
-}
-
-/// World box of a topology's voxel centres, grown by `pad` metres.
-fn padded_bbox(topo: &Topology, pad: f32) -> Option<(Vec3, Vec3)> {
-    topo.world_bbox()
-        .map(|(a, b)| (a - Vec3::splat(pad), b + Vec3::splat(pad)))
-}
-
-/// Whether the tile at `origin` (index space) of `topo` overlaps a world box.
-fn tile_overlaps(topo: &Topology, origin: IVec3, bbox: (Vec3, Vec3)) -> bool {
-    let t = topo.transform;
-    let lo = t.index_to_world(origin) - Vec3::splat(t.voxel_size);
-    let hi = t.index_to_world(origin + IVec3::splat(7)) + Vec3::splat(t.voxel_size);
-    lo.cmple(bbox.1).all() && hi.cmpge(bbox.0).all()
-}
-
-/// Samples a cell-centred source scalar at each voxel and combines it by `mode`.
-fn source_scalar(
-    topo: &Topology,
-    field: &mut Field<f32>,
-    src: &Sources,
-    s: &Option<Field<f32>>,
-    mode: SourceMode,
-    dt: f32,
-) {
-    let Some(s) = s else { return };
-    let Some(bbox) = padded_bbox(&src.topo, src.topo.transform.voxel_size) else {
-        return;
-    };
-    if mode == SourceMode::None {
-        return;
-    }
-    par_tiles(topo, field, |slot, origin, tile| {
-        if !tile_overlaps(topo, origin, bbox) {
-            return;
-        }
-        let mut at = SourceSampler::new(&src.topo, s, topo.transform, topo.coords()[slot]);
-        for (n, o) in tile.iter_mut().enumerate() {
-            *o = mode.apply(*o, at.centre(offset_to_local(n)), dt);
-        }
-    });
-}
-
-/// Stage 1: every source field combined by its mode.
-fn apply_sources(state: &mut PyroState, src: &Sources, dt: f32) {
-    let topo = &state.topo;
-    source_scalar(topo, &mut state.fuel, src, &src.fuel, src.fuel_mode, dt);
-    source_scalar(
-        topo,
-        &mut state.temperature,
-        src,
-        &src.temperature,
-        src.temperature_mode,
-        dt,
-    );
-    source_scalar(
-        topo,
-        &mut state.density,
-        src,
-        &src.density,
-        src.density_mode,
-        dt,
-    );
-    let (Some(sv), Some(bbox)) = (
-        &src.vel,
-        padded_bbox(&src.topo, src.topo.transform.voxel_size),
-    ) else {
-        return;
-    };
-    if src.vel_mode == SourceMode::None {
-        return;
-    }
-    par_tiles(topo, &mut state.vel, |slot, origin, tile| {
-        if !tile_overlaps(topo, origin, bbox) {
-            return;
-        }
-        let mut at = SourceSampler::new(&src.topo, sv, topo.transform, topo.coords()[slot]);
-        for (n, v) in tile.iter_mut().enumerate() {
-            let l = offset_to_local(n);
-            for a in 0..3 {
-                v[a] = src.vel_mode.apply(v[a], at.face_component(l, a), dt);
-            }
-        }
-    });
-}
-
-/// Replaces each MAC face component `v` of the tiles near the sources by
-/// `op(v, c, w)`, with `c` the control velocity's component and `w` the
-/// tube coverage there (1 without a weight field).
-fn control_faces(
-    state: &mut PyroState,
-    src: &Sources,
-    cv: &Field<Vec3>,
-    bbox: (Vec3, Vec3),
-    op: impl Fn(f32, f32, f32) -> f32 + Sync,
-) {
-    let topo = &state.topo;
-    let weight = src.control_weight.as_ref();
-    par_tiles(topo, &mut state.vel, |slot, origin, tile| {
-        if !tile_overlaps(topo, origin, bbox) {
-            return;
-        }
-        let tc = topo.coords()[slot];
-        let mut ca = SourceSampler::new(&src.topo, cv, topo.transform, tc);
-        let mut wa = weight.map(|w| SourceSampler::new(&src.topo, w, topo.transform, tc));
-        for (n, v) in tile.iter_mut().enumerate() {
-            let l = offset_to_local(n);
-            for a in 0..3 {
-                let w = wa.as_mut().map_or(1.0, |wa| wa.face(l, a));
-                v[a] = op(v[a], ca.face_component(l, a), w);
-            }
-        }
-    });
-}
-
-/// Stage 5: the control field's velocity at `ratio` (thesis §7.2), by the
-/// control's `velocity_mode`, with `w` the tube coverage (0..1):
-///
-/// - `add` (the thesis), by `guide_mode`: added (`add`: u += ratio·w·c·dt/
-///   control_time, the full control velocity once per `control_time`) or as a
-///   turn toward its direction keeping the fire's speed (`direction`, thesis
-///   §9.1 future work);
-/// - `set`: a blend toward the control velocity, u += (c − u)·w·(1 −
-///   e^(−ratio·dt/control_time)): inside the tubes the fire moves *at* the
-///   strands' velocity instead of gaining it every frame, so a control strong
-///   enough to steer does not make the fire race (thesis §9.1's drawback);
-/// - `max`: per component, u ← u + (max(u, ratio·c) − u)·w.
-fn apply_control(
-    p: &PyroParameters,
-    state: &mut PyroState,
-    src: &Sources,
-    scratch: &mut [Field<f32>; 4],
-    dt: f32,
-) {
-    let Some(cv) = &src.control_vel else { return };
-    let Some(bbox) = padded_bbox(&src.topo, src.topo.transform.voxel_size) else {
-        return;
-    };
-    if p.ratio == 0.0 || src.control_mode == SourceMode::None {
-        return;
-    }
-    let gain = p.ratio * dt / p.control_time;
-    let topo = &state.topo;
-    let weight = src.control_weight.as_ref();
-    if matches!(src.control_mode, SourceMode::Set | SourceMode::Max) {
-        // `set`: blend toward the control velocity by the tube coverage ×
-        // `ratio`; `max`: where the tube covers the face, the larger of the
-        // component and `ratio` × the control's.
-        let set = src.control_mode == SourceMode::Set;
-        control_faces(state, src, cv, bbox, |v, c, w| {
-            let w = w.clamp(0.0, 1.0);
-            if w <= 0.0 {
-                v
-            } else if set {
-                v + (c - v) * (w * p.ratio).min(1.0)
-            } else {
-                v + (v.max(p.ratio * c) - v) * w
-            }
-        });
-        return;
-    }
-    match p.guide_mode {
-        GuideMode::Add => control_faces(state, src, cv, bbox, |v, c, w| v + gain * w * c),
-        GuideMode::Direction => {
-            let [sx, sy, sz, _] = scratch;
-            let vel = &state.vel;
-            for (a, out) in [sx, sy, sz].into_iter().enumerate() {
-                par_tiles(topo, out, |slot, origin, tile| {
-                    let mut va = Accessor::new(topo, vel);
-                    let tc = topo.coords()[slot];
-                    let mut ca = SourceSampler::new(&src.topo, cv, topo.transform, tc);
-                    let mut wa =
-                        weight.map(|w| SourceSampler::new(&src.topo, w, topo.transform, tc));
-                    let overlaps = tile_overlaps(topo, origin, bbox);
-                    for (n, o) in tile.iter_mut().enumerate() {
-                        *o = vel.tiles()[slot][n][a];
-                        if !overlaps {
-                            continue;
-                        }
-                        let l = offset_to_local(n);
-                        let fi = (origin + l).as_vec3() - Vec3::AXES[a] * 0.5;
-                        let w = wa.as_mut().map_or(1.0, |wa| wa.face(l, a));
-                        let u = crate::tools::sample::staggered(&mut va, fi);
-                        let c = ca.face(l, a);
-                        if let (Some(uh), Some(ch)) = (u.try_normalize(), c.try_normalize()) {
-                            let t = (gain * w).clamp(0.0, 1.0);
-                            let dir = uh.lerp(ch, t).try_normalize().unwrap_or(uh);
-                            *o = (u.length() * dir)[a];
-                        }
-                    }
-                });
-            }
-            let [sx, sy, sz, _] = &*scratch;
-            set_components(topo, &mut state.vel, [sx, sy, sz]);
-        }
     }
 }
