@@ -35,10 +35,20 @@ fn allowed_per_allocated_voxel(tiles: u64) -> f64 {
     LAYOUT_BYTES * (1.0 + 1.0 / 8.0 + 1.0 / tiles as f64) + 0.5
 }
 /// Resident memory allowed to grow from frame `WARM` to `FRAMES` beyond 3×
-/// the state's peak growth: measured +0.1 and +2.0 MiB in two runs of this
-/// shot (the state grew 0.1 MiB), while a state kept per frame (a leak of
-/// 2 MiB a frame) adds 24 MiB.
+/// the state's peak growth: with [`MMAP_THRESHOLD`] measured −1.7 to −0.2
+/// MiB in six runs of this shot (the state grew 0.06 MiB), while a state
+/// kept per frame (a leak of 2 MiB a frame) adds 24 MiB.
 const RSS_SLACK: f64 = 6.0 * (1u64 << 20) as f64;
+/// glibc's malloc threshold for serving a block by its own mmap, bytes,
+/// fixed for the run (`MALLOC_MMAP_THRESHOLD_`). Left to itself glibc raises
+/// the threshold each time a large block is freed, so later frames' large
+/// buffers come from the heap and stay resident after they are freed: this
+/// shot's resident memory then wandered by ±10 MiB from frame to frame and
+/// its frame-12-to-24 growth ran from −7 to +16 MiB over runs of the same
+/// binary, depending on thread timing. That is the allocator's policy, not
+/// memory the run holds; with the threshold fixed at glibc's default
+/// (128 KiB) resident memory follows what the run holds within ±1.5 MiB.
+const MMAP_THRESHOLD: &str = "131072";
 
 #[test]
 fn memory_tracks_the_active_region() {
@@ -47,7 +57,8 @@ fn memory_tracks_the_active_region() {
     let out = std::env::temp_dir().join(format!("fh-container-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_firehair"));
-    cmd.args(["simulate", "--quiet", "--out"])
+    cmd.env("MALLOC_MMAP_THRESHOLD_", MMAP_THRESHOLD)
+        .args(["simulate", "--quiet", "--out"])
         .arg(&out)
         .args(["--frames", &format!("1-{}", FRAMES + 1)]);
     for s in pipeline_common::COARSE {
