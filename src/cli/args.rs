@@ -74,6 +74,13 @@ pub enum Command {
         resume: bool,
     },
     /// Describe .vdb files: grids, classes, value types, active voxels, ranges, bounds, metadata.
+    ///
+    /// Every file's layout is checked before OpenVDB reads it (masks, lengths, value blocks):
+    /// a cut or corrupt file is refused as "truncated or corrupt: ..." (exit code 2). A grid
+    /// that would take more than 512 MiB in memory once read (MAX_GRID_BYTES: its leaves,
+    /// active tiles counted as the leaves they split into, node tables), or a file whose
+    /// grids together would take more than 1 GiB (MAX_FILE_BYTES), is refused the same way,
+    /// naming the grid and both numbers. render and score read files alike.
     Inspect {
         /// Files to describe.
         #[arg(required = true)]
@@ -98,6 +105,10 @@ pub enum Command {
     /// Several inputs write into OUT/<input name>/; with --sheet they are laid
     /// side by side, e.g. `firehair render A B C D --frames 24,48 --sheet fig.png`
     /// (a column per cache, a row per frame, thesis Fig 8.31).
+    ///
+    /// Files are read as `inspect` reads them: a corrupt file, a grid over 512 MiB in
+    /// memory (MAX_GRID_BYTES) or a file over 1 GiB (MAX_FILE_BYTES) is refused (exit code 2)
+    /// before OpenVDB allocates it.
     Render {
         /// Cache folders or .vdb files.
         #[arg(required = true, value_name = "INPUT")]

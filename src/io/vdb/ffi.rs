@@ -221,10 +221,14 @@ impl Drop for File {
 }
 
 impl File {
-    pub fn open(path: &Path) -> Result<Self, String> {
+    /// Opens and reads `path`, refusing a grid over `max_grid_bytes` or a
+    /// file over `max_file_bytes` of memory (worked out before reading).
+    pub fn open(path: &Path, max_grid_bytes: u64, max_file_bytes: u64) -> Result<Self, String> {
         let p = path_cstring(path)?;
         let mut f = std::ptr::null_mut();
-        check(unsafe { sys::fh_vdb_file_open(p.as_ptr(), &mut f) })?;
+        check(unsafe {
+            sys::fh_vdb_file_open(p.as_ptr(), max_grid_bytes, max_file_bytes, &mut f)
+        })?;
         Ok(File(f))
     }
 
@@ -294,7 +298,7 @@ mod tests {
         // The same writer still writes a whole file where there is room.
         let path = std::env::temp_dir().join(format!("fh-ffi-full-{}.vdb", std::process::id()));
         w.write(&path, 0).unwrap();
-        assert!(File::open(&path).is_ok());
+        assert!(File::open(&path, u64::MAX, u64::MAX).is_ok());
         std::fs::remove_file(&path).unwrap();
     }
 }

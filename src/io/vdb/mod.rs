@@ -62,6 +62,19 @@ pub use write::{
 #[cfg(doc)]
 use crate::grid::{Field, Topology};
 
+/// The most memory one grid may take once read (512 MiB): its leaves at
+/// 8³ values each, active tiles counted as the leaves reading splits them
+/// into, plus OpenVDB's node tables. [`read`] (and so `inspect`, `render`
+/// and `score`) works this out from the file's masks before OpenVDB
+/// allocates anything and refuses a grid over it (exit code 2). A grid at
+/// the simulator's default `pyro.max_active_voxels` (32 M voxels; a `vel`
+/// grid of 12-byte values is about 390 MB) fits; a 1,000-frame walk's
+/// grids hold about 60 k voxels (under 1 MB).
+pub const MAX_GRID_BYTES: u64 = 512 << 20;
+
+/// The most memory all grids of one file may take together once read (1 GiB).
+pub const MAX_FILE_BYTES: u64 = 1 << 30;
+
 /// Version of the OpenVDB library linked in, e.g. "10.0.1".
 pub fn openvdb_version() -> String {
     ffi::library_version()

@@ -228,8 +228,16 @@ fn to_field<T: GridValue>(
     Ok((topo, field))
 }
 
-/// Reads every grid (fully) and the metadata of a `.vdb` file.
+/// Reads every grid (fully) and the metadata of a `.vdb` file. A grid that
+/// would take more than [`MAX_GRID_BYTES`](super::MAX_GRID_BYTES) in memory,
+/// or a file over [`MAX_FILE_BYTES`](super::MAX_FILE_BYTES), is refused
+/// before anything is read, as is a file whose masks, lengths or value
+/// blocks are impossible (`truncated or corrupt: …`).
 pub fn read(path: &Path) -> Result<VdbFile, VdbError> {
+    read_within(path, super::MAX_GRID_BYTES, super::MAX_FILE_BYTES)
+}
+
+fn read_within(path: &Path, max_grid_bytes: u64, max_file_bytes: u64) -> Result<VdbFile, VdbError> {
     let fail = |reason: String| VdbError::Read {
         path: path.to_path_buf(),
         reason,
@@ -237,12 +245,14 @@ pub fn read(path: &Path) -> Result<VdbFile, VdbError> {
     if !path.is_file() {
         return Err(fail("no such file".into()));
     }
-    let mut file = ffi::File::open(path).map_err(fail)?;
+    let mut file = ffi::File::open(path, max_grid_bytes, max_file_bytes).map_err(fail)?;
     let metadata = file.meta().entries().map_err(fail)?;
     let compression_flags = file.compression();
-    let grids = file
-        .grids()
-        .map_err(fail)?
+    let handles = file.grids().map_err(fail)?;
+    // Each grid's OpenVDB tree is freed once copied (the handles hold the
+    // last references), so the copies never hold every grid twice.
+    drop(file);
+    let grids = handles
         .into_iter()
         .map(|g| read_grid(g).map_err(fail))
         .collect::<Result<_, _>>()?;
@@ -303,7 +313,8 @@ fn read_leaves<T: GridValue>(
 ) -> Result<Vec<Leaf<T>>, String> {
     (0..count)
         .map(|i| {
-            let mut values = Box::new([T::default(); TILE_VOXELS]);
+            let mut values = try_leaf_box::<T>()
+                .ok_or_else(|| format!("out of memory at leaf {i} of {count}"))?;
             let (origin, mask) = g.read_leaf(i, floats(&mut values))?;
             Ok(Leaf {
                 origin,
@@ -312,4 +323,72 @@ fn read_leaves<T: GridValue>(
             })
         })
         .collect()
+}
+
+/// A leaf's value array, or `None` when the allocation fails (instead of
+/// aborting the process).
+fn try_leaf_box<T: GridValue>() -> Option<Box<[T; TILE_VOXELS]>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(TILE_VOXELS).ok()?;
+    v.resize(TILE_VOXELS, T::default());
+    v.into_boxed_slice().try_into().ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::vdb::{write, FileOptions, GridToWrite};
+
+    #[test]
+    fn a_grid_or_file_over_the_memory_budget_is_refused_naming_both_numbers() {
+        let mut topo = Topology::new(Transform::new(0.1, Vec3::ZERO));
+        topo.insert_tiles([IVec3::ZERO]);
+        let d = Field::new(&topo, 0.5f32);
+        let v = Field::new(&topo, Vec3::X);
+        let dir = std::env::temp_dir().join(format!("fh-vdb-budget-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("fire.0001.vdb");
+        let grids = [
+            GridToWrite::scalar("density", &topo, &d),
+            GridToWrite::vector("vel", &topo, &v),
+        ];
+        write(&path, &grids, &FileOptions::new(1, 24.0, "h")).unwrap();
+        assert_eq!(read(&path).unwrap().grids.len(), 2);
+        // One leaf of 4-byte values (2,048 + 96 bytes) under one 16³ node
+        // (4,096 8-byte slots + 1,024) under one 32³ node (32,768 + 8,192).
+        let density = 2144 + 33792 + 270336;
+        let err = read_within(&path, density - 1, u64::MAX)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            err,
+            format!(
+                "cannot read {}: grid \"density\" would take {density} bytes in memory (1 leaves of 8^3 \
+                 4-byte values, active tiles included), over the reader's budget of {} bytes a grid",
+                path.display(),
+                density - 1
+            )
+        );
+        assert!(
+            read_within(&path, density, density).is_err(),
+            "vel is over the file budget"
+        );
+        // 12-byte values: a 6,240-byte leaf, 12-byte node slots.
+        let vel = 6240 + 50176 + 401408;
+        let err = read_within(&path, vel, density + vel - 1)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.ends_with(&format!(
+                "grid \"vel\" would take {vel} bytes in memory (1 leaves of 8^3 12-byte values, \
+                 active tiles included), bringing the file to {} bytes, over the reader's budget of \
+                 {} bytes a file",
+                density + vel,
+                density + vel - 1
+            )),
+            "{err}"
+        );
+        assert!(read_within(&path, vel, density + vel).is_ok());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -155,10 +155,14 @@ int fh_vdb_writer_write(const FhVdbWriter *writer, const char *path, uint32_t co
 
 /* ---- reading ---- */
 /* Reads every grid. The file's layout is checked first: a file shorter than
- * its grid descriptors say, or with an impossible descriptor, fails with a
- * message starting "truncated or corrupt: ". Messages are at most about 1000
- * bytes of printable ASCII. */
-int fh_vdb_file_open(const char *path, FhVdbFile **out);
+ * its grid descriptors say, or with an impossible descriptor, mask, metadata
+ * length or value block, fails with a message starting "truncated or
+ * corrupt: ". A grid that would take more than `max_grid_bytes` in memory
+ * (leaves, active tiles split into leaves, node tables), or a file whose
+ * grids together would take more than `max_file_bytes`, is refused before
+ * OpenVDB allocates it, naming the grid and both numbers. Messages are at
+ * most about 1000 bytes of printable ASCII. */
+int fh_vdb_file_open(const char *path, uint64_t max_grid_bytes, uint64_t max_file_bytes, FhVdbFile **out);
 void fh_vdb_file_free(FhVdbFile *file);
 size_t fh_vdb_file_grid_count(const FhVdbFile *file);
 /* A new handle on grid `index` (free it with fh_vdb_grid_free). */

@@ -14,6 +14,7 @@
 #include <openvdb/tree/LeafManager.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <fcntl.h>
@@ -96,6 +97,23 @@ template <typename F> int guard(F &&body) {
 
 [[noreturn]] void fail(const std::string &why) { throw std::runtime_error(why); }
 
+// Empties the trees only `grids` hold before their destructors run:
+// Tree::clear allocates a list of its nodes, and a std::bad_alloc thrown
+// from inside a destructor ends the process (std::terminate). Here it is
+// caught; a tree that cannot be emptied is left allocated (leaked) rather
+// than destroyed, so no free function can abort.
+template <typename Ptrs> bool release_trees(Ptrs &grids) {
+    for (auto &g : grids) {
+        if (!g || g.use_count() != 1) continue;
+        try {
+            g->clear();
+        } catch (...) {
+            return false;
+        }
+    }
+    return true;
+}
+
 void need(const void *p, const char *what) {
     if (!p) fail(std::string("null ") + what);
 }
@@ -124,7 +142,7 @@ template <typename GridT, int N> struct Leaves {
 
     static void collect(FhVdbGrid &h) {
         auto &tree = static_cast<GridT &>(*h.grid).tree();
-        tree.voxelizeActiveTiles();
+        tree.voxelizeActiveTiles(/*threaded=*/false); // no allocation on a TBB worker
         h.leaves.clear();
         for (auto it = tree.cbeginLeaf(); it; ++it) h.leaves.push_back(it.getLeaf());
     }
@@ -389,121 +407,7 @@ struct CheckedWriter : openvdb::io::Archive {
     }
 };
 
-// A file read shorter than its grid descriptors say, or with a descriptor
-// that cannot be one: the message every such check gives.
-[[noreturn]] void corrupt(const std::string &why) { fail("truncated or corrupt: " + why); }
-
-// Walks a file's layout before OpenVDB reads it, with every length and
-// offset checked against the file's size: the header, the file metadata
-// (skipped), and each grid's descriptor, whose end offset must lie within
-// the file. A file cut anywhere fails here with a clear message instead of
-// OpenVDB reading past the end (it does not check its reads, and then
-// allocates or quotes garbage). Keeps the compression flags of every grid
-// (since file format 222 they are stored per grid, not in the header).
-struct LayoutCheck : openvdb::io::Archive {
-    uint32_t first_compression = 0;
-    // (grid name without its descriptor suffix, compression flags), in file order.
-    std::vector<std::pair<std::string, uint32_t>> grid_compression;
-
-    void check(const std::string &path) {
-        std::ifstream is(path, std::ios_base::in | std::ios_base::binary);
-        if (!is) fail("cannot open the file: " + os_error(errno));
-        is.seekg(0, std::ios_base::end);
-        size_ = static_cast<int64_t>(is.tellg());
-        is.seekg(0, std::ios_base::beg);
-        is.exceptions(std::ios_base::badbit | std::ios_base::failbit | std::ios_base::eofbit);
-        const char *where = "its header";
-        try {
-            readHeader(is);
-            setFormatVersion(is);
-            setLibraryVersion(is);
-            setDataCompression(is);
-            first_compression = compression();
-            where = "its metadata";
-            skip_metadata(is);
-            where = "its grid count";
-            const int32_t count = read_pod<int32_t>(is);
-            if (count < 0 || count > remaining(is))
-                corrupt(std::to_string(count) + " grids cannot fit in the " + std::to_string(remaining(is)) +
-                        " bytes left of " + std::to_string(size_));
-            for (int32_t i = 0; i < count; ++i) {
-                where = "a grid descriptor";
-                read_grid_descriptor(is, i);
-                if (!inputHasGridOffsets()) return; // a stream: grids follow in order, unindexed
-            }
-        } catch (const std::ios_base::failure &) {
-            corrupt(std::string("the file ends inside ") + where + " (" + std::to_string(size_) + " bytes)");
-        }
-    }
-
-  private:
-    int64_t size_ = 0;
-
-    int64_t remaining(std::istream &is) { return size_ - static_cast<int64_t>(is.tellg()); }
-
-    template <typename T> T read_pod(std::istream &is) {
-        T v{};
-        is.read(reinterpret_cast<char *>(&v), sizeof v);
-        return v;
-    }
-
-    // A length-prefixed string no longer than the rest of the file or `max`.
-    std::string read_string(std::istream &is, uint32_t max, const char *what) {
-        const int64_t at = static_cast<int64_t>(is.tellg());
-        const uint32_t n = read_pod<uint32_t>(is);
-        if (n > max || int64_t(n) > remaining(is))
-            corrupt(std::string(what) + " at byte " + std::to_string(at) + " claims " + std::to_string(n) +
-                    " bytes");
-        std::string s(n, '\0');
-        if (n) is.read(&s[0], n);
-        return s;
-    }
-
-    void skip_metadata(std::istream &is) {
-        const uint32_t count = read_pod<uint32_t>(is);
-        if (int64_t(count) * 12 > remaining(is))
-            corrupt(std::to_string(count) + " metadata entries cannot fit in the " + std::to_string(remaining(is)) +
-                    " bytes left of " + std::to_string(size_));
-        for (uint32_t i = 0; i < count; ++i) {
-            read_string(is, 1 << 16, "a metadata name");
-            read_string(is, 1 << 10, "a metadata type");
-            read_string(is, UINT32_MAX, "a metadata value");
-        }
-    }
-
-    void read_grid_descriptor(std::istream &is, int32_t index) {
-        const std::string unique = read_string(is, 1 << 16, "a grid name");
-        const std::string name = printable(unique, 64);
-        std::string type = read_string(is, 1 << 10, "a grid type");
-        if (fileVersion() >= openvdb::OPENVDB_FILE_VERSION_GRID_INSTANCING)
-            read_string(is, 1 << 16, "an instance parent name");
-        const std::string half = "_HalfFloat"; // io::GridDescriptor's suffix
-        if (type.size() > half.size() && type.compare(type.size() - half.size(), half.size(), half) == 0)
-            type.resize(type.size() - half.size());
-        if (!GridBase::isRegistered(type))
-            corrupt("grid " + std::to_string(index) + " (\"" + name + "\") has unknown type \"" +
-                    printable(type, 64) + "\"");
-        if (!inputHasGridOffsets()) return;
-        const int64_t grid_pos = read_pod<int64_t>(is);
-        const int64_t block_pos = read_pod<int64_t>(is);
-        const int64_t end_pos = read_pod<int64_t>(is);
-        const int64_t here = static_cast<int64_t>(is.tellg());
-        const bool ordered = grid_pos == here && end_pos >= grid_pos &&
-                             (block_pos == 0 || (block_pos >= grid_pos && block_pos <= end_pos));
-        if (!ordered)
-            corrupt("grid \"" + name + "\" has offsets " + std::to_string(grid_pos) + ", " +
-                    std::to_string(block_pos) + ", " + std::to_string(end_pos) + " after its descriptor at byte " +
-                    std::to_string(here));
-        if (end_pos > size_)
-            corrupt("grid \"" + name + "\" ends at byte " + std::to_string(end_pos) + " but the file has " +
-                    std::to_string(size_) + " bytes");
-        readGridCompression(is);
-        const uint32_t flags = openvdb::io::getDataCompression(is);
-        if (index == 0) first_compression = flags;
-        grid_compression.emplace_back(openvdb::io::GridDescriptor::stripSuffix(unique), flags);
-        is.seekg(end_pos, std::ios_base::beg);
-    }
-};
+#include "layout_check.hpp"
 
 } // namespace
 
@@ -534,7 +438,18 @@ int fh_vdb_grid_new(int value_type, double voxel_size, const double translation[
     });
 }
 
-void fh_vdb_grid_free(FhVdbGrid *grid) { delete grid; }
+void fh_vdb_grid_free(FhVdbGrid *grid) {
+    if (!grid) return;
+    bool emptied = true;
+    if (grid->grid && grid->grid.use_count() == 1) {
+        try {
+            grid->grid->clear(); // see release_trees
+        } catch (...) {
+            emptied = false;
+        }
+    }
+    if (emptied) delete grid; // else leaked rather than aborting
+}
 
 int fh_vdb_grid_set_name(FhVdbGrid *grid, const char *name) {
     return guard([&] {
@@ -722,7 +637,7 @@ int fh_vdb_writer_new(FhVdbWriter **out) {
     });
 }
 
-void fh_vdb_writer_free(FhVdbWriter *writer) { delete writer; }
+void fh_vdb_writer_free(FhVdbWriter *writer) { delete writer; } // its grids are the handles' (freed there)
 
 int fh_vdb_writer_add_grid(FhVdbWriter *writer, const FhVdbGrid *grid) {
     return guard([&] {
@@ -746,11 +661,13 @@ int fh_vdb_writer_write(const FhVdbWriter *writer, const char *path, uint32_t co
     });
 }
 
-int fh_vdb_file_open(const char *path, FhVdbFile **out) {
+int fh_vdb_file_open(const char *path, uint64_t max_grid_bytes, uint64_t max_file_bytes, FhVdbFile **out) {
     return guard([&] {
         need(path, "path");
         need(out, "output handle");
         LayoutCheck layout;
+        layout.max_grid_bytes = max_grid_bytes;
+        layout.max_file_bytes = max_file_bytes;
         layout.check(path);
         openvdb::io::File file(path);
         file.open(/*delayLoad=*/false);
@@ -772,7 +689,9 @@ int fh_vdb_file_open(const char *path, FhVdbFile **out) {
     });
 }
 
-void fh_vdb_file_free(FhVdbFile *file) { delete file; }
+void fh_vdb_file_free(FhVdbFile *file) {
+    if (file && release_trees(file->grids)) delete file;
+}
 
 size_t fh_vdb_file_grid_count(const FhVdbFile *file) { return file ? file->grids.size() : 0; }
 

@@ -247,6 +247,8 @@ unsafe extern "C" {
 unsafe extern "C" {
     pub fn fh_vdb_file_open(
         path: *const ::std::os::raw::c_char,
+        max_grid_bytes: u64,
+        max_file_bytes: u64,
         out: *mut *mut FhVdbFile,
     ) -> ::std::os::raw::c_int;
 }
