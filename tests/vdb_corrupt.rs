@@ -124,8 +124,9 @@ fn run(args: &[&str]) -> (Option<i32>, String) {
     )
 }
 
-/// `inspect` and `render` of `bytes` exit 2 with one line containing `want`.
-fn refused(dir: &Path, case: &str, bytes: &[u8], want: &str) {
+/// `inspect` and `render` of `bytes` exit 2 with one line containing
+/// `want` and write nothing; else what went wrong.
+fn refused(dir: &Path, case: &str, bytes: &[u8], want: &str) -> Result<(), String> {
     let file = dir.join(format!("{case}.0007.vdb"));
     std::fs::write(&file, bytes).unwrap();
     let f = file.to_str().unwrap();
@@ -145,16 +146,21 @@ fn refused(dir: &Path, case: &str, bytes: &[u8], want: &str) {
     for args in [&["inspect", f][..], &render[..]] {
         let (code, err) = run(args);
         let head = format!("error: cannot read {f}: ");
-        assert_eq!(code, Some(2), "{case}: `{}`: {err}", args.join(" "));
-        assert_eq!(err.lines().count(), 1, "{case}: {err}");
-        assert!(
-            err.starts_with(&head) && err.contains(want),
-            "{case}: want {want:?}: {err}"
-        );
+        let one_line = err.lines().count() == 1;
+        if code != Some(2) || !one_line || !err.starts_with(&head) || !err.contains(want) {
+            return Err(format!(
+                "{case}: `{}`: exit {code:?}, want 2 and {want:?}: {}",
+                args[0],
+                err.trim_end()
+            ));
+        }
     }
     // `render` makes its output folder first; no image may be in it.
     let written = std::fs::read_dir(&out).map_or(0, |d| d.count());
-    assert_eq!(written, 0, "{case}: render wrote into {}", out.display());
+    if written > 0 {
+        return Err(format!("{case}: render wrote into {}", out.display()));
+    }
+    Ok(())
 }
 
 #[test]
@@ -166,6 +172,12 @@ fn the_fuzz_crashes_are_refused_before_openvdb_reads() {
         3
     );
     let at = density(&whole);
+    let mut failed = Vec::new();
+    let mut check = |case: &str, bytes: &[u8], want: &str| {
+        if let Err(e) = refused(&dir, case, bytes, want) {
+            failed.push(e);
+        }
+    };
     // OpenVDB stores each leaf's values after one mask-compression code: 0
     // (no inactive values) here, so the block size follows it.
     assert_eq!(whole[at.first_leaf + 64], 0);
@@ -175,30 +187,19 @@ fn the_fuzz_crashes_are_refused_before_openvdb_reads() {
     // "free(): invalid pointer" or a segfault).
     let mut b = whole.clone();
     b[at.child_mask + 4000] = 0x10;
-    refused(
-        &dir,
-        "child-bit",
-        &b,
-        "truncated or corrupt: grid \"density\": ",
-    );
+    check("child-bit", &b, "truncated or corrupt: grid \"density\": ");
 
     // Eight value-mask bits (fuzz cases 0, 132: eight 128³ active tiles
     // read as values from the bytes after them).
     let mut b = whole.clone();
     b[at.value_mask + 4000] = 0xff;
-    refused(
-        &dir,
-        "value-bits",
-        &b,
-        "truncated or corrupt: grid \"density\": ",
-    );
+    check("value-bits", &b, "truncated or corrupt: grid \"density\": ");
 
     // A metadata value of 905,969,664 bytes (fuzz case 123: OpenVDB
     // allocated it and failed after 2 s at the cap).
     let mut b = whole.clone();
     b[at.first_meta_len..at.first_meta_len + 4].copy_from_slice(&0x3600_0000u32.to_le_bytes());
-    refused(
-        &dir,
+    check(
         "meta-length",
         &b,
         "claims 905969664 bytes, past the end at byte",
@@ -209,8 +210,7 @@ fn the_fuzz_crashes_are_refused_before_openvdb_reads() {
     let mut b = whole.clone();
     let size = at.first_leaf + 65;
     b[size..size + 8].copy_from_slice(&(-4096i64).to_le_bytes());
-    refused(
-        &dir,
+    check(
         "raw-block",
         &b,
         "are a raw block of 4096 bytes, not the 1024 its masks give",
@@ -220,12 +220,12 @@ fn the_fuzz_crashes_are_refused_before_openvdb_reads() {
     // nodes until the 2 GiB cap; Rust then aborted allocating a leaf).
     let mut b = whole.clone();
     b[at.root_children..at.root_children + 4].copy_from_slice(&100_000u32.to_le_bytes());
-    refused(
-        &dir,
+    check(
         "root-children",
         &b,
         "its root claims 0 tiles and 100000 children, more than the",
     );
 
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
