@@ -3,7 +3,11 @@
 // One translation unit (OpenVDB's headers are slow to compile). Every
 // extern "C" function runs its body through guard(), which turns any C++
 // exception into FH_VDB_ERROR plus a thread-local message, so nothing
-// unwinds or aborts across the C boundary.
+// unwinds or aborts across the C boundary. The free functions empty a tree
+// before its destructor runs (release_trees), and reading splits active
+// tiles on the calling thread, so no std::bad_alloc is thrown where it
+// cannot be caught (a destructor, a TBB worker). Files are checked before
+// OpenVDB reads them (layout_check.hpp).
 
 #include "firehair_vdb.h"
 
