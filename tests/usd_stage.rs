@@ -4,7 +4,9 @@
 //! every field resolves to a `.vdb` holding its grid at every frame, that
 //! the curves equal the OBJ strands exactly, that the time codes cover the
 //! frames, and that Pixar's validators pass. Tampering with a strand after
-//! the stage is written makes the same check fail.
+//! the stage is written makes the same check fail. A mesh head
+//! (`groom.scalp = "mesh"`) is on the stage as that OBJ, moved by the head's
+//! pose, and no sphere.
 //!
 //! The interpreter is `$FIREHAIR_USD_PYTHON`, else `target/usd-venv/bin/python`
 //! (made by `python3 -m venv --system-site-packages target/usd-venv &&
@@ -36,12 +38,18 @@ fn usd_python() -> PathBuf {
 
 /// Runs the usd-core check on a stage of frames `first..=last`.
 fn check(stage: &Path, first: u32, last: u32, fov: f32) -> Output {
+    check_with(stage, first, last, fov, &[])
+}
+
+/// As [`check`], with more arguments for the script.
+fn check_with(stage: &Path, first: u32, last: u32, fov: f32, more: &[&str]) -> Output {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/usd/check_stage.py");
     Command::new(usd_python())
         .arg(script)
         .arg(stage)
         .args(["--first", &first.to_string(), "--last", &last.to_string()])
         .args(["--fps", "24", "--fov", &fov.to_string()])
+        .args(more)
         .output()
         .unwrap()
 }
@@ -167,4 +175,67 @@ fn the_stage_is_optional_and_bad_folders_are_user_errors() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("scene.toml"));
     std::fs::remove_dir_all(&dir).unwrap();
     std::fs::remove_dir_all(&empty).unwrap();
+}
+
+#[test]
+fn a_mesh_head_is_the_obj_on_the_stage() {
+    let dir = temp("mesh");
+    std::fs::create_dir_all(&dir).unwrap();
+    // A tall box (quads, so the stage holds their triangles) around the head
+    // centre, and one triangle's corner given by a negative index.
+    let obj = dir.join("head.obj");
+    let mut text = String::new();
+    for i in 0..8 {
+        let s = |b: usize| if i >> b & 1 == 1 { 1.0 } else { -1.0 };
+        text += &format!("v {} {} {}\n", 0.07 * s(0), 1.62 + 0.15 * s(1), 0.09 * s(2));
+    }
+    text += "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 -3\n";
+    std::fs::write(&obj, &text).unwrap();
+    let (d, o) = (dir.to_str().unwrap(), obj.to_str().unwrap());
+    let mesh = format!("groom.mesh={o}");
+    let mut args = vec!["simulate", "-q", "-o", d, "--frames", "1-2"];
+    args.extend(COARSE);
+    args.extend(["--set", "groom.scalp=mesh", "--set", &mesh]);
+    args.extend(["--set", "character.motion=dance"]);
+    let out = firehair(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stage = dir.join("firehair.usda");
+    let head = ["--head-mesh", o];
+    let c = check_with(&stage, 1, 2, 35.0, &head);
+    let report = String::from_utf8_lossy(&c.stdout);
+    assert!(
+        c.status.success(),
+        "{report}{}",
+        String::from_utf8_lossy(&c.stderr)
+    );
+    let usda = std::fs::read_to_string(&stage).unwrap();
+    assert!(usda.contains("def Xform \"Head\"") && !usda.contains("def Sphere"));
+
+    // The check sees a mesh that is not the OBJ, and a sphere where a mesh should be.
+    let moved = text.replacen("v -0.07", "v -0.08", 1);
+    assert_ne!(moved, text);
+    std::fs::write(&obj, moved).unwrap();
+    let c = check_with(&stage, 1, 2, 35.0, &head);
+    let report = String::from_utf8_lossy(&c.stdout);
+    assert!(
+        !c.status.success() && report.contains("points differ"),
+        "{report}"
+    );
+    std::fs::write(&obj, &text).unwrap();
+    let sphere = dir.join("sphere");
+    let s = sphere.to_str().unwrap();
+    let mut args = vec!["simulate", "-q", "-o", s, "--frames", "1-2"];
+    args.extend(COARSE);
+    assert!(firehair(&args).status.success());
+    let c = check_with(&sphere.join("firehair.usda"), 1, 2, 35.0, &head);
+    let report = String::from_utf8_lossy(&c.stdout);
+    assert!(
+        !c.status.success() && report.contains("the head is a Sphere"),
+        "{report}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

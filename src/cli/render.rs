@@ -9,10 +9,9 @@
 use std::collections::{BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
-use firehair::hair::character::Shape;
-use firehair::hair::CharacterAtFrames;
 use firehair::progress::{Progress, ProgressMode};
 use firehair::render::cache::{self, cache_name, frame_of, scene_file_for, CacheRenderError};
+use firehair::render::character::{Figure, FigureAtFrames};
 use firehair::render::sheet::{labelled_sheet, Raster, SheetCell};
 use firehair::render::{contact_sheet, RenderParameters};
 use firehair::scene::Scene;
@@ -71,7 +70,7 @@ pub fn cache_files(input: &Path, frames: Option<&[(u32, u32)]>) -> Result<Vec<Pa
 /// A cache's render settings: its scene's `[render]` and its character.
 struct Look {
     params: RenderParameters,
-    character: Option<CharacterAtFrames>,
+    character: Option<FigureAtFrames>,
 }
 
 /// Finds and loads each cache file's scene once.
@@ -104,7 +103,7 @@ impl Looks<'_> {
             }
             let character = match scene.render.character {
                 true => Some(
-                    CharacterAtFrames::new(scene.hair_sections())
+                    FigureAtFrames::new(scene.hair_sections())
                         .map_err(|e| input(format!("{}: the character: {e}", key.display())))?,
                 ),
                 false => None,
@@ -119,11 +118,11 @@ impl Looks<'_> {
     }
 }
 
-/// The character's shapes of a look at a file's frame (none without a frame number).
-fn shapes(look: &Look, file: &Path) -> Vec<Shape> {
+/// The character of a look at a file's frame (none without a frame number).
+fn figure<'a>(look: &'a Look, file: &Path) -> Figure<'a> {
     match (&look.character, frame_of(file)) {
-        (Some(c), Some(frame)) => c.shapes(frame),
-        _ => Vec::new(),
+        (Some(c), Some(frame)) => c.figure(frame),
+        _ => Figure::default(),
     }
 }
 
@@ -189,15 +188,16 @@ pub fn render(job: &RenderJob<'_>) -> Result<(), RenderFailure> {
         let mut thumbs = Vec::new();
         for f in files {
             let look = looks.look(f, &mut progress)?;
-            let img = cache::render_vdb_with_character(f, &look.params, &shapes(look, f)).map_err(
-                |e| match e {
-                    // A broken or unsupported cache file is bad input.
-                    CacheRenderError::Read(_) | CacheRenderError::Unsupported { .. } => {
-                        RenderFailure::Input(e.to_string())
+            let img =
+                cache::render_vdb_with_figure(f, &look.params, &figure(look, f)).map_err(|e| {
+                    match e {
+                        // A broken or unsupported cache file is bad input.
+                        CacheRenderError::Read(_) | CacheRenderError::Unsupported { .. } => {
+                            RenderFailure::Input(e.to_string())
+                        }
+                        _ => run(e.to_string()),
                     }
-                    _ => run(e.to_string()),
-                },
-            )?;
+                })?;
             let stem = f
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())

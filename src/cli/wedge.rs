@@ -16,8 +16,8 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use clap::Args;
-use firehair::hair::CharacterAtFrames;
-use firehair::render::cache::render_vdb_with_character;
+use firehair::render::cache::render_vdb_with_figure;
+use firehair::render::character::{Figure, FigureAtFrames};
 use firehair::render::sheet::{labelled_sheet, Raster, SheetCell};
 use firehair::scene::{reference, Scene};
 use firehair::wedge::{self, Manifest, Vary};
@@ -246,14 +246,16 @@ pub fn write_sheet(dir: &Path) -> Result<PathBuf, String> {
         let scene_file = folder.join(format!("{}.scene.toml", m.name));
         let scene = Scene::load(&scene_file).map_err(|e| e.to_string())?;
         let character = match scene.render.character {
-            true => Some(CharacterAtFrames::new(scene.hair_sections())?),
+            true => Some(FigureAtFrames::new(scene.hair_sections())?),
             false => None,
         };
         let mut row = Vec::new();
         for &frame in &m.sheet_frames {
             let file = folder.join(scene.output.frame_file(frame));
-            let shapes = character.as_ref().map_or(Vec::new(), |c| c.shapes(frame));
-            let cell = match render_vdb_with_character(&file, &scene.render, &shapes) {
+            let figure = character
+                .as_ref()
+                .map_or(Figure::default(), |c| c.figure(frame));
+            let cell = match render_vdb_with_figure(&file, &scene.render, &figure) {
                 Ok(img) => {
                     let score = super::score::sheet_label(&file, frame);
                     let score = score.split_once('\n').map_or("", |(_, s)| s);

@@ -23,7 +23,8 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{render_with_character, Image, RenderError, RenderParameters, Volume};
+use super::character::Figure;
+use super::{render_with_figure, Image, RenderError, RenderParameters, Volume};
 use crate::hair::character::Shape;
 use crate::io::vdb::{self, Leaves};
 
@@ -79,14 +80,25 @@ pub fn render_vdb(path: &Path, params: &RenderParameters) -> Result<Image, Cache
 }
 
 /// Renders one cached frame with the character's `shapes` (see
-/// [`render_with_character`]).
+/// [`super::render_with_character`]).
 pub fn render_vdb_with_character(
     path: &Path,
     params: &RenderParameters,
     shapes: &[Shape],
 ) -> Result<Image, CacheRenderError> {
+    render_vdb_with_figure(path, params, &Figure::of_shapes(shapes))
+}
+
+/// Renders one cached frame with the character as a [`Figure`] (see
+/// [`super::render_with_figure`]; a mesh head from
+/// [`super::character::FigureAtFrames`]).
+pub fn render_vdb_with_figure(
+    path: &Path,
+    params: &RenderParameters,
+    figure: &Figure,
+) -> Result<Image, CacheRenderError> {
     let volume = load_volume(path)?;
-    Ok(render_with_character(&volume, params, shapes)?)
+    Ok(render_with_figure(&volume, params, figure)?)
 }
 
 /// The `.vdb` files of a cache folder whose frame number (`None` without

@@ -1,7 +1,9 @@
-//! The character in the render: the head sphere and the neck and torso
-//! capsules ([`Shape`]) ray-traced exactly and drawn as a dark Lambert
-//! surface (albedo `character_color`, light from `light_direction` plus
-//! `character_ambient`) that hides the fire behind it.
+//! The character in the render: the head (the sphere, or the scene's head
+//! mesh, [`super::mesh_head`]) and the neck and torso capsules ([`Shape`])
+//! ray-traced exactly and drawn as a dark Lambert surface (albedo
+//! `character_color`, light from `light_direction` plus `character_ambient`)
+//! that hides the fire behind it. A [`Figure`] is what one frame draws;
+//! [`FigureAtFrames`] poses it at a cache's frames, its mesh loaded once.
 //!
 //! Ray–sphere: the smaller root of `|o + t d − c|² = r²`. Ray–capsule: the
 //! capsule is the union of a cylinder of radius `r` around segment a–b and
@@ -24,11 +26,17 @@
 //! assert!((hit.t - 4.0).abs() < 1e-5 && hit.normal == Vec3::Z);
 //! ```
 
+use std::path::Path;
+
 use glam::{Vec3, Vec4};
 
 use super::camera::Camera;
+use super::mesh_head::MeshHead;
 use super::RenderParameters;
-use crate::hair::character::Shape;
+use crate::files::obj::ObjData;
+use crate::hair::character::{Pose, Shape};
+use crate::hair::parameters::Scalp;
+use crate::hair::{CharacterAtFrames, GroomParameters, HairSections};
 
 /// Where a ray first meets the character.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -119,6 +127,103 @@ pub fn first_hit(shapes: &[Shape], o: Vec3, d: Vec3) -> Option<Hit> {
     })
 }
 
+/// The character as one frame draws it: the analytic shapes and, for a mesh
+/// head, the mesh placed by the head's pose (the head sphere then left out).
+#[derive(Debug, Clone, Default)]
+pub struct Figure<'a> {
+    /// Spheres and capsules (world space).
+    pub shapes: Vec<Shape>,
+    /// The head mesh (character space) and the pose that puts it in the world.
+    pub head: Option<(&'a MeshHead, Pose)>,
+}
+
+impl Figure<'_> {
+    /// The figure of `shapes` alone.
+    pub fn of_shapes(shapes: &[Shape]) -> Figure<'static> {
+        Figure {
+            shapes: shapes.to_vec(),
+            head: None,
+        }
+    }
+
+    /// Whether there is nothing to draw.
+    pub fn is_empty(&self) -> bool {
+        self.shapes.is_empty() && self.head.is_none()
+    }
+
+    /// The nearest hit of the ray `o + t d` (`d` unit) with the shapes or the mesh.
+    pub fn first_hit(&self, o: Vec3, d: Vec3) -> Option<Hit> {
+        let mut best = first_hit(&self.shapes, o, d);
+        if let Some((mesh, pose)) = &self.head {
+            if let Some((t, normal)) = mesh.hit(pose, o, d) {
+                if best.map_or(true, |b| t < b.t) {
+                    best = Some(Hit { t, normal });
+                }
+            }
+        }
+        best
+    }
+}
+
+/// The OBJ file the render and the USD stage draw as the head: `groom.mesh`
+/// when `groom.scalp = "mesh"` (the hair grows on it, whether or not it
+/// also collides), else none (the head sphere).
+pub fn head_mesh_file(groom: &GroomParameters) -> Option<&Path> {
+    (groom.scalp == Scalp::Mesh && !groom.mesh.is_empty()).then(|| Path::new(&groom.mesh))
+}
+
+/// The character of a scene at the frames of its cache, as the render draws
+/// it: [`CharacterAtFrames`] and, for a mesh head, the traced mesh.
+#[derive(Debug)]
+pub struct FigureAtFrames {
+    at: CharacterAtFrames,
+    head: Option<MeshHead>,
+}
+
+impl FigureAtFrames {
+    /// The character of a scene's hair `sections`, its head mesh read and
+    /// prepared once.
+    pub fn new(sections: HairSections) -> Result<Self, String> {
+        let head = match head_mesh_file(sections.groom) {
+            Some(path) => {
+                let bad = |e: String| format!("groom.mesh: {e}");
+                let obj = ObjData::load(path).map_err(bad)?;
+                Some(
+                    MeshHead::new(&obj.vertices, &obj.triangles)
+                        .map_err(|e| bad(format!("{}: {e}", path.display())))?,
+                )
+            }
+            None => None,
+        };
+        Ok(Self {
+            at: CharacterAtFrames::new(sections)?,
+            head,
+        })
+    }
+
+    /// The character and its clock.
+    pub fn character(&self) -> &CharacterAtFrames {
+        &self.at
+    }
+
+    /// The head mesh, when the head is one.
+    pub fn head_mesh(&self) -> Option<&MeshHead> {
+        self.head.as_ref()
+    }
+
+    /// What frame `frame` draws: the head sphere (or the mesh at the
+    /// frame's pose), the neck and the torso.
+    pub fn figure(&self, frame: u32) -> Figure<'_> {
+        let mut shapes = self.at.shapes(frame);
+        let head = self.head.as_ref().map(|m| {
+            // The colliders list the head sphere first.
+            shapes.remove(0);
+            (m, self.at.character().pose(self.at.time(frame)))
+        });
+        Figure { shapes, head }
+    }
+}
+
 /// Radiance of the character's surface with normal `n`: albedo ×
 /// light colour × (max(0, n·l) + ambient).
 pub fn shade(p: &RenderParameters, n: Vec3) -> Vec3 {
@@ -139,15 +244,15 @@ const SUBPIXELS: [(f32, f32); 4] = [
 pub fn pixel(
     cam: &Camera,
     p: &RenderParameters,
-    shapes: &[Shape],
+    figure: &Figure,
     x: u32,
     y: u32,
 ) -> (Option<Hit>, Vec4) {
     let (fx, fy) = (x as f32, y as f32);
-    let centre = first_hit(shapes, cam.position, cam.direction(fx + 0.5, fy + 0.5));
+    let centre = figure.first_hit(cam.position, cam.direction(fx + 0.5, fy + 0.5));
     let mut sum = Vec4::ZERO;
     for (sx, sy) in SUBPIXELS {
-        if let Some(h) = first_hit(shapes, cam.position, cam.direction(fx + sx, fy + sy)) {
+        if let Some(h) = figure.first_hit(cam.position, cam.direction(fx + sx, fy + sy)) {
             sum += shade(p, h.normal).extend(1.0);
         }
     }

@@ -16,10 +16,11 @@
 //! smoke of albedo 1 facing the light reads `light_color` (as `vdb_render`).
 //! Alpha is `1 − mean(T)`. Rows run in parallel; each pixel is independent.
 //!
-//! With the character ([`render_with_character`]), a ray stops at its first
-//! hit with the head sphere or the neck and torso capsules
-//! ([`super::character`]): only fire in front of the surface is marched, and
-//! the shaded surface is the `character` layer the beauty puts under it.
+//! With the character ([`render_with_character`], [`render_with_figure`]), a
+//! ray stops at its first hit with the head (sphere or mesh) or the neck and
+//! torso capsules ([`super::character`]): only fire in front of the surface
+//! is marched, and the shaded surface is the `character` layer the beauty
+//! puts under it.
 //!
 //! ```
 //! use firehair::grid::{Field, Topology, Transform};
@@ -41,7 +42,7 @@ use rayon::prelude::*;
 
 use super::amanatides1987_dda::Occupancy;
 use super::blackbody::Blackbody;
-use super::character;
+use super::character::{self, Figure};
 use super::image::Image;
 use super::parameters::Shading;
 use super::shadow::light_transmittance;
@@ -76,9 +77,20 @@ pub fn render_with_character(
     p: &RenderParameters,
     shapes: &[Shape],
 ) -> Result<Image, RenderError> {
+    render_with_figure(v, p, &Figure::of_shapes(shapes))
+}
+
+/// As [`render_with_character`], with the character as a [`Figure`]: its
+/// shapes and, for a mesh head, the mesh at the frame's pose.
+pub fn render_with_figure(
+    v: &Volume,
+    p: &RenderParameters,
+    figure: &Figure,
+) -> Result<Image, RenderError> {
     v.validate()?;
     let cam = Camera::new(p)?;
-    let shapes = if p.character { shapes } else { &[] };
+    let none = Figure::default();
+    let figure = if p.character { figure } else { &none };
     let ext = p.absorption + p.scattering;
     let light = v
         .density
@@ -100,9 +112,9 @@ pub fn render_with_character(
             let mut s = Sampler::new(v, ctx.light);
             (0..w)
                 .map(|x| {
-                    let (hit, surface) = match shapes {
-                        [] => (None, Vec4::ZERO),
-                        _ => character::pixel(&cam, p, shapes, x as u32, y as u32),
+                    let (hit, surface) = match figure.is_empty() {
+                        true => (None, Vec4::ZERO),
+                        false => character::pixel(&cam, p, figure, x as u32, y as u32),
                     };
                     // The march is in index space: world distance / voxel size.
                     let t_max = hit.map_or(f32::INFINITY, |h| h.t / voxel);
@@ -113,7 +125,7 @@ pub fn render_with_character(
                 .collect()
         })
         .collect();
-    if !shapes.is_empty() {
+    if !figure.is_empty() {
         img.character = vec![Vec4::ZERO; w * h];
     }
     for (y, row) in rows.into_iter().enumerate() {

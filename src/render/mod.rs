@@ -30,6 +30,7 @@ pub mod df3;
 pub mod font;
 pub mod image;
 pub mod march;
+pub mod mesh_head;
 pub mod parameters;
 pub mod shadow;
 pub mod sheet;
@@ -37,7 +38,7 @@ pub mod strands;
 pub mod volume;
 
 pub use image::{contact_sheet, Image};
-pub use march::{render, render_with_character, render_with_strands};
+pub use march::{render, render_with_character, render_with_figure, render_with_strands};
 pub use parameters::{RenderParameters, Shading};
 pub use volume::Volume;
 

@@ -20,7 +20,9 @@
 //!     with a manifest), so the top layer stays small on long shots.
 //!   - `Character` (`Xform`): `Head` (`Sphere`), `Neck` and `Torso`
 //!     (`Capsule`), the pyro colliders, with time-sampled transforms on the
-//!     pipeline's clock.
+//!     pipeline's clock. With `groom.scalp = "mesh"` the head is an `Xform`
+//!     moved by the head's pose holding the OBJ as a static `Mesh` in
+//!     character space (points, triangles, `subdivisionScheme = "none"`).
 //!   - `Camera` (`Camera`): the render camera and its vertical field of view.
 //!
 //! The `.usda` text comes from [`usda`], a small writer of our own (see its doc).
@@ -36,5 +38,5 @@ mod stage;
 pub mod usda;
 
 pub use stage::{
-    camera_matrix, clip_folder, shape_matrix, write_stage, StageReport, UsdError, ROOT,
+    camera_matrix, clip_folder, pose_matrix, shape_matrix, write_stage, StageReport, UsdError, ROOT,
 };

@@ -16,10 +16,12 @@ use glam::{Mat4, Quat, Vec3};
 
 use super::usda::{Layer, Value};
 use crate::files::atomic::{write_bytes, WriteError};
-use crate::hair::character::Shape;
+use crate::files::obj::ObjData;
+use crate::hair::character::{Pose, Shape};
 use crate::hair::frame_files::{obj_path, read_sidecar, read_strands};
 use crate::hair::CharacterAtFrames;
 use crate::io::output::CacheGrid;
+use crate::render::character::head_mesh_file;
 use crate::scene::Scene;
 
 /// The root prim (the stage's default prim).
@@ -107,6 +109,10 @@ pub fn write_stage(dir: &Path, scene: &Scene) -> Result<StageReport, UsdError> {
     write_bytes(&clips.join(format!("{name}_hair.manifest.usda")), &manifest)?;
 
     let character = CharacterAtFrames::new(scene.hair_sections()).map_err(UsdError::Input)?;
+    let head = head_mesh_file(&scene.groom)
+        .map(ObjData::load)
+        .transpose()
+        .map_err(|e| UsdError::Input(format!("groom.mesh: {e}")))?;
     let fire_frames: Vec<u32> = frames
         .iter()
         .copied()
@@ -118,7 +124,7 @@ pub fn write_stage(dir: &Path, scene: &Scene) -> Result<StageReport, UsdError> {
         &fire_frames,
         &counts.unwrap_or_default(),
         &widths.concat(),
-        &character,
+        (&character, head.as_ref()),
         &frames,
     );
     let stage = dir.join(format!("{name}.usda"));
@@ -227,7 +233,7 @@ fn top_layer(
     fire_frames: &[u32],
     counts: &[i64],
     widths: &[f32],
-    character: &CharacterAtFrames,
+    (character, head): (&CharacterAtFrames, Option<&ObjData>),
     frames: &[u32],
 ) -> String {
     let o = &scene.output;
@@ -341,6 +347,11 @@ fn top_layer(
         let Some(shape) = poses.first().and_then(|p| p.get(i)) else {
             continue;
         };
+        if let (0, Some(obj)) = (i, head) {
+            let pose = |f: u32| character.character().pose(character.time(f));
+            head_mesh(&mut l, obj, frames, &pose);
+            continue;
+        }
         let (kind, radius, height) = match *shape {
             Shape::Sphere { radius, .. } => ("Sphere", radius, 0.0),
             Shape::Capsule { a, b, radius } => ("Capsule", radius, (b - a).length()),
@@ -397,6 +408,47 @@ fn top_layer(
     );
     l.close();
     l.finish()
+}
+
+/// `Head` as an `Xform` moved by the head's pose at each frame, holding the
+/// OBJ as a static `Mesh` in character space (its triangles as the loader
+/// reads them: polygons fan-triangulated).
+fn head_mesh(l: &mut Layer, obj: &ObjData, frames: &[u32], pose: &dyn Fn(u32) -> Pose) {
+    l.open("def Xform", "Head", &[]);
+    let samples: Vec<(f64, Value)> = frames
+        .iter()
+        .map(|&f| (f as f64, Value::Matrix(pose_matrix(&pose(f)))))
+        .collect();
+    l.time_samples("matrix4d", "xformOp:transform", &samples);
+    l.attribute(
+        "uniform token[]",
+        "xformOpOrder",
+        &Value::tokens(&["xformOp:transform"]),
+    );
+    l.open("def Mesh", "Mesh", &[]);
+    let (lo, hi) = obj.vertices.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), v| (lo.min(*v), hi.max(*v)),
+    );
+    let (lo, hi) = if obj.vertices.is_empty() {
+        (Vec3::ZERO, Vec3::ZERO)
+    } else {
+        (lo, hi)
+    };
+    l.attribute("float3[]", "extent", &Value::vec3s(&[lo, hi]));
+    let counts = vec![3i64; obj.triangles.len()];
+    l.attribute("int[]", "faceVertexCounts", &Value::ints(&counts));
+    let indices: Vec<i64> = obj.triangles.iter().flatten().map(|&i| i as i64).collect();
+    l.attribute("int[]", "faceVertexIndices", &Value::ints(&indices));
+    l.attribute("point3f[]", "points", &Value::vec3s(&obj.vertices));
+    l.attribute("uniform token", "subdivisionScheme", &Value::token("none"));
+    l.close();
+    l.close();
+}
+
+/// The local-to-world matrix of a rigid pose.
+pub fn pose_matrix(p: &Pose) -> Mat4 {
+    Mat4::from_rotation_translation(p.rotation, p.translation)
 }
 
 /// A clip set's `active` pairs (frame, clip index) or `times` pairs (stage

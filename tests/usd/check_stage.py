@@ -2,13 +2,15 @@
 against the cache it describes. Prints one line per failed check and exits
 1 if any failed, else prints a summary and exits 0.
 
-    check_stage.py STAGE.usda --first F --last L --fps FPS --fov DEG
+    check_stage.py STAGE.usda --first F --last L --fps FPS --fov DEG [--head-mesh OBJ]
 
 Checks: stage metadata (Y up, 1 m per unit, frame rate, time codes = the
 frame range); every OpenVDBAsset field resolves, at every frame, to an
 existing .vdb that holds a grid of that name (read with pyopenvdb); the
 curves equal the OBJ strands and their sidecar velocities exactly (float32);
-the character and camera are there; Pixar's validators (UsdValidation, the
+the character and camera are there (with --head-mesh, the head is an Xform
+holding a Mesh whose points are the OBJ's vertices and whose faces are its
+fan-triangulated polygons, and no Sphere); Pixar's validators (UsdValidation, the
 checks usdchecker runs) report nothing."""
 
 import argparse
@@ -27,6 +29,7 @@ ap.add_argument("--first", type=int, required=True)
 ap.add_argument("--last", type=int, required=True)
 ap.add_argument("--fps", type=float, required=True)
 ap.add_argument("--fov", type=float, required=True)
+ap.add_argument("--head-mesh", help="the scene's groom.mesh OBJ, when the head is a mesh")
 args = ap.parse_args()
 
 failures = []
@@ -106,12 +109,39 @@ for f in frames:
 check(worst == 0.0, f"curve points differ from the OBJ strands by up to {worst}")
 
 # The character and the camera.
-for part, schema in [("Head", UsdGeom.Sphere), ("Neck", UsdGeom.Capsule), ("Torso", UsdGeom.Capsule)]:
+head_schema = UsdGeom.Xform if args.head_mesh else UsdGeom.Sphere
+for part, schema in [("Head", head_schema), ("Neck", UsdGeom.Capsule), ("Torso", UsdGeom.Capsule)]:
     prim = stage.GetPrimAtPath(f"/Shot/Character/{part}")
     check(bool(schema(prim)), f"no {schema.__name__} at /Shot/Character/{part}")
     if prim:
         xf = UsdGeom.Xformable(prim).GetOrderedXformOps()
         check(len(xf) == 1 and len(xf[0].GetTimeSamples()) == len(frames), f"{part}: transform not sampled per frame")
+head = stage.GetPrimAtPath("/Shot/Character/Head")
+if args.head_mesh:
+    check(not UsdGeom.Sphere(head), "the head is a Sphere, not the mesh")
+    mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/Shot/Character/Head/Mesh"))
+    check(bool(mesh), "no Mesh at /Shot/Character/Head/Mesh")
+    verts, faces = [], []
+    for line in open(args.head_mesh):
+        f = line.split("#")[0].split()
+        if f and f[0] == "v":
+            verts.append([float(x) for x in f[1:4]])
+        elif f and f[0] == "f":
+            idx = [int(x.split("/")[0]) for x in f[1:]]
+            idx = [i - 1 if i > 0 else len(verts) + i for i in idx]
+            faces += [[idx[0], idx[k], idx[k + 1]] for k in range(1, len(idx) - 1)]
+    verts = np.array(verts, dtype=np.float32)
+    if mesh:
+        pts = np.array(mesh.GetPointsAttr().Get(), dtype=np.float32)
+        check(pts.shape == verts.shape and np.array_equal(pts, verts), f"the head mesh's points differ from the vertices of {args.head_mesh}")
+        check(not mesh.GetPointsAttr().GetTimeSamples(), "the head mesh's points are time-sampled (the Xform moves them)")
+        check(list(mesh.GetFaceVertexCountsAttr().Get()) == [3] * len(faces), "faceVertexCounts differ from the OBJ's triangles")
+        check(list(mesh.GetFaceVertexIndicesAttr().Get()) == [i for t in faces for i in t], "faceVertexIndices differ from the OBJ's faces")
+        check(mesh.GetSubdivisionSchemeAttr().Get() == "none", "the head mesh is subdivided")
+        lo, hi = (np.array(e) for e in mesh.GetExtentAttr().Get())
+        check(np.array_equal(lo, verts.min(0)) and np.array_equal(hi, verts.max(0)), "the head mesh's extent is not its bounds")
+else:
+    check(not stage.GetPrimAtPath("/Shot/Character/Head/Mesh"), "a sphere head has a Mesh")
 cam = UsdGeom.Camera(stage.GetPrimAtPath("/Shot/Camera"))
 check(bool(cam), "no Camera at /Shot/Camera")
 if cam:
