@@ -80,7 +80,7 @@ parameters! {
         strand_width: f32 = 1.5, "px", 0.0 => 64.0;
         /// Strand layer colour (linear RGB).
         strand_color: Vec3 = Vec3::new(0.9, 0.75, 0.5), "", 0.0 => 1e6;
-        /// Draw the character (head sphere, neck and torso capsules) as a shaded surface that hides the fire behind it.
+        /// Draw the character (head sphere, or the `groom.mesh` head with `groom.scalp = "mesh"`; neck and torso capsules) as a shaded surface that hides the fire behind it.
         character: bool = true, "";
         /// Character albedo (linear RGB; dark, so the fire reads over it).
         character_color: Vec3 = Vec3::splat(0.08), "", 0.0 => 1.0;
