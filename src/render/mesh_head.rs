@@ -72,7 +72,7 @@ impl MeshHead {
             }
             let [a, b, c] = t.map(|i| vertices[i]);
             let n = (b - a).cross(c - a); // length: twice the area
-            if !(n.length_squared() > 0.0) {
+            if n.length_squared() == 0.0 || !n.is_finite() {
                 continue;
             }
             for &i in t {
