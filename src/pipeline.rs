@@ -267,6 +267,14 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     if opts.render {
         std::fs::create_dir_all(&render_dir).map_err(|e| io_err(&render_dir, e))?;
     }
+    // A mesh head is drawn as its mesh, read and prepared once.
+    let head_mesh = match (opts.render, render::character::head_mesh_file(&scene.groom)) {
+        (true, Some(_)) => Some(
+            render::character::FigureAtFrames::new(scene.hair_sections())
+                .map_err(|e| io_err(out, e))?,
+        ),
+        _ => None,
+    };
     let name = &scene.output.name;
     // One run per folder; what killed runs left half-written goes.
     let lock = crate::io::lock::OutputLock::acquire(out)?;
@@ -476,10 +484,18 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
 
                     if opts.render {
                         let clock = Instant::now();
-                        // The character where the fire's colliders were this frame.
-                        let shapes: Vec<_> = fire.colliders.iter().map(|c| c.shape).collect();
+                        // The character where the fire's colliders were this frame
+                        // (the colliders list the head first; a mesh head is the mesh).
+                        let mut figure = render::character::Figure {
+                            shapes: fire.colliders.iter().map(|c| c.shape).collect(),
+                            head: None,
+                        };
+                        if let Some(f) = &head_mesh {
+                            figure.shapes.remove(0);
+                            figure.head = f.figure(frame).head;
+                        }
                         let volume = preview_volume(&state);
-                        let img = render::render_with_character(&volume, &scene.render, &shapes)?;
+                        let img = render::render_with_figure(&volume, &scene.render, &figure)?;
                         let stem = format!("{name}.{frame:04}");
                         render::cache::write_images(&img, &render_dir, &stem)?;
                         line.render_seconds = clock.elapsed().as_secs_f64();

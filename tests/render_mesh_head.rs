@@ -205,3 +205,50 @@ fn the_mesh_moves_with_the_keyframed_head() {
     assert!(l > still.0 + 15.0 && (r - l) > (still.1 - still.0) + 8.0);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `firehair simulate --render` draws the same mesh head: the start frame's
+/// preview (no fire yet) has the box's silhouette in its character layer.
+#[test]
+fn simulate_render_draws_the_mesh_head() {
+    use firehair::pipeline::{simulate, SimulateOptions};
+    use firehair::progress::ProgressMode;
+    let dir = temp("simulate");
+    let centre = Scene::builtin().character.head_centre;
+    let mut s = scene(Some(&box_obj(&dir, centre)));
+    s.output.frame_end = s.output.frame_start;
+    s.pyro.voxel_size = 0.04;
+    let mut opts = SimulateOptions::new(dir.join("out"));
+    opts.render = true;
+    opts.progress = ProgressMode::Quiet;
+    simulate(&s, &opts).unwrap();
+    let exr = dir.join(format!(
+        "out/render/{}.{:04}.exr",
+        s.output.name, s.output.frame_start
+    ));
+    let back = exr::prelude::read_all_flat_layers_from_file(&exr).unwrap();
+    let layer = &back.layer_data[0];
+    let alpha = layer
+        .channel_data
+        .list
+        .iter()
+        .find(|c| c.name.to_string() == "character.A")
+        .expect("a character layer");
+    let w: Vec<f32> = alpha.sample_data.values_as_f32().collect();
+    let img_row: Vec<f32> = (0..SIZE)
+        .map(|x| w[(SIZE / 2 * SIZE + x) as usize])
+        .collect();
+    let img_col: Vec<f32> = (0..SIZE)
+        .map(|y| w[(y * SIZE + SIZE / 2) as usize])
+        .collect();
+    let (x0, x1, y0, y1) = footprint(Quat::IDENTITY, Vec3::ZERO, centre);
+    let ((l, r), (t, b)) = (edges(&img_row), edges(&img_col));
+    println!("simulate --render: x {l:.2}–{r:.2} (want {x0:.2}–{x1:.2}), y {t:.2}–{b:.2}");
+    for (got, want) in [(l, x0), (r, x1), (t, y0), (b, y1)] {
+        // The EXR stores half floats: coverage to about 1e-3.
+        assert!(
+            (got - want).abs() < 0.5,
+            "edge at {got} px, the box's at {want}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
