@@ -39,6 +39,7 @@ impl Failure {
 }
 
 fn main() -> ExitCode {
+    cli::allocator::fix_mmap_threshold();
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

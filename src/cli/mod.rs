@@ -1,6 +1,7 @@
 //! The command-line interface (clap derive). Each subcommand parses its
 //! arguments here and calls into the library; only `main` exits.
 
+pub mod allocator;
 pub mod args;
 pub mod farm;
 pub mod inspect;
