@@ -11,7 +11,6 @@
 //! hair_mesh_collider -- --nocapture` prints the numbers and the hair
 //! stage's time per substep with the mesh and with the sphere.
 
-use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use firehair::hair::parameters::Motion;
@@ -20,30 +19,9 @@ use firehair::hair::{Collider, HairSimulation};
 use firehair::scene::Scene;
 use glam::Vec3;
 
-const HALF: Vec3 = Vec3::new(0.15, 0.12, 0.15);
+mod mesh_common;
 
-/// The box head as an OBJ file, quads wound outward.
-fn box_obj(dir: &Path, centre: Vec3) -> PathBuf {
-    let mut text = String::new();
-    for i in 0..8 {
-        let s = |b: usize| if i >> b & 1 == 1 { 1.0 } else { -1.0 };
-        let p = centre + HALF * Vec3::new(s(0), s(1), s(2));
-        text += &format!("v {} {} {}\n", p.x, p.y, p.z);
-    }
-    for q in [
-        [1, 3, 4, 2],
-        [5, 6, 8, 7],
-        [1, 2, 6, 5],
-        [3, 7, 8, 4],
-        [1, 5, 7, 3],
-        [2, 4, 8, 6],
-    ] {
-        text += &format!("f {} {} {} {}\n", q[0], q[1], q[2], q[3]);
-    }
-    let path = dir.join("box_head.obj");
-    std::fs::write(&path, text).unwrap();
-    path
-}
+const HALF: Vec3 = Vec3::new(0.15, 0.12, 0.15);
 
 /// Depth (m) of `p` inside the box (0 outside).
 fn depth_in_box(p: Vec3, centre: Vec3) -> f32 {
@@ -67,7 +45,9 @@ fn fall(mesh_collider: bool) -> (f32, f32, f64) {
     let centre = scene.character.head_centre;
     scene.character.motion = Motion::Still;
     scene.groom.scalp = firehair::hair::parameters::Scalp::Mesh;
-    scene.groom.mesh = box_obj(&dir, centre).display().to_string();
+    scene.groom.mesh = mesh_common::box_obj(&dir, centre, HALF)
+        .display()
+        .to_string();
     scene.groom.mesh_collider = mesh_collider;
     scene.groom.strands = 6;
     scene.groom.cap_direction = Vec3::Y;

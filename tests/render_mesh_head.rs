@@ -23,6 +23,8 @@ use firehair::render::{render_with_figure, Image, Volume};
 use firehair::scene::Scene;
 use glam::{EulerRot, Quat, Vec3};
 
+mod mesh_common;
+
 const HALF: Vec3 = Vec3::new(0.07, 0.15, 0.09);
 const SIZE: u32 = 200;
 const EYE: Vec3 = Vec3::new(0.0, 1.62, 1.5);
@@ -33,37 +35,6 @@ fn temp(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-/// The box's corners (character space).
-fn corners(centre: Vec3) -> Vec<Vec3> {
-    (0..8)
-        .map(|i| {
-            let s = |b: usize| if i >> b & 1 == 1 { 1.0 } else { -1.0 };
-            centre + HALF * Vec3::new(s(0), s(1), s(2))
-        })
-        .collect()
-}
-
-/// The box as an OBJ file, quads wound outward.
-fn box_obj(dir: &Path, centre: Vec3) -> PathBuf {
-    let mut text = String::new();
-    for p in corners(centre) {
-        text += &format!("v {} {} {}\n", p.x, p.y, p.z);
-    }
-    for q in [
-        [1, 3, 4, 2],
-        [5, 6, 8, 7],
-        [1, 2, 6, 5],
-        [3, 7, 8, 4],
-        [1, 5, 7, 3],
-        [2, 4, 8, 6],
-    ] {
-        text += &format!("f {} {} {} {}\n", q[0], q[1], q[2], q[3]);
-    }
-    let path = dir.join("box_head.obj");
-    std::fs::write(&path, text).unwrap();
-    path
 }
 
 /// The scene: the camera on the head, only the head drawn, keyframes that
@@ -139,7 +110,7 @@ fn footprint(rotation: Quat, translation: Vec3, centre: Vec3) -> (f32, f32, f32,
         f32::INFINITY,
         f32::NEG_INFINITY,
     );
-    for c in corners(centre) {
+    for c in mesh_common::box_corners(centre, HALF) {
         let (x, y) = project(translation + pivot + rotation * (c - pivot));
         e = (e.0.min(x), e.1.max(x), e.2.min(y), e.3.max(y));
     }
@@ -150,7 +121,7 @@ fn footprint(rotation: Quat, translation: Vec3, centre: Vec3) -> (f32, f32, f32,
 fn the_silhouette_is_the_box_not_the_sphere() {
     let dir = temp("still");
     let centre = Scene::builtin().character.head_centre;
-    let s = scene(Some(&box_obj(&dir, centre)));
+    let s = scene(Some(&mesh_common::box_obj(&dir, centre, HALF)));
     let start = s.output.frame_start;
     let img = render(&s, start);
     let (x0, x1, y0, y1) = footprint(Quat::IDENTITY, Vec3::ZERO, centre);
@@ -181,7 +152,7 @@ fn the_silhouette_is_the_box_not_the_sphere() {
 fn the_mesh_moves_with_the_keyframed_head() {
     let dir = temp("moving");
     let centre = Scene::builtin().character.head_centre;
-    let s = scene(Some(&box_obj(&dir, centre)));
+    let s = scene(Some(&mesh_common::box_obj(&dir, centre, HALF)));
     // One second after the start: +0.1 m in x, yawed 90° about the pivot.
     let frame = s.output.frame_start + s.output.fps as u32;
     let img = render(&s, frame);
@@ -214,7 +185,7 @@ fn simulate_render_draws_the_mesh_head() {
     use firehair::progress::ProgressMode;
     let dir = temp("simulate");
     let centre = Scene::builtin().character.head_centre;
-    let mut s = scene(Some(&box_obj(&dir, centre)));
+    let mut s = scene(Some(&mesh_common::box_obj(&dir, centre, HALF)));
     s.output.frame_end = s.output.frame_start;
     s.pyro.voxel_size = 0.04;
     let mut opts = SimulateOptions::new(dir.join("out"));
