@@ -11,14 +11,12 @@
 //! ```
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use firehair::grid::{Field, Topology, Transform};
 use firehair::io::vdb::{self, FileOptions, GridToWrite};
 use glam::{IVec3, Vec3};
 
-/// The fuzz harness' cap (tests/fuzz_common).
-const CHILD_MEMORY_KIB: u64 = 2 << 20;
+mod fuzz_common;
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("fh-vdbcorrupt-{name}-{}", std::process::id()));
@@ -110,14 +108,8 @@ fn density(b: &[u8]) -> Density {
 
 /// Runs `firehair ARGS` under the fuzz cap: (exit code, stderr).
 fn run(args: &[&str]) -> (Option<i32>, String) {
-    let out = Command::new("sh")
-        .arg("-c")
-        .arg(format!("ulimit -v {CHILD_MEMORY_KIB}; exec \"$0\" \"$@\""))
-        .arg(env!("CARGO_BIN_EXE_firehair"))
-        .args(args)
-        .env_remove("RUST_BACKTRACE")
-        .output()
-        .unwrap();
+    let bin = Path::new(env!("CARGO_BIN_EXE_firehair"));
+    let out = fuzz_common::capped(bin, args).output().unwrap();
     (
         out.status.code(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
@@ -132,17 +124,7 @@ fn refused(dir: &Path, case: &str, bytes: &[u8], want: &str) -> Result<(), Strin
     let f = file.to_str().unwrap();
     let out = dir.join(format!("{case}-render"));
     let o = out.to_str().unwrap();
-    let render = [
-        "-q",
-        "render",
-        f,
-        "--out",
-        o,
-        "--set",
-        "render.width=32",
-        "--set",
-        "render.height=18",
-    ];
+    let render = fuzz_common::render_args(f, o);
     for args in [&["inspect", f][..], &render[..]] {
         let (code, err) = run(args);
         let head = format!("error: cannot read {f}: ");

@@ -241,16 +241,37 @@ pub const CHILD_MEMORY_KIB: u64 = 2 << 20;
 /// A child slower than this is listed (with its input) as slow.
 pub const SLOW_CHILD: Duration = Duration::from_secs(2);
 
-/// Runs `bin args…` with a time limit: (exit code or None for a signal, stderr, timed out).
-fn run_child(bin: &Path, args: &[&str], limit: Duration) -> (Option<i32>, String, bool) {
-    // Under a 2 GiB address-space cap: a garbage length in a mutated file
-    // must not take the machine's memory (the reader then fails to allocate).
-    let mut child = Command::new("sh")
-        .arg("-c")
+/// `bin args…` under the [`CHILD_MEMORY_KIB`] address-space cap (a garbage
+/// length in a mutated file must not take the machine's memory: the reader
+/// then fails to allocate), without backtraces.
+pub fn capped(bin: &Path, args: &[&str]) -> Command {
+    let mut c = Command::new("sh");
+    c.arg("-c")
         .arg(format!("ulimit -v {CHILD_MEMORY_KIB}; exec \"$0\" \"$@\""))
         .arg(bin)
         .args(args)
-        .env_remove("RUST_BACKTRACE")
+        .env_remove("RUST_BACKTRACE");
+    c
+}
+
+/// The `render` a `.vdb` case runs: a 32×18 preview of `file` into `out`.
+pub fn render_args<'a>(file: &'a str, out: &'a str) -> [&'a str; 9] {
+    [
+        "-q",
+        "render",
+        file,
+        "--out",
+        out,
+        "--set",
+        "render.width=32",
+        "--set",
+        "render.height=18",
+    ]
+}
+
+/// Runs `bin args…` with a time limit: (exit code or None for a signal, stderr, timed out).
+fn run_child(bin: &Path, args: &[&str], limit: Duration) -> (Option<i32>, String, bool) {
+    let mut child = capped(bin, args)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -297,17 +318,7 @@ pub fn run_vdb(bin: &Path, seeds: &[Vec<u8>], budget: &Budget) -> Report {
         let o = out.to_str().expect("utf-8 temp path");
         let mut runs: Vec<Vec<&str>> = vec![vec!["inspect", f]];
         if n % 4 == 0 {
-            runs.push(vec![
-                "-q",
-                "render",
-                f,
-                "--out",
-                o,
-                "--set",
-                "render.width=32",
-                "--set",
-                "render.height=18",
-            ]);
+            runs.push(render_args(f, o).to_vec());
         }
         report.cases += 1;
         let mut accepted = true;
