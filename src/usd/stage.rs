@@ -375,12 +375,7 @@ fn top_layer(
                     .map(|s| (*f as f64, Value::Matrix(shape_matrix(s))))
             })
             .collect();
-        l.time_samples("matrix4d", "xformOp:transform", &samples);
-        l.attribute(
-            "uniform token[]",
-            "xformOpOrder",
-            &Value::tokens(&["xformOp:transform"]),
-        );
+        transform_op(&mut l, Transform::Samples(&samples));
         l.close();
     }
     l.close();
@@ -400,14 +395,28 @@ fn top_layer(
     );
     l.attribute("float2", "clippingRange", &Value::Float2([0.01, 1000.0]));
     let cam = camera_matrix(r.camera_position, r.camera_look_at, r.camera_up);
-    l.attribute("matrix4d", "xformOp:transform", &Value::Matrix(cam));
+    transform_op(&mut l, Transform::Constant(Value::Matrix(cam)));
+    l.close();
+    l.finish()
+}
+
+/// The transform of a prim: one matrix, or one per time code.
+enum Transform<'a> {
+    Constant(Value),
+    Samples(&'a [(f64, Value)]),
+}
+
+/// Writes a prim's single `xformOp:transform` and its `xformOpOrder`.
+fn transform_op(l: &mut Layer, t: Transform<'_>) {
+    match t {
+        Transform::Constant(m) => l.attribute("matrix4d", "xformOp:transform", &m),
+        Transform::Samples(s) => l.time_samples("matrix4d", "xformOp:transform", s),
+    }
     l.attribute(
         "uniform token[]",
         "xformOpOrder",
         &Value::tokens(&["xformOp:transform"]),
     );
-    l.close();
-    l.finish()
 }
 
 /// `Head` as an `Xform` moved by the head's pose at each frame, holding the
@@ -419,12 +428,7 @@ fn head_mesh(l: &mut Layer, obj: &ObjData, frames: &[u32], pose: &dyn Fn(u32) ->
         .iter()
         .map(|&f| (f as f64, Value::Matrix(pose_matrix(&pose(f)))))
         .collect();
-    l.time_samples("matrix4d", "xformOp:transform", &samples);
-    l.attribute(
-        "uniform token[]",
-        "xformOpOrder",
-        &Value::tokens(&["xformOp:transform"]),
-    );
+    transform_op(l, Transform::Samples(&samples));
     l.open("def Mesh", "Mesh", &[]);
     let (lo, hi) = obj.vertices.iter().fold(
         (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
