@@ -271,7 +271,7 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     let head_mesh = match (opts.render, render::character::head_mesh_file(&scene.groom)) {
         (true, Some(_)) => Some(
             render::character::FigureAtFrames::new(scene.hair_sections())
-                .map_err(|e| io_err(out, e))?,
+                .map_err(HairError::Setup)?,
         ),
         _ => None,
     };
