@@ -26,20 +26,22 @@
 //! |---|---|---|
 //! | 0 | [`grid`], [`files`], [`build_info`], [`progress`], [`signals`] | sparse grid storage; atomic writes, OBJ; leaf utilities |
 //! | 1 | [`params`], [`tools`] | the `parameters!` kernel, ramps, source modes; algorithms on the grid |
-//! | 2 | [`hair`] | character, groom, elastic rods |
-//! | 3 | [`control`], [`source`] | the control field and the fuel source from the strands |
-//! | 4 | [`pyro`] | the sparse fire solver |
-//! | 5 | [`io`] | the OpenVDB cache, checkpoints, the `[output]` section |
-//! | 6 | [`render`] | preview images, rendering from the cache |
-//! | 7 | [`scene`] | the `Scene` aggregator: scene file, `--set`, validation, reference |
-//! | 8 | [`usd`], [`pipeline`], [`wedge`], [`farm`] | whole shots: the USD stage, `simulate`, wedges, the farm |
-//! | 9 | `cli` (the `firehair` binary, `src/main.rs`) | commands and their flags |
+//! | 2 | [`body`] | the studio's deforming character from USD or OBJ sequences (`[shot]`) |
+//! | 3 | [`hair`] | character, groom, elastic rods |
+//! | 4 | [`control`], [`source`] | the control field and the fuel source from the strands |
+//! | 5 | [`pyro`] | the sparse fire solver |
+//! | 6 | [`io`] | the OpenVDB cache, checkpoints, the `[output]` section |
+//! | 7 | [`render`] | preview images, rendering from the cache |
+//! | 8 | [`scene`] | the `Scene` aggregator: scene file, `--set`, validation, reference |
+//! | 9 | [`usd`], [`pipeline`], [`wedge`], [`farm`] | whole shots: the USD stage, `simulate`, wedges, the farm |
+//! | 10 | `cli` (the `firehair` binary, `src/main.rs`) | commands and their flags |
 //!
 //! Every stage declares its own section with [`parameters!`] (the section
 //! name is written once, as `Section::NAME`); only [`scene`] and the layer
 //! above it see the whole [`scene::Scene`]. A stage takes the sections it
 //! reads, e.g. [`hair::HairSimulation::new`] takes [`hair::HairSections`].
 
+pub mod body;
 pub mod build_info;
 pub mod control;
 pub mod farm;

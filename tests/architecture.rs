@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 const LAYERS: &[&[&str]] = &[
     &["grid", "files", "build_info", "progress", "signals"],
     &["params", "tools"],
+    &["body"],
     &["hair"],
     &["control", "source"],
     &["pyro"],
@@ -28,7 +29,7 @@ const LAYERS: &[&[&str]] = &[
 ];
 
 /// The pipeline stages: none of them may see the scene aggregator.
-const STAGES: &[&str] = &["hair", "control", "source", "pyro"];
+const STAGES: &[&str] = &["body", "hair", "control", "source", "pyro"];
 
 /// Edges `from → to` with the files that make them.
 type Graph = BTreeMap<(String, String), BTreeSet<String>>;

@@ -1,0 +1,66 @@
+//! The `[shot]` section: the studio's own character, brought in from a USD
+//! stage or an OBJ sequence in place of the built-in mannequin.
+//!
+//! Shot space is firehair's: metres, y up. A stage's `metersPerUnit` and
+//! `upAxis` are applied on reading (a Z-up centimetre stage from Maya or
+//! Houdini lands upright and in metres); an OBJ sequence has no such
+//! metadata, so `obj_scale` and `obj_up_axis` say it.
+//!
+//! Time: shot frame `f` reads the stage at time code
+//! `(f + frame_offset) · timeCodesPerSecond / output.fps`, so a stage at the
+//! shot's own rate reads time code `f + frame_offset`; an OBJ sequence reads
+//! file number `f + frame_offset`.
+//!
+//! ```
+//! use firehair::body::ShotParameters;
+//! let p = ShotParameters::default();
+//! assert!(p.usd_file.is_empty() && p.obj_sequence.is_empty()); // the mannequin
+//! assert_eq!(p.scalp_subset, "scalp");
+//! ```
+
+use crate::{param_enum, parameters};
+
+param_enum! {
+    /// The up axis of an OBJ sequence's files.
+    pub enum UpAxis {
+        /// Y up (Blender's OBJ exporter default, Maya, Houdini).
+        Y = "y",
+        /// Z up (turned to y up: `(x, y, z)` → `(x, z, −y)`).
+        Z = "z",
+    }
+}
+
+parameters! {
+    /// The studio's character: a deforming body mesh from a USD stage (time-sampled points or
+    /// UsdSkel skinning) or an OBJ sequence. When set, the body replaces the `[character]`
+    /// mannequin: the hair grows on its scalp faces and rides its skin, and the hair, the fire and
+    /// the renders collide with or draw the moving surface. Empty keeps the mannequin.
+    section "shot";
+    pub struct ShotParameters {
+        /// USD stage (`.usda`, `.usdc`, `.usdz`) holding the body.
+        usd_file: String = String::new(), "";
+        /// Prim path of the body `Mesh` in `usd_file`; empty takes the one mesh that has a
+        /// `scalp_subset` subset.
+        body_prim: String = String::new(), "";
+        /// Name of the body mesh's face `GeomSubset` (USD) or OBJ group (`g`/`o`, OBJ sequence)
+        /// whose faces are the scalp the roots are scattered on.
+        scalp_subset: String = "scalp".to_string(), "";
+        /// OBJ sequence of the body, one file per frame with the same topology: `#` characters
+        /// stand for the zero-padded frame number (`body.####.obj`).
+        obj_sequence: String = String::new(), "";
+        /// Metres per OBJ unit (0.01 for centimetres).
+        obj_scale: f32 = 1.0, "m/unit", 0.000001 => 1000000.0;
+        /// The OBJ sequence's up axis.
+        obj_up_axis: UpAxis = UpAxis::Y, "";
+        /// Frames added to the shot frame to find the body's frame (stage time code at the
+        /// shot's rate, or OBJ file number).
+        frame_offset: f32 = 0.0, "frames", -1000000.0 => 1000000.0;
+    }
+}
+
+impl ShotParameters {
+    /// Whether the shot brings its own body (else the mannequin).
+    pub fn has_body(&self) -> bool {
+        !self.usd_file.is_empty() || !self.obj_sequence.is_empty()
+    }
+}
