@@ -487,8 +487,20 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                         // The character where the fire's colliders were this frame
                         // (the colliders list the head first; a mesh head is the mesh).
                         let mut figure = render::character::Figure {
-                            shapes: fire.colliders.iter().map(|c| c.shape).collect(),
+                            shapes: fire
+                                .colliders
+                                .iter()
+                                .filter(|c| !c.is_body())
+                                .map(|c| c.shape)
+                                .collect(),
                             head: None,
+                            body: fire.colliders.iter().find_map(|c| {
+                                let b = c.surface.as_ref()?;
+                                render::character::traced_body(
+                                    &b.surface.points(b.s),
+                                    b.surface.topology(),
+                                )
+                            }),
                         };
                         if let Some(f) = &head_mesh {
                             figure.shapes.remove(0);

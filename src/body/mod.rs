@@ -414,9 +414,14 @@ impl Body {
         )
     }
 
+    /// The shot frame of the rest pose: the start frame, time 0.
+    pub fn rest_frame(&self) -> i64 {
+        self.frame_start as i64
+    }
+
     /// The rest frame's vertex normals (area-weighted), for grooming.
     pub fn rest_normals(&self) -> Vec<Vec3> {
-        let rest = self.frame_points(self.frame_start as i64);
+        let rest = self.frame_points(self.rest_frame());
         let mut n = vec![Vec3::ZERO; rest.len()];
         for t in &self.topology.triangles {
             let [a, b, c] = t.map(|v| rest[v as usize]);

@@ -26,7 +26,8 @@ use glam::{EulerRot, Quat, Vec3};
 
 use super::bvh::Bvh;
 use super::mesh_sdf::MeshSdf;
-use super::parameters::{CharacterParameters, Motion};
+use super::parameters::{CharacterParameters, HairSections, Motion};
+use crate::body::{Body, SweptSurface};
 
 /// A rigid transform: `world = translation + rotation · local`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -92,11 +93,40 @@ pub struct Collider {
     pub angular_velocity: Vec3,
     /// The head mesh, which collides instead of `shape` when present.
     pub mesh: Option<HeadMesh>,
+    /// The studio's body at one instant, which collides instead of `shape`
+    /// (and moves with its own velocity) when present.
+    pub surface: Option<SurfaceAt>,
+}
+
+/// A body's surface at one instant of a frame interval.
+#[derive(Debug, Clone)]
+pub struct SurfaceAt {
+    /// The surface over the interval.
+    pub surface: Arc<SweptSurface>,
+    /// The instant, as a fraction of the interval.
+    pub s: f32,
+}
+
+impl PartialEq for SurfaceAt {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.surface, &other.surface) && self.s == other.s
+    }
+}
+
+impl SurfaceAt {
+    fn closest(&self, p: Vec3) -> crate::body::Closest {
+        self.surface
+            .closest(p, self.s)
+            .expect("a body has triangles (checked at load)")
+    }
 }
 
 impl Collider {
     /// Signed distance (m): negative inside.
     pub fn signed_distance(&self, p: Vec3) -> f32 {
+        if let Some(b) = &self.surface {
+            return b.closest(p).distance;
+        }
         if let Some(m) = &self.mesh {
             return m.sdf.distance(m.local(p));
         }
@@ -112,6 +142,9 @@ impl Collider {
 
     /// Outward unit normal at `p` (the signed distance's gradient).
     pub fn normal(&self, p: Vec3) -> Vec3 {
+        if let Some(b) = &self.surface {
+            return b.closest(p).normal;
+        }
         if let Some(m) = &self.mesh {
             return m.pose.rotation * m.sdf.normal(m.local(p));
         }
@@ -128,7 +161,15 @@ impl Collider {
 
     /// The rigid motion's velocity at `p` (m/s).
     pub fn velocity_at(&self, p: Vec3) -> Vec3 {
+        if let Some(b) = &self.surface {
+            return b.closest(p).velocity;
+        }
         self.linear_velocity + self.angular_velocity.cross(p)
+    }
+
+    /// Whether this is the studio's body (drawn as its mesh, not as `shape`).
+    pub fn is_body(&self) -> bool {
+        self.surface.is_some()
     }
 
     /// Centre of the sphere or of the capsule's segment.
@@ -141,12 +182,28 @@ impl Collider {
 }
 
 /// A character with its motion.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Character {
     params: CharacterParameters,
     keys: Vec<(f32, Vec3, Vec3)>,
     bvh: Option<Bvh>,
     head_mesh: Option<Arc<MeshSdf>>,
+    body: Option<Arc<Body>>,
+}
+
+/// The body of a scene's `[shot]`, read, when it brings one.
+pub fn body_of(sections: &HairSections) -> Result<Option<Arc<Body>>, String> {
+    if !sections.shot.has_body() {
+        return Ok(None);
+    }
+    Body::load(
+        sections.shot,
+        sections.fps,
+        sections.frame_start,
+        sections.frame_end.max(sections.frame_start),
+    )
+    .map(|b| Some(Arc::new(b)))
+    .map_err(|e| e.to_string())
 }
 
 impl Character {
@@ -204,7 +261,20 @@ impl Character {
             keys,
             bvh,
             head_mesh: None,
+            body: None,
         })
+    }
+
+    /// The character as the studio's `body`: it replaces the mannequin's
+    /// shapes and motion (the hair rides the body's scalp).
+    pub fn with_body(mut self, body: Arc<Body>) -> Self {
+        self.body = Some(body);
+        self
+    }
+
+    /// The studio's body, if the shot brings one.
+    pub fn body(&self) -> Option<&Arc<Body>> {
+        self.body.as_ref()
     }
 
     /// The character with `sdf` (character space) as its head collider in
@@ -300,6 +370,13 @@ impl Character {
 
     /// The rigid transform at `t` (s): rotation about the pivot, then translation.
     pub fn pose(&self, t: f32) -> Pose {
+        if let Some(body) = &self.body {
+            let (rotation, translation) = body.pose(t);
+            return Pose {
+                rotation,
+                translation,
+            };
+        }
         if let Some(b) = &self.bvh {
             // The joint's motion relative to its first frame.
             let (name, scale) = (&self.params.bvh_joint, self.params.bvh_scale);
@@ -342,8 +419,19 @@ impl Character {
     /// Head sphere (or head mesh), neck capsule, torso capsule at `t`, with
     /// their rigid velocities.
     pub fn colliders(&self, t: f32) -> Vec<Collider> {
-        let pose = self.pose(t);
         let (linear_velocity, angular_velocity) = self.velocity(t);
+        if let Some(body) = &self.body {
+            let (surface, s) = body.surface_at(t);
+            let (centre, _) = surface.bounds();
+            return vec![Collider {
+                shape: Shape::Sphere { centre, radius: 0.0 },
+                linear_velocity,
+                angular_velocity,
+                mesh: None,
+                surface: Some(SurfaceAt { surface, s }),
+            }];
+        }
+        let pose = self.pose(t);
         let p = &self.params;
         let shapes = [
             Shape::Sphere {
@@ -373,6 +461,7 @@ impl Character {
                 linear_velocity,
                 angular_velocity,
                 mesh: if k == 0 { head.clone() } else { None },
+                surface: None,
             })
             .collect()
     }
@@ -401,6 +490,7 @@ mod tests {
             linear_velocity: Vec3::X,
             angular_velocity: Vec3::new(0.0, 0.0, 2.0),
             mesh: None,
+            surface: None,
         };
         assert!((c.signed_distance(Vec3::new(1.0, 0.5, 0.0)) - 0.5).abs() < 1e-6);
         assert!((c.signed_distance(Vec3::new(0.0, 3.0, 0.0)) - 1.5).abs() < 1e-6);

@@ -24,6 +24,8 @@
 //!     name: "shot",
 //!     fps: 25.0,
 //!     frame_start: 1,
+//!     frame_end: 2,
+//!     shot: &Default::default(),
 //! };
 //! let at = CharacterAtFrames::new(sections).unwrap();
 //! assert!((at.time(2) - 0.04).abs() < 1e-6);
@@ -53,7 +55,13 @@ impl CharacterAtFrames {
     /// The character and clock of a scene's hair `sections`.
     pub fn new(sections: HairSections) -> Result<Self, String> {
         Ok(Self {
-            character: Character::new(sections.character).map_err(|e| format!("hair: {e}"))?,
+            character: {
+                let c = Character::new(sections.character).map_err(|e| format!("hair: {e}"))?;
+                match super::character::body_of(&sections).map_err(|e| format!("hair: {e}"))? {
+                    Some(body) => c.with_body(body),
+                    None => c,
+                }
+            },
             frame_start: sections.frame_start,
             fps: sections.fps,
         })
@@ -69,10 +77,15 @@ impl CharacterAtFrames {
         &self.character
     }
 
-    /// Head sphere, neck and torso capsules at frame `frame`.
+    /// Head sphere, neck and torso capsules at frame `frame` (none for the
+    /// studio's body, which is drawn as its mesh).
     pub fn shapes(&self, frame: u32) -> Vec<Shape> {
         let colliders = self.character.colliders(self.time(frame));
-        colliders.into_iter().map(|c| c.shape).collect()
+        colliders
+            .into_iter()
+            .filter(|c| !c.is_body())
+            .map(|c| c.shape)
+            .collect()
     }
 }
 
@@ -95,6 +108,8 @@ mod tests {
             name: "shot",
             fps: 25.0,
             frame_start: 5,
+            frame_end: 40,
+            shot: &Default::default(),
         };
         let c = CharacterAtFrames::new(sections).unwrap();
         // Frame 5 is the start, t = 0; frame 30 is one second later.

@@ -17,6 +17,7 @@ use glam::{Quat, Vec3};
 
 use super::helix::{arc_length, artist_strand, helix, HelixShape};
 use super::parameters::{CurveLength, GroomParameters, HairParameters, Scalp, StrandSource};
+use crate::body::Body;
 use crate::files::obj::ObjData;
 use crate::tools::noise::random01;
 
@@ -219,6 +220,62 @@ pub fn groom(
             )?
         }
     };
+    groom_roots(groom, hair, &roots)
+}
+
+/// `count` roots scattered over the body's scalp triangles at the rest
+/// frame, area-weighted and seeded, each with the smoothed vertex normal
+/// there (shot space).
+pub fn body_roots(body: &Body, count: u32, seed: u64) -> Vec<Root> {
+    let rest = body.frame_points(body.rest_frame());
+    let normals = body.rest_normals();
+    let topo = body.topology();
+    let mut cum = Vec::with_capacity(body.scalp_triangles().len());
+    let mut total = 0.0f32;
+    for &k in body.scalp_triangles() {
+        let [a, b, c] = topo.triangles[k as usize].map(|v| rest[v as usize]);
+        total += 0.5 * (b - a).cross(c - a).length();
+        cum.push(total);
+    }
+    let tris = body.scalp_triangles();
+    (0..count as u64)
+        .map(|i| {
+            let pick = random01(seed, 3 * i) * total;
+            let k = cum.partition_point(|&c| c < pick).min(tris.len() - 1);
+            let (mut u, mut v) = (random01(seed, 3 * i + 1), random01(seed, 3 * i + 2));
+            if u + v > 1.0 {
+                (u, v) = (1.0 - u, 1.0 - v);
+            }
+            let t = topo.triangles[tris[k] as usize];
+            let [pa, pb, pc] = t.map(|v| rest[v as usize]);
+            let [na, nb, nc] = t.map(|v| normals[v as usize]);
+            let face = (pb - pa).cross(pc - pa).normalize_or_zero();
+            let n = (na * (1.0 - u - v) + nb * u + nc * v)
+                .try_normalize()
+                .unwrap_or(face);
+            Root {
+                position: pa + (pb - pa) * u + (pc - pa) * v,
+                normal: n,
+            }
+        })
+        .collect()
+}
+
+/// Grooms every strand on the body's scalp (shot space, at the rest frame).
+pub fn groom_body(
+    groom: &GroomParameters,
+    hair: &HairParameters,
+    body: &Body,
+) -> Result<Vec<GroomedStrand>, String> {
+    groom_roots(groom, hair, &body_roots(body, groom.strands, groom.seed))
+}
+
+/// Copies the strand onto `roots`.
+fn groom_roots(
+    groom: &GroomParameters,
+    hair: &HairParameters,
+    roots: &[Root],
+) -> Result<Vec<GroomedStrand>, String> {
     let artist = artist_points(hair)?;
     // The length every strand is varied around: `hair.length`, or an artist
     // curve's own arc length when it is kept.

@@ -220,4 +220,8 @@ pub struct HairSections<'a> {
     pub fps: f32,
     /// `output.frame_start`: the frame at time 0.
     pub frame_start: u32,
+    /// `output.frame_end`: the last frame (the body is read up to it).
+    pub frame_end: u32,
+    /// `[shot]`: the studio's body, when it brings one.
+    pub shot: &'a crate::body::ShotParameters,
 }

@@ -29,6 +29,8 @@
 //!     name: "shot",
 //!     fps: 24.0,
 //!     frame_start: 1,
+//!     frame_end: 2,
+//!     shot: &Default::default(),
 //! };
 //! let mut sim = HairSimulation::new(sections).unwrap();
 //! let t = sim.frame_time(2);
@@ -44,7 +46,8 @@ use glam::{DQuat, DVec3, Vec3};
 use rayon::prelude::*;
 
 use super::character::{Character, Collider};
-use super::groom::groom;
+use crate::body::{Body, RootBinding};
+use super::groom::{groom, groom_body};
 use super::kugelstadt2016_cosserat::{CosseratSolver, Rod, RodMaterial, StepEnv};
 use super::mesh_sdf::MeshSdf;
 use super::parameters::{HairParameters, HairSections, Scalp};
@@ -191,6 +194,14 @@ pub const HEAD_MESH_CELLS: u32 = 64;
 /// grid instead of the head sphere.
 pub fn character_of(sections: &HairSections) -> Result<Character, HairError> {
     let character = Character::new(sections.character).map_err(HairError::Setup)?;
+    if let Some(body) = super::character::body_of(sections).map_err(HairError::Setup)? {
+        if sections.groom.scalp == Scalp::Mesh {
+            return Err(HairError::Setup(
+                "groom.scalp = \"mesh\" and a [shot] body both give the head: the hair grows on the body's scalp (shot.scalp_subset); leave groom.scalp at \"sphere\"".into(),
+            ));
+        }
+        return Ok(character.with_body(body));
+    }
     let g = sections.groom;
     // Without a mesh file the groom reports what is missing.
     if g.scalp != Scalp::Mesh || !g.mesh_collider || g.mesh.is_empty() {
@@ -201,6 +212,17 @@ pub fn character_of(sections: &HairSections) -> Result<Character, HairError> {
     let sdf = MeshSdf::build(&obj.vertices, &obj.triangles, HEAD_MESH_CELLS)
         .map_err(|e| bad(format!("{}: {e}", g.mesh)))?;
     Ok(character.with_head_mesh(Arc::new(sdf)))
+}
+
+/// With a body, each root (rest position and frame) bound to its triangle.
+fn bindings_of(character: &Character, roots: &[(DVec3, DQuat)]) -> Option<Vec<RootBinding>> {
+    let body = character.body()?;
+    Some(
+        roots
+            .iter()
+            .map(|(p, q)| body.bind(p.as_vec3(), q.as_quat()))
+            .collect(),
+    )
 }
 
 /// The evolving state of a [`HairSimulation`], for checkpoints.
@@ -223,6 +245,8 @@ pub struct HairSimulation {
     solvers: Vec<CosseratSolver>,
     /// Root position and root frame in character space, per strand.
     roots: Vec<(DVec3, DQuat)>,
+    /// With a body, each root bound to its scalp triangle (from `roots`).
+    bindings: Option<Vec<RootBinding>>,
     name: String,
     fps: f64,
     frame_start: u32,
@@ -237,12 +261,15 @@ impl HairSimulation {
     pub fn new(sections: HairSections) -> Result<Self, HairError> {
         let character = character_of(&sections)?;
         let hp = sections.hair;
-        let strands = groom(
-            sections.groom,
-            hp,
-            sections.character.head_centre,
-            sections.character.head_radius,
-        )
+        let strands = match character.body() {
+            Some(body) => groom_body(sections.groom, hp, body),
+            None => groom(
+                sections.groom,
+                hp,
+                sections.character.head_centre,
+                sections.character.head_radius,
+            ),
+        }
         .map_err(HairError::Setup)?;
         let fps = sections.fps as f64;
         let substeps = substeps_per_frame(hp);
@@ -293,12 +320,14 @@ impl HairSimulation {
             })
             .unzip();
         let solvers = vec![CosseratSolver::default(); rods.len()];
+        let bindings = bindings_of(&character, &roots);
         let mut sim = HairSimulation {
             params: hp.clone(),
             character,
             rods,
             solvers,
             roots,
+            bindings,
             name: sections.name.to_string(),
             fps,
             frame_start: sections.frame_start,
@@ -342,12 +371,14 @@ impl HairSimulation {
         }
         let fps = sections.fps as f64;
         let substeps = substeps_per_frame(sections.hair);
+        let bindings = bindings_of(&character, &state.roots);
         let mut sim = HairSimulation {
             params: sections.hair.clone(),
             character,
             solvers: vec![CosseratSolver::default(); state.rods.len()],
             rods: state.rods,
             roots: state.roots,
+            bindings,
             name: sections.name.to_string(),
             fps,
             frame_start: sections.frame_start,
@@ -377,6 +408,11 @@ impl HairSimulation {
     /// The character the hair grows on.
     pub fn character(&self) -> &Character {
         &self.character
+    }
+
+    /// With a body, each strand's root binding to its scalp triangle.
+    pub fn root_bindings(&self) -> Option<&[RootBinding]> {
+        self.bindings.as_deref()
     }
 
     /// The rods (read-only), for diagnostics.
@@ -417,17 +453,29 @@ impl HairSimulation {
         let h = self.h;
         let p = &self.params;
         let iterations = p.iterations;
-        // Per substep: colliders, reference motion and pose at its end.
+        // Per substep: colliders, reference motion and pose at its end,
+        // and with a body every root where the skin carries it.
         let bodies: Vec<_> = (1..=count)
             .map(|k| {
                 let t1 = ((self.steps_done + k) as f64 * h) as f32;
                 let (v0, w0) = self.character.velocity(t1);
                 let pose = self.character.pose(t1);
+                let colliders = self.character.colliders(t1);
+                let anchors = self.bindings.as_ref().map(|b| {
+                    let on = colliders[0].surface.as_ref().expect("a body's collider");
+                    b.iter()
+                        .map(|b| {
+                            let (p, q) = Body::anchor(&on.surface, on.s, b);
+                            (p.as_dvec3(), q.as_dquat())
+                        })
+                        .collect::<Vec<_>>()
+                });
                 (
-                    self.character.colliders(t1),
+                    colliders,
                     (v0.as_dvec3(), w0.as_dvec3()),
                     pose.rotation.as_dquat(),
                     pose.translation.as_dvec3(),
+                    anchors,
                 )
             })
             .collect();
@@ -436,8 +484,13 @@ impl HairSimulation {
             .par_iter_mut()
             .zip(self.solvers.par_iter_mut())
             .zip(self.roots.par_iter())
-            .map(|((rod, solver), (pos, frame))| {
-                for (k, (colliders, reference, rot, tr)) in bodies.iter().enumerate() {
+            .enumerate()
+            .map(|(strand, ((rod, solver), (pos, frame)))| {
+                for (k, (colliders, reference, rot, tr, anchors)) in bodies.iter().enumerate() {
+                    let root = match anchors {
+                        Some(a) => a[strand],
+                        None => (*tr + *rot * *pos, (*rot * *frame).normalize()),
+                    };
                     let env = StepEnv {
                         gravity: p.gravity.as_dvec3(),
                         wind: p.wind.as_dvec3(),
@@ -445,7 +498,7 @@ impl HairSimulation {
                         damping: p.damping as f64,
                         friction: p.friction as f64,
                         colliders,
-                        root: Some((*tr + *rot * *pos, (*rot * *frame).normalize())),
+                        root: Some(root),
                         reference: *reference,
                         max_strain: p.max_strain as f64,
                     };

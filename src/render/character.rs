@@ -33,6 +33,7 @@ use glam::{Vec3, Vec4};
 use super::camera::Camera;
 use super::mesh_head::MeshHead;
 use super::RenderParameters;
+use crate::body::mesh::Topology;
 use crate::files::obj::ObjData;
 use crate::hair::character::{Pose, Shape};
 use crate::hair::parameters::Scalp;
@@ -135,6 +136,8 @@ pub struct Figure<'a> {
     pub shapes: Vec<Shape>,
     /// The head mesh (character space) and the pose that puts it in the world.
     pub head: Option<(&'a MeshHead, Pose)>,
+    /// The studio's body at this frame (shot space).
+    pub body: Option<MeshHead>,
 }
 
 impl Figure<'_> {
@@ -143,12 +146,13 @@ impl Figure<'_> {
         Figure {
             shapes: shapes.to_vec(),
             head: None,
+            body: None,
         }
     }
 
     /// Whether there is nothing to draw.
     pub fn is_empty(&self) -> bool {
-        self.shapes.is_empty() && self.head.is_none()
+        self.shapes.is_empty() && self.head.is_none() && self.body.is_none()
     }
 
     /// The nearest hit of the ray `o + t d` (`d` unit) with the shapes or the mesh.
@@ -156,6 +160,13 @@ impl Figure<'_> {
         let mut best = first_hit(&self.shapes, o, d);
         if let Some((mesh, pose)) = &self.head {
             if let Some((t, normal)) = mesh.hit(pose, o, d) {
+                if best.map_or(true, |b| t < b.t) {
+                    best = Some(Hit { t, normal });
+                }
+            }
+        }
+        if let Some(mesh) = &self.body {
+            if let Some((t, normal)) = mesh.hit_local(o, d) {
                 if best.map_or(true, |b| t < b.t) {
                     best = Some(Hit { t, normal });
                 }
@@ -214,14 +225,36 @@ impl FigureAtFrames {
     /// What frame `frame` draws: the head sphere (or the mesh at the
     /// frame's pose), the neck and the torso.
     pub fn figure(&self, frame: u32) -> Figure<'_> {
+        if let Some(body) = self.at.character().body() {
+            return Figure {
+                shapes: Vec::new(),
+                head: None,
+                body: traced_body(&body.frame_points(frame as i64), body.topology()),
+            };
+        }
         let mut shapes = self.at.shapes(frame);
         let head = self.head.as_ref().map(|m| {
             // The colliders list the head sphere first.
             shapes.remove(0);
             (m, self.at.character().pose(self.at.time(frame)))
         });
-        Figure { shapes, head }
+        Figure {
+            shapes,
+            head,
+            body: None,
+        }
     }
+}
+
+/// The studio's body with `points` (shot space) ready to be traced; `None`
+/// only for a body without a triangle with an area, which reading refuses.
+pub fn traced_body(points: &[Vec3], topology: &Topology) -> Option<MeshHead> {
+    let tris: Vec<[usize; 3]> = topology
+        .triangles
+        .iter()
+        .map(|t| t.map(|v| v as usize))
+        .collect();
+    MeshHead::new(points, &tris).ok()
 }
 
 /// Radiance of the character's surface with normal `n`: albedo ×

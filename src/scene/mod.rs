@@ -26,6 +26,7 @@ use serde::ser::SerializeStruct;
 use serde::Serialize;
 use toml::Spanned;
 
+use crate::body::ShotParameters;
 use crate::control::ControlParameters;
 use crate::hair::{CharacterParameters, GroomParameters, HairParameters, HairSections};
 use crate::io::OutputParameters;
@@ -203,6 +204,7 @@ const fn same_name(a: &str, b: &str) -> bool {
 scene_sections! {
     output: OutputParameters,
     character: CharacterParameters,
+    shot: ShotParameters,
     groom: GroomParameters,
     hair: HairParameters,
     control: ControlParameters,
@@ -389,6 +391,8 @@ impl Scene {
             name: &self.output.name,
             fps: self.output.fps,
             frame_start: self.output.frame_start,
+            frame_end: self.output.frame_end,
+            shot: &self.shot,
         }
     }
 

@@ -18,8 +18,9 @@
 use glam::Vec3;
 
 use super::{Scene, SceneError, SceneErrors};
-use crate::hair::character::Character;
-use crate::hair::groom::groom;
+use crate::hair::character::{body_of, Character};
+use crate::hair::parameters::Scalp;
+use crate::hair::groom::{groom, groom_body};
 use crate::render::camera::Camera;
 
 /// Longest `output.name`, in bytes (file systems allow 255 for a whole name).
@@ -166,10 +167,39 @@ impl Scene {
         };
         let character = Character::new(&self.character).map_err(|e| err(None, e))?;
         let c = &self.character;
-        groom(&self.groom, &self.hair, c.head_centre, c.head_radius).map_err(|e| err(None, e))?;
+        let strand_reach = self.hair.length * (1.0 + self.groom.length_variation);
         // The head and a strand's reach around it at the first frame.
-        let head = character.pose(0.0).point(c.head_centre);
-        let reach = c.head_radius + self.hair.length * (1.0 + self.groom.length_variation);
+        let (head, reach) = match body_of(&self.hair_sections()).map_err(|e| err(None, e))? {
+            Some(body) => {
+                if self.groom.scalp == Scalp::Mesh {
+                    return Err(err(
+                        Some("groom.scalp"),
+                        "\"mesh\" and a [shot] body both give the head: the hair grows on the \
+                         body's scalp (shot.scalp_subset); leave groom.scalp at \"sphere\""
+                            .into(),
+                    ));
+                }
+                groom_body(&self.groom, &self.hair, &body).map_err(|e| err(None, e))?;
+                let rest = body.frame_points(body.rest_frame());
+                let topo = body.topology();
+                let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+                for &k in body.scalp_triangles() {
+                    for v in topo.triangles[k as usize] {
+                        lo = lo.min(rest[v as usize]);
+                        hi = hi.max(rest[v as usize]);
+                    }
+                }
+                ((lo + hi) * 0.5, 0.5 * lo.distance(hi) + strand_reach)
+            }
+            None => {
+                groom(&self.groom, &self.hair, c.head_centre, c.head_radius)
+                    .map_err(|e| err(None, e))?;
+                (
+                    character.pose(0.0).point(c.head_centre),
+                    c.head_radius + strand_reach,
+                )
+            }
+        };
         let p = &self.pyro;
         let nearest = head.clamp(p.bbox_min, p.bbox_max);
         let gap = nearest.distance(head);

@@ -367,6 +367,8 @@ mod tests {
             name: "shot",
             fps: 24.0,
             frame_start: 1,
+            frame_end: 4,
+            shot: &Default::default(),
         };
         let mut a = HairSimulation::new(sections).unwrap();
         a.advance_to(a.frame_time(2)).unwrap();
