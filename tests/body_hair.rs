@@ -39,19 +39,17 @@ fn frame_of(pts: &[Vec3], t: [u32; 3]) -> Quat {
     Quat::from_mat3(&Mat3::from_cols(x, z.cross(x), z))
 }
 
-#[test]
-fn roots_ride_the_skin_and_hair_stays_outside_the_body() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    std::env::set_current_dir(root).unwrap();
-    let mut scene = Scene::load(&root.join("scenes/usd_character.toml")).unwrap();
-    scene.output.frame_end = 24;
-    scene.groom.strands = 12;
+/// Simulates `frames` frames of `scene`'s hair and returns the worst root
+/// distance to the skin (m), the worst turn of a root against its triangle
+/// (rad) and the least clearance of a hair vertex beyond its thickness (m).
+fn ride(scene: &Scene, frames: u32) -> (f32, f64, f32) {
     let mut sim = HairSimulation::new(scene.hair_sections()).unwrap();
     let body = sim.character().body().expect("the shot's body").clone();
     let tris = body.topology().triangles.clone();
-    let mut rest_turn: Vec<Option<(usize, DQuat)>> = vec![None; 12];
+    let n = sim.rods().len();
+    let mut rest_turn: Vec<Option<DQuat>> = vec![None; n];
     let (mut worst_root, mut worst_turn, mut least_clearance) = (0.0f32, 0.0f64, f32::INFINITY);
-    for f in 1..=24u32 {
+    for f in scene.output.frame_start..=scene.output.frame_start + frames - 1 {
         let t = sim.frame_time(f);
         sim.advance_to(t).unwrap();
         let pts = body.frame_points(f as i64);
@@ -64,8 +62,8 @@ fn roots_ride_the_skin_and_hair_stays_outside_the_body() {
             let frame = rod.root_frame.expect("glued roots");
             let rel = frame_of(&pts, tris[k]).as_dquat().conjugate() * frame;
             match rest_turn[i] {
-                None => rest_turn[i] = Some((k, rel)),
-                Some((_, r0)) => {
+                None => rest_turn[i] = Some(rel),
+                Some(r0) => {
                     // 2 asin |v| of the difference: well conditioned near 0
                     // (2 acos of a dot product of f32-rounded frames is not).
                     let d = r0.conjugate() * rel;
@@ -76,20 +74,103 @@ fn roots_ride_the_skin_and_hair_stays_outside_the_body() {
             for (j, p) in rod.x.iter().enumerate().skip(1) {
                 let (d, _, outside) = nearest(p.as_vec3(), &pts, &tris);
                 let signed = if outside { d } else { -d };
-                // Clearance beyond the vertex's own thickness.
-                least_clearance = least_clearance.min(signed - rod.radius[j] as f32 + 3e-4);
+                least_clearance = least_clearance.min(signed - rod.radius[j] as f32);
             }
         }
     }
     eprintln!(
         "worst root off the skin {worst_root:.2e} m, worst turn {worst_turn:.2e} rad, \
-         least clearance beyond 0.3 mm {least_clearance:.2e} m"
+         least clearance beyond the thickness {least_clearance:.2e} m"
     );
-    assert!(worst_root <= 1e-5, "a root left the skin by {worst_root:.2e} m");
-    assert!(worst_turn <= 1e-3, "a root turned {worst_turn:.2e} rad against its triangle");
+    (worst_root, worst_turn, least_clearance)
+}
+
+fn check(scene: &Scene, frames: u32) {
+    let (root, turn, clearance) = ride(scene, frames);
+    assert!(root <= 1e-5, "a root left the skin by {root:.2e} m");
     assert!(
-        least_clearance >= 0.0,
-        "a hair vertex came within {:.2e} m of the body, under 0.3 mm beyond its thickness",
-        least_clearance - 3e-4
+        turn <= 1e-3,
+        "a root turned {turn:.2e} rad against its triangle"
     );
+    assert!(
+        clearance >= 3e-4,
+        "a hair vertex came within {clearance:.2e} m of the body beyond its thickness (0.3 mm allowed)"
+    );
+}
+
+#[test]
+fn roots_ride_the_walkers_skin_and_hair_stays_outside_the_body() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::env::set_current_dir(root).unwrap();
+    let mut scene = Scene::load(&root.join("scenes/usd_character.toml")).unwrap();
+    scene.output.frame_end = 24;
+    scene.groom.strands = 12;
+    check(&scene, 24);
+}
+
+/// A closed UV sphere head (radius 0.1 m at 1.6 m) that twists and
+/// stretches, not rigidly: each ring turns by an angle growing with its
+/// height and the top rises and falls. Written as an OBJ sequence with the
+/// top cap as the `scalp` group.
+fn write_squash_sequence(dir: &Path, frames: u32) {
+    let (n, r, c) = (24u32, 0.1f32, Vec3::new(0.0, 1.6, 0.0));
+    for f in 1..=frames {
+        let t = (f - 1) as f32 / 24.0;
+        let mut text = String::new();
+        let mut pts = vec![Vec3::Y];
+        for j in 1..n {
+            let th = std::f32::consts::PI * j as f32 / n as f32;
+            for i in 0..2 * n {
+                let ph = std::f32::consts::PI * i as f32 / n as f32;
+                pts.push(Vec3::new(
+                    th.sin() * ph.cos(),
+                    th.cos(),
+                    -th.sin() * ph.sin(),
+                ));
+            }
+        }
+        pts.push(-Vec3::Y);
+        for p in &pts {
+            let twist = glam::Quat::from_rotation_y(1.2 * t * (p.y + 1.0));
+            let stretch = 1.0 + 0.25 * (std::f32::consts::TAU * t).sin() * p.y.max(0.0);
+            let q =
+                twist * Vec3::new(p.x, p.y * stretch, p.z) * r + c + Vec3::new(0.0, 0.0, 0.3 * t);
+            text.push_str(&format!("v {} {} {}\n", q.x, q.y, q.z));
+        }
+        let ring = |j: u32, i: u32| 2 + (j - 1) * 2 * n + i % (2 * n);
+        let last = pts.len() as u32;
+        let face = |text: &mut String, a: u32, b: u32, cc: u32| {
+            text.push_str(&format!("f {a} {b} {cc}\n"))
+        };
+        text.push_str("g scalp\n");
+        for i in 0..2 * n {
+            face(&mut text, 1, ring(1, i), ring(1, i + 1));
+        }
+        for j in 1..n - 1 {
+            if j == 6 {
+                text.push_str("g skin\n");
+            }
+            for i in 0..2 * n {
+                face(&mut text, ring(j, i), ring(j + 1, i), ring(j + 1, i + 1));
+                face(&mut text, ring(j, i), ring(j + 1, i + 1), ring(j, i + 1));
+            }
+        }
+        for i in 0..2 * n {
+            face(&mut text, last, ring(n - 1, i + 1), ring(n - 1, i));
+        }
+        std::fs::write(dir.join(format!("head.{f:04}.obj")), text).unwrap();
+    }
+}
+
+#[test]
+fn roots_ride_a_twisting_stretching_obj_sequence() {
+    let dir = std::env::temp_dir().join(format!("fh-squash-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    write_squash_sequence(&dir, 14);
+    let mut scene = Scene::builtin();
+    scene.shot.obj_sequence = dir.join("head.####.obj").display().to_string();
+    scene.output.frame_end = 12;
+    scene.groom.strands = 12;
+    check(&scene, 12);
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -194,7 +194,7 @@ pub struct Body {
 
 impl Body {
     /// Reads the body of `shot` for shot frames `frame_start..=frame_end`
-    /// at `fps` (a frame either side is read too, for velocities).
+    /// at `fps`.
     pub fn load(
         shot: &ShotParameters,
         fps: f32,
@@ -206,12 +206,16 @@ impl Body {
                 "shot.usd_file and shot.obj_sequence both name a body: set one".into(),
             ));
         }
-        let first = frame_start as i64 - 1;
-        let last = frame_end as i64 + 1;
-        let read = if !shot.usd_file.is_empty() {
-            usd_stage::read(shot, fps, first..=last)?
+        // A stage holds its values past its samples, so a frame either side
+        // is read for the velocities there; an OBJ sequence is read for the
+        // shot's frames only (its first and last are held beyond them).
+        let (first, read) = if !shot.usd_file.is_empty() {
+            let first = frame_start as i64 - 1;
+            let read = usd_stage::read(shot, fps, first..=frame_end as i64 + 1)?;
+            (first, read)
         } else {
-            obj_sequence::read(shot, first..=last)?
+            let first = frame_start as i64;
+            (first, obj_sequence::read(shot, first..=frame_end as i64)?)
         };
         Body::new(read, first, frame_start, fps)
     }

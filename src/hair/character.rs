@@ -424,7 +424,10 @@ impl Character {
             let (surface, s) = body.surface_at(t);
             let (centre, _) = surface.bounds();
             return vec![Collider {
-                shape: Shape::Sphere { centre, radius: 0.0 },
+                shape: Shape::Sphere {
+                    centre,
+                    radius: 0.0,
+                },
                 linear_velocity,
                 angular_velocity,
                 mesh: None,

@@ -46,12 +46,12 @@ use glam::{DQuat, DVec3, Vec3};
 use rayon::prelude::*;
 
 use super::character::{Character, Collider};
-use crate::body::{Body, RootBinding};
 use super::groom::{groom, groom_body};
 use super::kugelstadt2016_cosserat::{CosseratSolver, Rod, RodMaterial, StepEnv};
 use super::mesh_sdf::MeshSdf;
 use super::parameters::{HairParameters, HairSections, Scalp};
 use super::strand::{HairFrame, Strand};
+use crate::body::{Body, RootBinding};
 use crate::files::atomic::{write_bytes, WriteError};
 use crate::files::obj::{write_strands, ObjData};
 

@@ -19,8 +19,8 @@ use glam::Vec3;
 
 use super::{Scene, SceneError, SceneErrors};
 use crate::hair::character::{body_of, Character};
-use crate::hair::parameters::Scalp;
 use crate::hair::groom::{groom, groom_body};
+use crate::hair::parameters::Scalp;
 use crate::render::camera::Camera;
 
 /// Longest `output.name`, in bytes (file systems allow 255 for a whole name).
