@@ -396,5 +396,5 @@ fn extraction_reads_groups_macros_and_skips_comments_and_strings() {
         p.contains("a stage uses the scene: pyro -> scene (in pyro/x.rs)"),
         "{p}"
     );
-    assert!(p.contains("not downward (layer 4 -> 7)"), "{p}");
+    assert!(p.contains("not downward (layer 5 -> 8)"), "{p}");
 }

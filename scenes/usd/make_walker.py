@@ -49,11 +49,15 @@ import sys
 import numpy as np
 from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdSkel, UsdValidation, Vt
 
-OUT = sys.argv[1] if len(sys.argv) > 1 else "walker.usdc"
+ARGS = [a for a in sys.argv[1:] if not a.startswith("--density=")]
+OUT = ARGS[0] if ARGS else "walker.usdc"
+# --density=K multiplies the vertices around and along by K (about K^2 x 4,034 vertices): the
+# benchmarks' 50,000-vertex character is --density=3.5.
+DENSITY = next((float(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("--density=")), 1.0)
 
 FPS = 24.0
 FIRST, LAST = 1, 72
-AROUND = 48  # vertices per ring
+AROUND = int(round(48 * DENSITY))  # vertices per ring
 
 HEAD_C = 162.0  # head centre height, cm
 HEAD_R = 11.0
@@ -131,7 +135,7 @@ def dense_profile():
 
 def spacing(z):
     """Target ring spacing along the profile (cm): fine on the head, coarser below."""
-    return np.where(z > 150.0, 1.25, np.where(z > 132.0, 1.6, 3.2))
+    return np.where(z > 150.0, 1.25, np.where(z > 132.0, 1.6, 3.2)) / DENSITY
 
 
 def sample_rings():

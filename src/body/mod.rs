@@ -102,6 +102,25 @@ pub(crate) fn check_regular_file(path: &str) -> Result<(), String> {
     }
 }
 
+/// Where a body came from, for the output USD stage.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BodySource {
+    /// A stage: the output stage references its top-level prim `root`
+    /// (the whole character, rig included), turned into shot space.
+    Usd {
+        /// The stage file as the scene names it.
+        file: String,
+        /// The top-level prim holding the body.
+        root: String,
+        /// The stage's units and up axis.
+        units: usd_stage::StageUnits,
+        /// `shot.frame_offset`.
+        frame_offset: f32,
+    },
+    /// An OBJ sequence (USD cannot reference OBJ: its points are written).
+    Obj,
+}
+
 /// What a reader hands over: the connectivity, the scalp and the motion.
 #[derive(Debug)]
 pub struct BodyRead {
@@ -113,6 +132,8 @@ pub struct BodyRead {
     pub deformer: Deformer,
     /// `file:prim`, for messages.
     pub description: String,
+    /// Where it came from.
+    pub source: BodySource,
 }
 
 /// A skinned mesh: rest points, influences and per-frame skinning transforms.
@@ -186,6 +207,7 @@ pub struct Body {
     fps: f32,
     shape: Bvh,
     description: String,
+    source: BodySource,
     /// Per scalp triangle: rest frame, area, rest centroid.
     scalp_rest: Vec<(Quat, f32, Vec3)>,
     scalp_centroid: Vec3,
@@ -232,6 +254,7 @@ impl Body {
             scalp_faces,
             deformer,
             description,
+            source,
         } = read;
         if deformer.frame_count() == 0 {
             return Err(BodyError::Setup(format!("{description}: no frames")));
@@ -285,6 +308,7 @@ impl Body {
             fps,
             shape,
             description,
+            source,
             scalp_rest,
             scalp_centroid: sum / area_sum,
             cache: Mutex::new(Cache::default()),
@@ -294,6 +318,11 @@ impl Body {
     /// `file:prim` (or the OBJ pattern), for messages.
     pub fn description(&self) -> &str {
         &self.description
+    }
+
+    /// Where the body came from.
+    pub fn source(&self) -> &BodySource {
+        &self.source
     }
 
     /// The connectivity.

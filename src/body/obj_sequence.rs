@@ -136,6 +136,7 @@ pub fn read(shot: &ShotParameters, frames: RangeInclusive<i64>) -> Result<BodyRe
         scalp_faces,
         deformer: Deformer::Points(frames),
         description: pattern.to_string(),
+        source: super::BodySource::Obj,
     })
 }
 

@@ -62,6 +62,21 @@ pub struct StageUnits {
 }
 
 impl StageUnits {
+    /// The matrix taking stage points to shot points (column vectors).
+    pub fn matrix(&self) -> glam::Mat4 {
+        let m = self.meters_per_unit as f32;
+        if self.z_up {
+            glam::Mat4::from_cols(
+                glam::Vec4::new(m, 0.0, 0.0, 0.0),
+                glam::Vec4::new(0.0, 0.0, -m, 0.0),
+                glam::Vec4::new(0.0, m, 0.0, 0.0),
+                glam::Vec4::W,
+            )
+        } else {
+            glam::Mat4::from_scale(Vec3::splat(m))
+        }
+    }
+
     /// A stage point in shot space (metres, Y up).
     pub fn to_shot(&self, p: [f64; 3]) -> Vec3 {
         let m = self.meters_per_unit;
@@ -172,11 +187,22 @@ pub fn read(
         }
         _ => sampled(&at, &mesh, rest.len(), units, frames.clone().map(time_code))?,
     };
+    let root = sdf_path
+        .as_str()
+        .split('/')
+        .find(|c| !c.is_empty())
+        .map_or(path.clone(), |c| format!("/{c}"));
     Ok(BodyRead {
         topology,
         scalp_faces,
         deformer,
         description: format!("{file}:{path}"),
+        source: super::BodySource::Usd {
+            file: file.to_string(),
+            root,
+            units,
+            frame_offset: shot.frame_offset,
+        },
     })
 }
 

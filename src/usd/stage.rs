@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 use glam::{Mat4, Quat, Vec3};
 
 use super::usda::{Layer, Value};
+use crate::body::{Body, BodySource};
 use crate::files::atomic::{write_bytes, WriteError};
 use crate::files::obj::ObjData;
 use crate::hair::character::{Pose, Shape};
@@ -340,8 +341,12 @@ fn top_layer(
     );
     l.close();
 
-    // The character: the colliders, posed on the pipeline's clock.
+    // The character: the colliders, posed on the pipeline's clock, or the
+    // studio's body.
     l.open("def Xform", "Character", &[]);
+    if let Some(body) = character.character().body() {
+        body_prim(&mut l, body, frames);
+    }
     let poses: Vec<Vec<Shape>> = frames.iter().map(|f| character.shapes(*f)).collect();
     for (i, part) in ["Head", "Neck", "Torso"].iter().enumerate() {
         let Some(shape) = poses.first().and_then(|p| p.get(i)) else {
@@ -417,6 +422,69 @@ fn transform_op(l: &mut Layer, t: Transform<'_>) {
         "xformOpOrder",
         &Value::tokens(&["xformOp:transform"]),
     );
+}
+
+/// `Body`: the studio's character. From a stage, a reference to its
+/// top-level prim (the mesh and its rig, composed by the reader: skinning
+/// included) under a transform from the stage's units and up axis, its
+/// times shifted by `shot.frame_offset`; from an OBJ sequence, a `Mesh` with
+/// its points at every frame.
+fn body_prim(l: &mut Layer, body: &Body, frames: &[u32]) {
+    l.open("def Xform", "Body", &[]);
+    match body.source() {
+        BodySource::Usd {
+            file,
+            root,
+            units,
+            frame_offset,
+        } => {
+            transform_op(l, Transform::Constant(Value::Matrix(units.matrix())));
+            let asset = std::fs::canonicalize(file)
+                .map_or_else(|_| file.clone(), |p| p.display().to_string());
+            let name = root.trim_start_matches('/');
+            l.open(
+                "def",
+                name,
+                &[(
+                    "prepend references",
+                    Value::Reference {
+                        asset,
+                        prim: root.clone(),
+                        offset: -(*frame_offset as f64),
+                    },
+                )],
+            );
+            l.close();
+        }
+        BodySource::Obj => {
+            l.open("def Mesh", "Mesh", &[]);
+            let topo = body.topology();
+            let counts = vec![3i64; topo.triangles.len()];
+            l.attribute("int[]", "faceVertexCounts", &Value::ints(&counts));
+            let indices: Vec<i64> = topo.triangles.iter().flatten().map(|&i| i as i64).collect();
+            l.attribute("int[]", "faceVertexIndices", &Value::ints(&indices));
+            let samples: Vec<(f64, Value)> = frames
+                .iter()
+                .map(|&f| (f as f64, Value::vec3s(&body.frame_points(f as i64))))
+                .collect();
+            l.time_samples("point3f[]", "points", &samples);
+            let extents: Vec<(f64, Value)> = frames
+                .iter()
+                .map(|&f| {
+                    let p = body.frame_points(f as i64);
+                    let (lo, hi) = p.iter().fold(
+                        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+                        |(lo, hi), v| (lo.min(*v), hi.max(*v)),
+                    );
+                    (f as f64, Value::vec3s(&[lo, hi]))
+                })
+                .collect();
+            l.time_samples("float3[]", "extent", &extents);
+            l.attribute("uniform token", "subdivisionScheme", &Value::token("none"));
+            l.close();
+        }
+    }
+    l.close();
 }
 
 /// `Head` as an `Xform` moved by the head's pose at each frame, holding the

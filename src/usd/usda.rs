@@ -52,6 +52,16 @@ pub enum Value {
     Array(Vec<Value>),
     /// `dictionary`: (type, key, value) entries.
     Dict(Vec<(String, String, Value)>),
+    /// A reference `@asset@</prim> (offset = o)`: the prim of another
+    /// layer, its times shifted by `offset` time codes.
+    Reference {
+        /// The layer.
+        asset: String,
+        /// The prim in it.
+        prim: String,
+        /// Stage time = layer time + offset.
+        offset: f64,
+    },
 }
 
 impl Value {
@@ -96,6 +106,14 @@ impl Value {
             }
             Value::Path(p) => {
                 let _ = write!(out, "<{p}>");
+            }
+            Value::Reference {
+                asset,
+                prim,
+                offset,
+            } => {
+                Value::Asset(asset.clone()).write(out, indent);
+                let _ = write!(out, "<{prim}> (offset = {})", real(*offset));
             }
             Value::Vec3(v) => {
                 let _ = write!(out, "({}, {}, {})", float(v.x), float(v.y), float(v.z));
