@@ -20,7 +20,7 @@
 //! let a = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z];
 //! let b: Vec<Vec3> = a.iter().map(|p| *p + Vec3::new(0.5, 0.0, 0.0)).collect();
 //! let s = SweptSurface::new(Arc::new(topo), None, Arc::new(a), Arc::new(b), 0.5);
-//! let c = s.closest(Vec3::new(0.35, 0.1, 0.1), 1.0).unwrap();
+//! let c = s.closest(Vec3::new(0.7, 0.1, 0.1), 1.0).unwrap();
 //! assert!(c.distance < 0.0); // inside at the interval's end
 //! assert!((c.velocity - Vec3::X).length() < 1e-5);
 //! ```
