@@ -112,6 +112,8 @@ pub enum BodySource {
         file: String,
         /// The top-level prim holding the body.
         root: String,
+        /// The body mesh's prim.
+        prim: String,
         /// The stage's units and up axis.
         units: usd_stage::StageUnits,
         /// `shot.frame_offset`.
@@ -259,7 +261,18 @@ impl Body {
         if deformer.frame_count() == 0 {
             return Err(BodyError::Setup(format!("{description}: no frames")));
         }
-        let setup = |m: String| BodyError::Setup(format!("{description}: {m}"));
+        let setup = |message: String| match &source {
+            BodySource::Usd { file, prim, .. } => BodyError::Stage {
+                file: file.clone(),
+                prim: prim.clone(),
+                message,
+            },
+            BodySource::Obj => BodyError::File {
+                key: "shot.obj_sequence",
+                file: description.clone(),
+                message,
+            },
+        };
         let mut scalp = Vec::new();
         for &f in &scalp_faces {
             scalp.extend(topology.triangles_of_face(f as usize).map(|k| k as u32));
@@ -476,11 +489,13 @@ fn check_scalp(topology: &Topology, scalp: &[u32]) -> Result<(), String> {
     for &k in scalp {
         if let Some(e) = topology.across[k as usize].iter().position(|&o| o == NONE) {
             let t = topology.triangles[k as usize];
+            let face = topology.face_triangles.partition_point(|&f| f <= k) - 1;
             return Err(format!(
-                "the mesh is open or non-manifold at the scalp (edge between points {} and {} of scalp triangle {k} has {} neighbours); the collider needs a closed surface there",
+                "the mesh is open or non-manifold at the scalp: the edge between points {} and {} of \
+                 scalp face {face} has {} face across it; the collider needs a closed surface there",
                 t[e],
                 t[(e + 1) % 3],
-                if topology.non_manifold_edges > 0 { "none or several" } else { "no" }
+                if topology.non_manifold_edges > 0 { "no single" } else { "no" }
             ));
         }
     }

@@ -200,6 +200,7 @@ pub fn read(
         source: super::BodySource::Usd {
             file: file.to_string(),
             root,
+            prim: path.clone(),
             units,
             frame_offset: shot.frame_offset,
         },

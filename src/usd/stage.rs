@@ -437,6 +437,7 @@ fn body_prim(l: &mut Layer, body: &Body, frames: &[u32]) {
             root,
             units,
             frame_offset,
+            ..
         } => {
             transform_op(l, Transform::Constant(Value::Matrix(units.matrix())));
             let asset = std::fs::canonicalize(file)
