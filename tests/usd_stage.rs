@@ -239,3 +239,80 @@ fn a_mesh_head_is_the_obj_on_the_stage() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The studio's body on the stage: `scenes/usd_character.toml` writes a
+/// reference to the walker's stage under a transform from its Z-up
+/// centimetres; Pixar's reader composes it, skins it
+/// (`tests/usd/bake_skinning.py` on our stage) and lands every point where
+/// firehair simulated against it, within 1e-5 of the body's height; the
+/// validators pass.
+#[test]
+fn a_usd_body_is_referenced_and_lands_where_it_was_simulated() {
+    let dir = temp("body");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scene = root.join("scenes/usd_character.toml");
+    let (d, s) = (dir.to_str().unwrap(), scene.to_str().unwrap());
+    let mut args = vec!["simulate", s, "-q", "-o", d, "--frames", "1-3"];
+    args.extend(COARSE);
+    let out = Command::new(env!("CARGO_BIN_EXE_firehair"))
+        .args(&args)
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stage = dir.join("usd_character.usda");
+    let prim = "/Shot/Character/Body/Walker/Body";
+    let c = check_with(&stage, 1, 3, 35.0, &["--body", prim]);
+    let report = String::from_utf8_lossy(&c.stdout);
+    assert!(
+        c.status.success(),
+        "{report}{}",
+        String::from_utf8_lossy(&c.stderr)
+    );
+    // Pixar's skinning of the composed body, in our stage's metres, Y up.
+    let json = dir.join("baked.json");
+    let script = root.join("tests/usd/bake_skinning.py");
+    let b = Command::new(usd_python())
+        .arg(script)
+        .arg(&stage)
+        .arg(prim)
+        .args(["--frames", "1,2,3"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
+    let baked: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(baked["upAxis"], "Y");
+    assert_eq!(baked["metersPerUnit"], 1.0);
+    std::env::set_current_dir(root).unwrap();
+    let scene = firehair::scene::Scene::load(&scene).unwrap();
+    let body = firehair::body::Body::load(&scene.shot, 24.0, 1, 3).unwrap();
+    for f in 1..=3i64 {
+        let ours = body.frame_points(f);
+        let theirs = baked["frames"][f.to_string()].as_array().unwrap();
+        assert_eq!(ours.len(), theirs.len());
+        let worst = ours
+            .iter()
+            .zip(theirs)
+            .map(|(p, q)| {
+                let q: Vec<f32> = q
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|c| c.as_f64().unwrap() as f32)
+                    .collect();
+                p.distance(glam::Vec3::new(q[0], q[1], q[2]))
+            })
+            .fold(0.0f32, f32::max);
+        assert!(
+            worst <= 1.8e-5,
+            "frame {f}: the stage's body is {worst:.2e} m off the simulated one"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

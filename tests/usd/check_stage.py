@@ -2,7 +2,7 @@
 against the cache it describes. Prints one line per failed check and exits
 1 if any failed, else prints a summary and exits 0.
 
-    check_stage.py STAGE.usda --first F --last L --fps FPS --fov DEG [--head-mesh OBJ]
+    check_stage.py STAGE.usda --first F --last L --fps FPS --fov DEG [--head-mesh OBJ] [--body PRIM]
 
 Checks: stage metadata (Y up, 1 m per unit, frame rate, time codes = the
 frame range); every OpenVDBAsset field resolves, at every frame, to an
@@ -10,7 +10,8 @@ existing .vdb that holds a grid of that name (read with pyopenvdb); the
 curves equal the OBJ strands and their sidecar velocities exactly (float32);
 the character and camera are there (with --head-mesh, the head is an Xform
 holding a Mesh whose points are the OBJ's vertices and whose faces are its
-fan-triangulated polygons, and no Sphere); Pixar's validators (UsdValidation, the
+fan-triangulated polygons, and no Sphere; with --body, the studio's body composes at PRIM as a
+Mesh with points and the mannequin is absent); Pixar's validators (UsdValidation, the
 checks usdchecker runs) report nothing."""
 
 import argparse
@@ -30,6 +31,7 @@ ap.add_argument("--last", type=int, required=True)
 ap.add_argument("--fps", type=float, required=True)
 ap.add_argument("--fov", type=float, required=True)
 ap.add_argument("--head-mesh", help="the scene's groom.mesh OBJ, when the head is a mesh")
+ap.add_argument("--body", help="the composed path of the [shot] body's mesh, when the character is a studio's body")
 args = ap.parse_args()
 
 failures = []
@@ -110,14 +112,27 @@ check(worst == 0.0, f"curve points differ from the OBJ strands by up to {worst}"
 
 # The character and the camera.
 head_schema = UsdGeom.Xform if args.head_mesh else UsdGeom.Sphere
-for part, schema in [("Head", head_schema), ("Neck", UsdGeom.Capsule), ("Torso", UsdGeom.Capsule)]:
+parts = [("Head", head_schema), ("Neck", UsdGeom.Capsule), ("Torso", UsdGeom.Capsule)]
+if args.body:
+    # The studio's body: referenced, composed into a Mesh with points, and no mannequin.
+    parts = []
+    body = UsdGeom.Mesh(stage.GetPrimAtPath(args.body))
+    check(bool(body), f"no Mesh at {args.body}")
+    if body:
+        check(len(body.GetPointsAttr().Get(args.first) or []) > 0, f"{args.body} has no points")
+        check(bool(body.GetPrim().GetPrimStack()), f"{args.body} comes from no layer")
+    for part in ["Head", "Neck", "Torso"]:
+        check(not stage.GetPrimAtPath(f"/Shot/Character/{part}"), f"a body shot has the mannequin's {part}")
+for part, schema in parts:
     prim = stage.GetPrimAtPath(f"/Shot/Character/{part}")
     check(bool(schema(prim)), f"no {schema.__name__} at /Shot/Character/{part}")
     if prim:
         xf = UsdGeom.Xformable(prim).GetOrderedXformOps()
         check(len(xf) == 1 and len(xf[0].GetTimeSamples()) == len(frames), f"{part}: transform not sampled per frame")
 head = stage.GetPrimAtPath("/Shot/Character/Head")
-if args.head_mesh:
+if args.body:
+    pass
+elif args.head_mesh:
     check(not UsdGeom.Sphere(head), "the head is a Sphere, not the mesh")
     mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/Shot/Character/Head/Mesh"))
     check(bool(mesh), "no Mesh at /Shot/Character/Head/Mesh")
