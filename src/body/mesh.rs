@@ -347,6 +347,9 @@ impl Bvh {
 
     /// The whole hierarchy's box.
     pub fn bounds(&self) -> (Vec3, Vec3) {
+        if self.order.is_empty() {
+            return (Vec3::ZERO, Vec3::ZERO);
+        }
         (self.nodes[0].min, self.nodes[0].max)
     }
 
@@ -354,7 +357,18 @@ impl Bvh {
     /// query point that is at least the squared distance to the triangle's
     /// box), and that minimum, visiting nearer boxes first. `None` for no
     /// triangles.
-    pub fn nearest(&self, p: Vec3, mut dist2: impl FnMut(u32) -> f32) -> Option<(u32, f32)> {
+    pub fn nearest(&self, p: Vec3, dist2: impl FnMut(u32) -> f32) -> Option<(u32, f32)> {
+        self.nearest_within(p, f32::INFINITY, dist2)
+    }
+
+    /// As [`Self::nearest`], among the triangles nearer than `max2`
+    /// (squared): `None` when there is none.
+    pub fn nearest_within(
+        &self,
+        p: Vec3,
+        max2: f32,
+        mut dist2: impl FnMut(u32) -> f32,
+    ) -> Option<(u32, f32)> {
         if self.order.is_empty() {
             return None;
         }
@@ -362,7 +376,7 @@ impl Bvh {
             let d = (n.min - p).max(p - n.max).max(Vec3::ZERO);
             d.length_squared()
         };
-        let mut best = (NONE, f32::INFINITY);
+        let mut best = (NONE, max2);
         let mut stack: Vec<(u32, f32)> = Vec::with_capacity(64);
         stack.push((0, box2(&self.nodes[0])));
         while let Some((k, d)) = stack.pop() {

@@ -5,7 +5,9 @@
 //! number (`body.####.obj` reads `body.0012.obj` at frame 12): frame `f`
 //! reads file number `f + frame_offset`. Points are scaled by `obj_scale`
 //! and turned upright from `obj_up_axis`. The scalp is the faces of the OBJ
-//! group (`g` or `o`) named `scalp_subset` in the first file. Every file of
+//! group (`g` or `o`) named `scalp_subset` in the first file. Blender's
+//! exporter numbers an animation's files without padding (`body1.obj`,
+//! `body12.obj`): a single `#` (`body#.obj`) reads those. Every file of
 //! the shot is read and checked at load, in parallel: a missing file or a
 //! topology change is an error before anything is simulated.
 //!
@@ -16,7 +18,6 @@
 //! assert!(frame_path("body.obj", 1).is_err());
 //! ```
 
-use std::collections::HashSet;
 use std::ops::RangeInclusive;
 use std::path::Path;
 
@@ -140,19 +141,18 @@ pub fn read(shot: &ShotParameters, frames: RangeInclusive<i64>) -> Result<BodyRe
     })
 }
 
-/// Triangles whose three points all belong to the group `name`.
+/// Triangles of the faces written under the group `name` (`g name` or
+/// `o name`; Blender's OBJ exporter writes a vertex group as `g` before the
+/// faces it holds).
 fn scalp_faces(obj: &ObjData, name: &str) -> Result<Vec<u32>, String> {
-    let group = obj.group(name).ok_or_else(|| {
-        format!(
-            "has no group `{name}` (the scalp faces: `g {name}` before them; shot.scalp_subset)"
-        )
+    let group = obj.groups.iter().position(|(g, _)| g == name).ok_or_else(|| {
+        format!("has no group `{name}` (the scalp faces: `g {name}` before them; shot.scalp_subset)")
     })?;
-    let set: HashSet<usize> = group.iter().copied().collect();
     let faces: Vec<u32> = obj
-        .triangles
+        .triangle_groups
         .iter()
         .enumerate()
-        .filter(|(_, t)| t.iter().all(|v| set.contains(v)))
+        .filter(|(_, g)| **g == Some(group))
         .map(|(k, _)| k as u32)
         .collect();
     if faces.is_empty() {

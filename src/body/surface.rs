@@ -25,9 +25,9 @@
 //! assert!((c.velocity - Vec3::X).length() < 1e-5);
 //! ```
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec2, Vec3};
 
 use super::mesh::{closest_on_triangle, Bvh, Feature, Topology, NONE};
 
@@ -49,6 +49,35 @@ pub struct Closest {
     pub weights: Vec3,
 }
 
+/// What a solver asks of the surface at a point: exact within
+/// [`SweptSurface::reach`] of it, a conservative bound farther away.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Query {
+    /// Signed distance (m), negative inside: exact within the reach; beyond
+    /// it a lower bound of the distance's size (at least the reach), so it
+    /// never changes faster than the point moves.
+    pub distance: f32,
+    /// Outward unit normal (beyond the reach: up or down the vertical to the
+    /// nearest crossing of the surface).
+    pub normal: Vec3,
+    /// The surface's velocity at the nearest point (beyond the reach: at the
+    /// nearest crossing of the vertical through the point).
+    pub velocity: Vec3,
+}
+
+/// Vertical lines through the body on a grid over its box, each with the
+/// heights where the mid-interval surface crosses it (and the surface's
+/// velocity there): the side of a point far from the surface is the parity
+/// of the crossings below it.
+#[derive(Debug, Clone)]
+struct Columns {
+    origin: Vec2,
+    cell: f32,
+    n: [usize; 2],
+    crossings: Vec<Vec<(f32, Vec3)>>,
+    reach: f32,
+}
+
 /// The body over one frame interval.
 #[derive(Debug, Clone)]
 pub struct SweptSurface {
@@ -57,6 +86,7 @@ pub struct SweptSurface {
     b: Arc<Vec<Vec3>>,
     dt: f32,
     bvh: Bvh,
+    columns: OnceLock<Columns>,
 }
 
 impl SweptSurface {
@@ -98,6 +128,7 @@ impl SweptSurface {
             b,
             dt,
             bvh,
+            columns: OnceLock::new(),
         }
     }
 
@@ -202,6 +233,142 @@ impl SweptSurface {
         })
     }
 
+    /// The distance within which [`Self::query`] is exact: the column
+    /// spacing's reach plus half the interval's largest point motion, so a
+    /// point farther from the surface than this is on the same side of it
+    /// as the nearest column line at its height, at any instant.
+    pub fn reach(&self) -> f32 {
+        self.columns().reach
+    }
+
+    /// The surface at `p` at `s`, for solvers that ask everywhere (the
+    /// fire's cells): exact near the surface, cheap far from it (where an
+    /// exact search would visit most of the body).
+    pub fn query(&self, p: Vec3, s: f32) -> Query {
+        let cols = self.columns();
+        let r = cols.reach;
+        let near = self.bvh.nearest_within(p, r * r, |k| {
+            let [a, b, c] = self.triangle(k, s);
+            closest_on_triangle(p, a, b, c).0.distance_squared(p)
+        });
+        if near.is_some() {
+            let c = self.closest(p, s).expect("a triangle is within reach");
+            return Query {
+                distance: c.distance,
+                normal: c.normal,
+                velocity: c.velocity,
+            };
+        }
+        let (lo, hi) = self.bvh.bounds();
+        let outside_box = (lo - p).max(p - hi).max(Vec3::ZERO).length();
+        let column = ((Vec2::new(p.x, p.z) - cols.origin) / cols.cell).round();
+        let hits = (column.x >= 0.0
+            && column.y >= 0.0
+            && (column.x as usize) < cols.n[0]
+            && (column.y as usize) < cols.n[1])
+            .then(|| &cols.crossings[column.x as usize * cols.n[1] + column.y as usize]);
+        let below = hits.map_or(0, |h| h.partition_point(|c| c.0 < p.y));
+        let inside = below % 2 == 1;
+        // The nearest crossing up or down the vertical.
+        let nearest = hits.and_then(|h| {
+            let up = h.get(below).map(|c| (c.0 - p.y, c.1, Vec3::Y));
+            let down = below
+                .checked_sub(1)
+                .map(|i| (p.y - h[i].0, h[i].1, Vec3::NEG_Y));
+            match (up, down) {
+                (Some(u), Some(d)) => Some(if u.0 <= d.0 { u } else { d }),
+                (u, d) => u.or(d),
+            }
+        });
+        let (velocity, towards) = nearest.map_or((Vec3::ZERO, Vec3::Y), |n| (n.1, n.2));
+        if inside {
+            Query {
+                distance: -r,
+                normal: -towards,
+                velocity,
+            }
+        } else {
+            Query {
+                distance: r.max(outside_box),
+                normal: -towards,
+                velocity,
+            }
+        }
+    }
+
+    fn columns(&self) -> &Columns {
+        self.columns.get_or_init(|| self.build_columns())
+    }
+
+    fn build_columns(&self) -> Columns {
+        let (lo, hi) = self.bvh.bounds();
+        let size = (hi - lo).max(Vec3::splat(1e-6));
+        // 5 mm apart on a person (an exact search visits the triangles
+        // within the reach: its cost grows with the reach squared), finer
+        // on a small body, at most 1024 lines a side.
+        let cell = 0.005f32
+            .min(size.x.max(size.z) / 64.0)
+            .max(size.x.max(size.z) / 1023.0)
+            .max(1e-6);
+        let n = [
+            (size.x / cell).ceil() as usize + 1,
+            (size.z / cell).ceil() as usize + 1,
+        ];
+        let origin = Vec2::new(lo.x, lo.z);
+        // An irrational nudge keeps lines off shared edges and vertices, so
+        // no crossing is counted twice or missed.
+        let nudge = Vec2::new(0.000_731, 0.000_417) * cell;
+        let mut crossings: Vec<Vec<(f32, Vec3)>> = vec![Vec::new(); n[0] * n[1]];
+        let mut motion = 0.0f32;
+        for v in 0..self.a.len() {
+            motion = motion.max(self.a[v].distance(self.b[v]));
+        }
+        for (k, t) in self.topology.triangles.iter().enumerate() {
+            let [a, b, c] = self.triangle(k as u32, 0.5);
+            let (pa, pb, pc) = (
+                Vec2::new(a.x, a.z),
+                Vec2::new(b.x, b.z),
+                Vec2::new(c.x, c.z),
+            );
+            let area = (pb - pa).perp_dot(pc - pa);
+            if area.abs() < 1e-12 {
+                continue;
+            }
+            let (tlo, thi) = (pa.min(pb).min(pc), pa.max(pb).max(pc));
+            let i0 = (((tlo.x - origin.x) / cell).floor().max(0.0)) as usize;
+            let j0 = (((tlo.y - origin.y) / cell).floor().max(0.0)) as usize;
+            let i1 = (((thi.x - origin.x) / cell).ceil() as usize).min(n[0] - 1);
+            let j1 = (((thi.y - origin.y) / cell).ceil() as usize).min(n[1] - 1);
+            let vel = t.map(|v| self.point_velocity(v));
+            for i in i0..=i1 {
+                for j in j0..=j1 {
+                    let q = origin + Vec2::new(i as f32, j as f32) * cell + nudge;
+                    let wb = (q - pa).perp_dot(pc - pa) / area;
+                    let wc = (pb - pa).perp_dot(q - pa) / area;
+                    let wa = 1.0 - wb - wc;
+                    if wa < 0.0 || wb < 0.0 || wc < 0.0 {
+                        continue;
+                    }
+                    let y = a.y * wa + b.y * wb + c.y * wc;
+                    crossings[i * n[1] + j].push((y, vel[0] * wa + vel[1] * wb + vel[2] * wc));
+                }
+            }
+        }
+        for c in &mut crossings {
+            c.sort_by(|p, q| p.0.total_cmp(&q.0));
+        }
+        Columns {
+            origin: origin + nudge,
+            cell,
+            n,
+            crossings,
+            // The line is at most half a diagonal away, the surface moves at
+            // most half the interval's motion from its middle, and a cell
+            // of margin.
+            reach: cell * (0.5 * std::f32::consts::SQRT_2 + 1.0) + 0.5 * motion,
+        }
+    }
+
     /// The box holding the surface over the whole interval.
     pub fn bounds(&self) -> (Vec3, Vec3) {
         self.bvh.bounds()
@@ -280,6 +447,44 @@ mod tests {
             let c = s.closest(Vec3::Z * 0.5 + dir * 1.0, 0.5).unwrap();
             assert!((c.distance + 0.25).abs() < 0.02, "{}", c.distance);
         }
+    }
+
+    #[test]
+    fn query_is_exact_near_and_a_bound_with_the_right_side_far() {
+        let (topo, a) = sphere(Vec3::new(0.0, 1.6, 0.0), 0.12, 32);
+        let b: Vec<Vec3> = a.iter().map(|p| *p + Vec3::new(0.0, 0.01, 0.03)).collect();
+        let sf = SweptSurface::new(Arc::new(topo), None, Arc::new(a), Arc::new(b), 1.0 / 24.0);
+        let r = sf.reach();
+        assert!(r > 0.0 && r < 0.05, "reach {r}");
+        let (mut near, mut far) = (0, 0);
+        for i in 0..2000 {
+            let f = i as f32;
+            let dir = Vec3::new((f * 0.37).sin(), (f * 0.53).cos(), (f * 0.71).sin());
+            // Every other point within 2 cm of the surface, the rest anywhere.
+            let radius = if i % 2 == 0 {
+                0.12 + 0.02 * (f * 0.91).sin()
+            } else {
+                0.25 * (f * 0.13).cos().abs()
+            };
+            let p = Vec3::new(0.0, 1.6, 0.0) + dir.normalize() * radius;
+            let s = (f * 0.1).fract();
+            let exact = sf.closest(p, s).unwrap();
+            let q = sf.query(p, s);
+            assert_eq!(q.distance < 0.0, exact.distance < 0.0, "side at {p}");
+            if exact.distance.abs() < r {
+                assert_eq!(q.distance, exact.distance);
+                assert_eq!(q.velocity, exact.velocity);
+                near += 1;
+            } else {
+                assert!(
+                    q.distance.abs() <= exact.distance.abs() + 1e-6,
+                    "not a bound at {p}"
+                );
+                assert!(q.distance.abs() >= r);
+                far += 1;
+            }
+        }
+        assert!(near > 100 && far > 100, "{near} near, {far} far");
     }
 
     #[test]

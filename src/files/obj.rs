@@ -58,6 +58,9 @@ pub struct ObjData {
     pub triangles: Vec<[usize; 3]>,
     /// Group name → vertices used by its faces and lines (sorted, unique).
     pub groups: Vec<(String, Vec<usize>)>,
+    /// Per triangle, the group (index into `groups`) of the face it came
+    /// from, `None` before the first `g`/`o`.
+    pub triangle_groups: Vec<Option<usize>>,
 }
 
 impl ObjData {
@@ -122,6 +125,7 @@ impl ObjData {
                     } else {
                         for k in 1..idx.len().saturating_sub(1) {
                             obj.triangles.push([idx[0], idx[k], idx[k + 1]]);
+                            obj.triangle_groups.push(current);
                         }
                     }
                 }

@@ -114,10 +114,10 @@ impl PartialEq for SurfaceAt {
 }
 
 impl SurfaceAt {
-    fn closest(&self, p: Vec3) -> crate::body::Closest {
-        self.surface
-            .closest(p, self.s)
-            .expect("a body has triangles (checked at load)")
+    /// Exact near the surface, a conservative bound far from it (see
+    /// [`SweptSurface::query`]).
+    fn closest(&self, p: Vec3) -> crate::body::surface::Query {
+        self.surface.query(p, self.s)
     }
 }
 
@@ -165,6 +165,16 @@ impl Collider {
             return b.closest(p).velocity;
         }
         self.linear_velocity + self.angular_velocity.cross(p)
+    }
+
+    /// Signed distance and velocity at `p`, from one closest-point search
+    /// for the studio's body.
+    pub fn distance_velocity(&self, p: Vec3) -> (f32, Vec3) {
+        if let Some(b) = &self.surface {
+            let c = b.closest(p);
+            return (c.distance, c.velocity);
+        }
+        (self.signed_distance(p), self.velocity_at(p))
     }
 
     /// Whether this is the studio's body (drawn as its mesh, not as `shape`).

@@ -31,6 +31,9 @@ impl pyro::Collider for CharacterCollider {
     fn velocity(&self, p: Vec3) -> Vec3 {
         self.velocity_at(p)
     }
+    fn distance_velocity(&self, p: Vec3) -> (f32, Vec3) {
+        CharacterCollider::distance_velocity(self, p)
+    }
 }
 
 /// The pyro solver's inputs from the fuel source and the control field,

@@ -106,6 +106,9 @@ pub struct ProjectionReport {
     pub unknowns: u64,
 }
 
+/// Colliders whose distance and velocity at a face are kept on the stack.
+const MAX_FACE_COLLIDERS: usize = 4;
+
 /// Sets every face touching a solid cell to the collider's velocity.
 pub fn enforce_solid_faces(
     topo: &Topology,
@@ -134,13 +137,37 @@ pub fn enforce_solid_faces(
                 let here = cells.solid[s].get(n);
                 if here || cells.is_solid(nb.step(s, l, 2 * a + 1)) {
                     let face = t.index_to_world_f((origin + l).as_vec3() - Vec3::AXES[a] * 0.5);
-                    let ci = inside(colliders, face)
-                        .or_else(|| inside(colliders, t.index_to_world(origin + l)))
-                        .or_else(|| {
-                            inside(colliders, t.index_to_world(origin + l - IVec3::AXES[a]))
-                        });
+                    // Each collider's distance and velocity at the face, found
+                    // once; the face takes the velocity of the collider it is
+                    // most inside, else of the one holding either cell.
+                    let mut at_face = [(0.0f32, Vec3::ZERO); MAX_FACE_COLLIDERS];
+                    let many = colliders.len() > MAX_FACE_COLLIDERS;
+                    if !many {
+                        for (q, c) in at_face.iter_mut().zip(colliders) {
+                            *q = c.distance_velocity(face);
+                        }
+                    }
+                    let ci = if many {
+                        inside(colliders, face)
+                    } else {
+                        at_face[..colliders.len()]
+                            .iter()
+                            .enumerate()
+                            .filter(|(_, q)| q.0 < 0.0)
+                            .fold(None, |b: Option<(usize, f32)>, (i, q)| match b {
+                                Some((_, d)) if d <= q.0 => b,
+                                _ => Some((i, q.0)),
+                            })
+                            .map(|b| b.0)
+                    }
+                    .or_else(|| inside(colliders, t.index_to_world(origin + l)))
+                    .or_else(|| inside(colliders, t.index_to_world(origin + l - IVec3::AXES[a])));
                     if let Some(ci) = ci {
-                        v[a] = colliders[ci].velocity(face)[a];
+                        v[a] = if many {
+                            colliders[ci].velocity(face)[a]
+                        } else {
+                            at_face[ci].1[a]
+                        };
                     }
                 }
             }

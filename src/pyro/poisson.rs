@@ -63,6 +63,43 @@ pub(crate) fn inside(colliders: &[&dyn Collider], p: Vec3) -> Option<usize> {
     best.map(|b| b.0)
 }
 
+/// Marks the voxels of tile `c` inside a collider. Along each row a voxel at
+/// distance `d` from every collider's surface keeps its side for the next
+/// `⌊|d|/h − ½⌋` voxels (Lipschitz-1 distances, half a voxel of margin), so
+/// voxels far from every surface are not asked.
+fn solid_voxels(
+    colliders: &[&dyn Collider],
+    t: crate::grid::Transform,
+    c: glam::IVec3,
+    m: &mut Mask,
+) {
+    let h = t.voxel_size;
+    for row in 0..64 {
+        let mut z = 0;
+        while z < 8 {
+            let n = row * 8 + z;
+            let ijk = crate::grid::tile_origin(c) + offset_to_local(n);
+            let p = t.index_to_world(ijk);
+            // Nearest surface over all colliders, and whether inside one.
+            let (mut near, mut solid) = (f32::INFINITY, false);
+            for k in colliders {
+                let d = k.signed_distance(p);
+                near = near.min(d.abs());
+                solid |= d < 0.0;
+            }
+            let run = if near.is_finite() {
+                ((near / h - 0.5).floor().max(0.0) as usize).min(7 - z)
+            } else {
+                0
+            };
+            for k in 0..=run {
+                m.set(n + k, solid);
+            }
+            z += run + 1;
+        }
+    }
+}
+
 impl Cells {
     /// Classifies every allocated voxel.
     pub fn classify(topo: &Topology, nb: &Neighbours, colliders: &[&dyn Collider]) -> Cells {
@@ -78,16 +115,17 @@ impl Cells {
                 let centre =
                     t.index_to_world(crate::grid::tile_origin(c)) + Vec3::splat(3.5 * t.voxel_size);
                 let half_diagonal = 3.5 * 3f32.sqrt() * t.voxel_size;
-                let near = colliders
+                let d: Vec<f32> = colliders
                     .iter()
-                    .any(|k| k.signed_distance(centre) <= half_diagonal);
-                if near {
-                    for n in 0..512 {
-                        let ijk = crate::grid::tile_origin(c) + offset_to_local(n);
-                        if inside(colliders, t.index_to_world(ijk)).is_some() {
-                            m.set(n, true);
-                        }
-                    }
+                    .map(|k| k.signed_distance(centre))
+                    .collect();
+                // A tile deep inside one collider is solid throughout (with a
+                // margin for distances that are Lipschitz-1 only roughly).
+                if d.iter().any(|&d| d < -1.25 * half_diagonal) {
+                    return Mask::FULL;
+                }
+                if d.iter().any(|&d| d <= half_diagonal) {
+                    solid_voxels(colliders, t, c, &mut m);
                 }
                 m
             })
@@ -371,6 +409,42 @@ pub(crate) mod tests {
             }
         }
         (topo, nb, cells, vel, x)
+    }
+
+    #[test]
+    fn solid_cells_equal_a_test_of_every_voxel() {
+        // Tiles deep inside, cut by and far from two spheres, one of them
+        // big enough to hold whole tiles.
+        let mut topo = Topology::new(Transform::new(0.05, Vec3::ZERO));
+        topo.insert_tiles((0..6 * 6 * 6).map(|i| IVec3::new(i % 6, (i / 6) % 6, i / 36)));
+        let nb = Neighbours::new(&topo);
+        let big = SphereCollider {
+            centre: Vec3::splat(1.1),
+            radius: 0.9,
+            velocity: Vec3::ZERO,
+        };
+        let small = SphereCollider {
+            centre: Vec3::new(2.0, 0.3, 0.4),
+            radius: 0.27,
+            velocity: Vec3::ZERO,
+        };
+        let colliders: [&dyn Collider; 2] = [&big, &small];
+        let cells = Cells::classify(&topo, &nb, &colliders);
+        let t = topo.transform;
+        let (mut solid, mut full) = (0, 0);
+        for (s, &c) in topo.coords().iter().enumerate() {
+            full += cells.solid[s].is_full() as usize;
+            for n in 0..512 {
+                let p = t.index_to_world(crate::grid::tile_origin(c) + offset_to_local(n));
+                let want = inside(&colliders, p).is_some();
+                assert_eq!(cells.solid[s].get(n), want, "tile {c} voxel {n}");
+                solid += want as usize;
+            }
+        }
+        assert!(
+            full > 0 && solid > full * 512,
+            "{full} full tiles, {solid} solid voxels"
+        );
     }
 
     #[test]

@@ -219,6 +219,11 @@ pub trait Collider: Sync {
     fn signed_distance(&self, p: Vec3) -> f32;
     /// Velocity of the solid at `p` (m/s).
     fn velocity(&self, p: Vec3) -> Vec3;
+    /// Both at once: a collider whose two answers come from one search (a
+    /// mesh's closest point) answers in one.
+    fn distance_velocity(&self, p: Vec3) -> (f32, Vec3) {
+        (self.signed_distance(p), self.velocity(p))
+    }
 }
 
 /// A moving sphere.
