@@ -52,6 +52,11 @@ pub const MAX_SAMPLED_POINTS: usize = 50_000_000;
 /// Frames of points and of surfaces kept ready.
 const CACHE_FRAMES: usize = 4;
 
+/// Most scalp triangles the rigid fit of [`Body::pose`] averages (evenly
+/// spread over the scalp): the hair asks for the pose several times a
+/// substep.
+const POSE_TRIANGLES: usize = 64;
+
 /// Why a body cannot be read: always the user's input.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BodyError {
@@ -210,7 +215,9 @@ pub struct Body {
     shape: Bvh,
     description: String,
     source: BodySource,
-    /// Per scalp triangle: rest frame, area, rest centroid.
+    /// The scalp triangles of the rigid fit.
+    fit: Vec<u32>,
+    /// Per fit triangle: rest frame, area, rest centroid.
     scalp_rest: Vec<(Quat, f32, Vec3)>,
     scalp_centroid: Vec3,
     cache: Mutex<Cache>,
@@ -299,9 +306,11 @@ impl Body {
             rest.clone(),
             1.0,
         );
-        let mut scalp_rest = Vec::with_capacity(scalp.len());
+        let stride = scalp.len().div_ceil(POSE_TRIANGLES).max(1);
+        let fit: Vec<u32> = scalp.iter().step_by(stride).copied().collect();
+        let mut scalp_rest = Vec::with_capacity(fit.len());
         let (mut sum, mut area_sum) = (Vec3::ZERO, 0.0f32);
-        for &k in &scalp {
+        for &k in &fit {
             let [a, b, c] = still.triangle(k, 0.0);
             let area = 0.5 * (b - a).cross(c - a).length();
             let centre = (a + b + c) / 3.0;
@@ -315,6 +324,7 @@ impl Body {
         Ok(Body {
             topology,
             scalp,
+            fit,
             deformer,
             first_frame,
             frame_start,
@@ -411,7 +421,7 @@ impl Body {
         let mut q = glam::Vec4::ZERO;
         let (mut centre, mut area_sum) = (Vec3::ZERO, 0.0);
         let mut first: Option<glam::Vec4> = None;
-        for (&k, &(rest, area, _)) in self.scalp.iter().zip(&self.scalp_rest) {
+        for (&k, &(rest, area, _)) in self.fit.iter().zip(&self.scalp_rest) {
             let turn = sf.triangle_frame(k, s) * rest.inverse();
             let mut v = glam::Vec4::from(turn);
             let f = *first.get_or_insert(v);

@@ -212,6 +212,11 @@ impl SweptSurface {
             let [a, b, c] = self.triangle(k, s);
             closest_on_triangle(p, a, b, c).0.distance_squared(p)
         })?;
+        Some(self.closest_on(k, d2, p, s))
+    }
+
+    /// The closest point of `p` on triangle `k`, `d2` its squared distance.
+    fn closest_on(&self, k: u32, d2: f32, p: Vec3, s: f32) -> Closest {
         let [a, b, c] = self.triangle(k, s);
         let (q, feature, w) = closest_on_triangle(p, a, b, c);
         let n = self.feature_normal(k, feature, s);
@@ -223,14 +228,14 @@ impl SweptSurface {
         let velocity = self.point_velocity(t[0]) * w.x
             + self.point_velocity(t[1]) * w.y
             + self.point_velocity(t[2]) * w.z;
-        Some(Closest {
+        Closest {
             point: q,
             distance: sign * d,
             normal,
             velocity,
             triangle: k,
             weights: w,
-        })
+        }
     }
 
     /// The distance within which [`Self::query`] is exact: the column
@@ -251,8 +256,8 @@ impl SweptSurface {
             let [a, b, c] = self.triangle(k, s);
             closest_on_triangle(p, a, b, c).0.distance_squared(p)
         });
-        if near.is_some() {
-            let c = self.closest(p, s).expect("a triangle is within reach");
+        if let Some((k, d2)) = near {
+            let c = self.closest_on(k, d2, p, s);
             return Query {
                 distance: c.distance,
                 normal: c.normal,

@@ -429,21 +429,22 @@ impl Character {
     /// Head sphere (or head mesh), neck capsule, torso capsule at `t`, with
     /// their rigid velocities.
     pub fn colliders(&self, t: f32) -> Vec<Collider> {
-        let (linear_velocity, angular_velocity) = self.velocity(t);
         if let Some(body) = &self.body {
             let (surface, s) = body.surface_at(t);
             let (centre, _) = surface.bounds();
+            // The surface carries its own velocity: no rigid one.
             return vec![Collider {
                 shape: Shape::Sphere {
                     centre,
                     radius: 0.0,
                 },
-                linear_velocity,
-                angular_velocity,
+                linear_velocity: Vec3::ZERO,
+                angular_velocity: Vec3::ZERO,
                 mesh: None,
                 surface: Some(SurfaceAt { surface, s }),
             }];
         }
+        let (linear_velocity, angular_velocity) = self.velocity(t);
         let pose = self.pose(t);
         let p = &self.params;
         let shapes = [
