@@ -40,6 +40,7 @@ impl Failure {
 
 fn main() -> ExitCode {
     cli::allocator::fix_mmap_threshold();
+    cli::stage_probe::install();
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
@@ -239,6 +240,16 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Farm { action } => {
             cli::farm::run(action, cli.quiet).map_err(|(message, code)| Failure { message, code })
         }
+        Command::ProbeStage {
+            file,
+            prim,
+            subset,
+            offset,
+            fps,
+            first,
+            last,
+        } => cli::stage_probe::run(file, prim, subset, offset, fps, first, last)
+            .map_err(Failure::input),
         Command::Inspect { files, json } => {
             let mut reports = Vec::new();
             for f in &files {

@@ -31,7 +31,7 @@ pub mod parameters;
 pub mod surface;
 pub mod usd_stage;
 
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use glam::{Quat, Vec3};
 use openusd::gf;
@@ -56,6 +56,44 @@ const CACHE_FRAMES: usize = 4;
 /// spread over the scalp): the hair asks for the pose several times a
 /// substep.
 const POSE_TRIANGLES: usize = 64;
+
+/// A check that a stage can be read at all, run before this process reads
+/// it: the `firehair` binary installs one ([`set_stage_probe`]) that reads
+/// the stage in a child process first, so a corrupt file that would crash
+/// the USD reader (a panic, or an allocation of petabytes that aborts) is
+/// refused instead. Its arguments are those of [`usd_stage::read`]; `Err`
+/// says why the stage cannot be read.
+pub type StageProbe = fn(&ShotParameters, f32, i64, i64) -> Result<(), String>;
+
+static STAGE_PROBE: OnceLock<StageProbe> = OnceLock::new();
+
+/// Installs the [`StageProbe`] (once; later calls are ignored).
+pub fn set_stage_probe(probe: StageProbe) {
+    let _ = STAGE_PROBE.set(probe);
+}
+
+/// Reads a stage's body in this process, after the probe if one is
+/// installed. A panic in the reader (a corrupt file without a probe) is
+/// refused as a corrupt stage.
+fn read_stage(
+    shot: &ShotParameters,
+    fps: f32,
+    first: i64,
+    last: i64,
+) -> Result<BodyRead, BodyError> {
+    if let Some(probe) = STAGE_PROBE.get() {
+        probe(shot, fps, first, last).map_err(|m| BodyError::file(&shot.usd_file, m))?;
+    }
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        usd_stage::read(shot, fps, first..=last)
+    }))
+    .unwrap_or_else(|_| {
+        Err(BodyError::file(
+            &shot.usd_file,
+            "cannot read the stage: the USD reader failed on it (a corrupt file)".into(),
+        ))
+    })
+}
 
 /// Why a body cannot be read: always the user's input.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -242,7 +280,7 @@ impl Body {
         // shot's frames only (its first and last are held beyond them).
         let (first, read) = if !shot.usd_file.is_empty() {
             let first = frame_start as i64 - 1;
-            let read = usd_stage::read(shot, fps, first..=frame_end as i64 + 1)?;
+            let read = read_stage(shot, fps, first, frame_end as i64 + 1)?;
             (first, read)
         } else {
             let first = frame_start as i64;

@@ -32,6 +32,33 @@ fn long_version() -> &'static str {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Reads a [shot] stage's body and exits 0, or 2 with the error: the
+    /// check `simulate`, `render` and `usd` run in a child process before
+    /// reading a stage themselves, so a file that crashes the USD reader is
+    /// refused.
+    #[command(hide = true)]
+    ProbeStage {
+        /// The stage.
+        file: String,
+        /// `shot.body_prim`.
+        #[arg(long, default_value = "")]
+        prim: String,
+        /// `shot.scalp_subset`.
+        #[arg(long, default_value = "scalp")]
+        subset: String,
+        /// `shot.frame_offset`.
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        offset: f32,
+        /// `output.fps`.
+        #[arg(long, default_value_t = 24.0)]
+        fps: f32,
+        /// First shot frame read.
+        #[arg(long, allow_hyphen_values = true)]
+        first: i64,
+        /// Last shot frame read.
+        #[arg(long, allow_hyphen_values = true)]
+        last: i64,
+    },
     /// Simulate a shot: hair, control field and fuel, fire; write one .vdb per frame.
     ///
     /// Writes DIR/<name>.<frame:04>.vdb (grids chosen by output.grids),

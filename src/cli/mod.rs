@@ -7,6 +7,7 @@ pub mod farm;
 pub mod inspect;
 pub mod render;
 pub mod score;
+pub mod stage_probe;
 pub mod usd;
 pub mod wedge;
 

@@ -1,0 +1,107 @@
+//! Reads a `[shot]` stage in a child process before firehair reads it: the
+//! pure-Rust USD reader can crash on a corrupt `.usdc` (a panic on an
+//! out-of-range index, or an abort on an allocation of petabytes, which no
+//! handler can catch), and the command line must refuse such a file as the
+//! user's error (exit 2) instead. The child is this binary's hidden
+//! `probe-stage` command, capped at 4 GiB of address space and 120 s; it
+//! reads the body exactly as the run will. A child that fails cleanly (exit
+//! 2) lets the run read the stage and report the precise error itself.
+//!
+//! ```text
+//! firehair probe-stage STAGE --prim /Walker/Body --subset scalp --offset 0 --fps 24 --first 0 --last 49
+//! ```
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use firehair::body::{self, ShotParameters};
+
+/// Address space allowed to the child (bytes).
+const CHILD_MEMORY: u64 = 4 << 30;
+/// Time allowed to the child.
+const CHILD_TIME: Duration = Duration::from_secs(120);
+
+/// Installs the probe for every stage this process reads.
+pub fn install() {
+    body::set_stage_probe(probe);
+}
+
+fn probe(shot: &ShotParameters, fps: f32, first: i64, last: i64) -> Result<(), String> {
+    let exe = std::env::current_exe().map_err(|e| format!("cannot start the stage check: {e}"))?;
+    let mut cmd = Command::new(exe);
+    cmd.arg("probe-stage")
+        .arg(&shot.usd_file)
+        .args(["--prim", &shot.body_prim])
+        .args(["--subset", &shot.scalp_subset])
+        .args(["--offset", &shot.frame_offset.to_string()])
+        .args(["--fps", &fps.to_string()])
+        .args(["--first", &first.to_string(), "--last", &last.to_string()])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::CommandExt;
+        // SAFETY: setrlimit is async-signal-safe, and nothing else runs
+        // between fork and exec.
+        unsafe {
+            cmd.pre_exec(|| {
+                let lim = libc::rlimit {
+                    rlim_cur: CHILD_MEMORY as libc::rlim_t,
+                    rlim_max: CHILD_MEMORY as libc::rlim_t,
+                };
+                libc::setrlimit(libc::RLIMIT_AS, &lim);
+                Ok(())
+            });
+        }
+    }
+    let mut child = cmd
+        .spawn()
+        .map_err(|e| format!("cannot start the stage check: {e}"))?;
+    let start = Instant::now();
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(s)) => break s,
+            Ok(None) if start.elapsed() > CHILD_TIME => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(format!(
+                    "cannot read the stage: reading it took over {} s (a corrupt file?)",
+                    CHILD_TIME.as_secs()
+                ));
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(5)),
+            Err(e) => return Err(format!("cannot check the stage: {e}")),
+        }
+    };
+    match status.code() {
+        Some(0) | Some(2) => Ok(()),
+        _ => Err(
+            "cannot read the stage: the USD reader crashed on it (a corrupt file, or one over \
+             4 GiB of memory)"
+                .into(),
+        ),
+    }
+}
+
+/// The child: reads the body and exits 0, or 2 with the error.
+pub fn run(
+    file: String,
+    prim: String,
+    subset: String,
+    offset: f32,
+    fps: f32,
+    first: i64,
+    last: i64,
+) -> Result<(), String> {
+    let shot = ShotParameters {
+        usd_file: file,
+        body_prim: prim,
+        scalp_subset: subset,
+        frame_offset: offset,
+        ..Default::default()
+    };
+    body::usd_stage::read(&shot, fps, first..=last)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
