@@ -81,6 +81,7 @@ fn skinning_matches_pixar_bake_skinning() {
                 p.distance(q)
             })
             .fold(0.0f32, f32::max);
+        eprintln!("frame {f}: worst point {worst:.2e} m from Pixar's");
         assert!(
             worst <= tolerance,
             "frame {f}: worst point {worst:.3e} m from Pixar's, over {tolerance:.2e} m"
