@@ -149,3 +149,60 @@ stage.GetRootLayer().Save()
     assert!((c.distance - 0.5).abs() < 1e-5);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_primvar_can_mark_the_scalp_instead_of_a_subset() {
+    let dir = temp("primvar");
+    run_source(
+        &dir,
+        r#"
+import sys
+from pxr import Sdf, Usd, UsdGeom, Vt
+src, out = sys.argv[1], sys.argv[2]
+stage = Usd.Stage.Open(src)
+mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/Walker/Body"))
+faces = set(UsdGeom.Subset(stage.GetPrimAtPath("/Walker/Body/scalp")).GetIndicesAttr().Get())
+stage.RemovePrim("/Walker/Body/scalp")
+n = len(mesh.GetFaceVertexCountsAttr().Get())
+api = UsdGeom.PrimvarsAPI(mesh)
+api.CreatePrimvar("scalp", Sdf.ValueTypeNames.FloatArray, UsdGeom.Tokens.uniform).Set(
+    Vt.FloatArray([1.0 if f in faces else 0.0 for f in range(n)]))
+counts, idx = mesh.GetFaceVertexCountsAttr().Get(), mesh.GetFaceVertexIndicesAttr().Get()
+marked, at = set(), 0
+for f, c in enumerate(counts):
+    if f in faces:
+        marked.update(idx[at:at + c])
+    at += c
+pts = len(mesh.GetPointsAttr().Get())
+api.CreatePrimvar("hairline", Sdf.ValueTypeNames.IntArray, UsdGeom.Tokens.vertex).Set(
+    Vt.IntArray([1 if v in marked else 0 for v in range(pts)]))
+stage.GetRootLayer().Export(out)
+"#,
+        &[
+            &walker().display().to_string(),
+            &dir.join("pv.usdc").display().to_string(),
+        ],
+    );
+    let subset = Body::load(&walker_shot(), 24.0, 1, 4).unwrap();
+    let shot = |name: &str| ShotParameters {
+        usd_file: dir.join("pv.usdc").display().to_string(),
+        body_prim: "/Walker/Body".into(),
+        scalp_subset: name.into(),
+        ..Default::default()
+    };
+    let uniform = Body::load(&shot("scalp"), 24.0, 1, 4).unwrap();
+    assert_eq!(uniform.scalp_triangles(), subset.scalp_triangles());
+    let vertex = Body::load(&shot("hairline"), 24.0, 1, 4).unwrap();
+    let (v, s) = (vertex.scalp_triangles(), subset.scalp_triangles());
+    assert!(
+        s.iter().all(|k| v.contains(k)),
+        "a subset face is not marked"
+    );
+    assert!(
+        v.len() <= s.len() + s.len() / 10,
+        "{} marked, {} in the subset",
+        v.len(),
+        s.len()
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -43,7 +43,9 @@ parameters! {
         /// `scalp_subset` subset.
         body_prim: String = String::new(), "";
         /// Name of the body mesh's face `GeomSubset` (USD) or OBJ group (`g`/`o`, OBJ sequence)
-        /// whose faces are the scalp the roots are scattered on.
+        /// whose faces are the scalp the roots are scattered on. A USD mesh may mark them with the
+        /// primvar `primvars:<name>` instead: per face (`uniform`) or per point (`vertex`),
+        /// values over 0.5.
         scalp_subset: String = "scalp".to_string(), "";
         /// OBJ sequence of the body, one file per frame with the same topology: `#` characters
         /// stand for the zero-padded frame number (`body.####.obj`).

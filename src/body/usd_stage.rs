@@ -166,7 +166,17 @@ pub fn read(
         )));
     }
     let topology = Topology::from_polygons(&counts, &indices, rest.len()).map_err(|e| at.err(e))?;
-    let scalp_faces = scalp_subset(&at, &prim, &shot.scalp_subset, topology.face_count())?;
+    let scalp_faces = match scalp_primvar(
+        &at,
+        &prim,
+        &shot.scalp_subset,
+        &counts,
+        &indices,
+        rest.len(),
+    )? {
+        Some(faces) => faces,
+        None => scalp_subset(&at, &prim, &shot.scalp_subset, topology.face_count())?,
+    };
     let deformer = match at.usd(
         "cannot read the skeleton binding",
         SkelBindingAPI::get(&stage, sdf_path.clone()),
@@ -323,6 +333,76 @@ fn rest_points(at: &At, mesh: &Mesh, t: TimeCode) -> Result<Vec<[f64; 3]>, BodyE
         return Err(at.err(format!("point {i} is not finite")));
     }
     Ok(pts)
+}
+
+/// Faces marked by the primvar `primvars:<name>` when the mesh has one
+/// instead of a subset: per face (`uniform`), a value over ½; per point
+/// (`vertex`, `varying`), every point of the face over ½.
+fn scalp_primvar(
+    at: &At,
+    mesh: &Prim,
+    name: &str,
+    counts: &[i32],
+    indices: &[i32],
+    points: usize,
+) -> Result<Option<Vec<u32>>, BodyError> {
+    let attr = mesh.attribute(format!("primvars:{name}").as_str());
+    let Some(value) = at.usd("cannot read the scalp primvar", attr.get::<sdf::Value>())? else {
+        return Ok(None);
+    };
+    let pv = format!("primvars:{name}");
+    let values: Vec<f64> = match value {
+        sdf::Value::FloatVec(v) => v.into_iter().map(f64::from).collect(),
+        sdf::Value::DoubleVec(v) => v,
+        sdf::Value::HalfVec(v) => v.into_iter().map(|h| h.to_f64()).collect(),
+        sdf::Value::IntVec(v) => v.into_iter().map(f64::from).collect(),
+        sdf::Value::BoolVec(v) => v.into_iter().map(|b| b as u8 as f64).collect(),
+        _ => return Err(at.err(format!("{pv} is not a float, int or bool array"))),
+    };
+    let interpolation = at
+        .usd(&pv, attr.get_metadata::<sdf::Value>("interpolation"))?
+        .and_then(|v| v.try_as_token())
+        .map_or("constant".to_string(), |t| t.as_str().to_string());
+    let mut faces = Vec::new();
+    match interpolation.as_str() {
+        "uniform" => {
+            if values.len() != counts.len() {
+                return Err(at.err(format!(
+                    "{pv} has {} values for {} faces",
+                    values.len(),
+                    counts.len()
+                )));
+            }
+            faces.extend((0..counts.len() as u32).filter(|&f| values[f as usize] > 0.5));
+        }
+        "vertex" | "varying" => {
+            if values.len() != points {
+                return Err(at.err(format!(
+                    "{pv} has {} values for {points} points",
+                    values.len()
+                )));
+            }
+            let mut start = 0usize;
+            for (f, &n) in counts.iter().enumerate() {
+                let poly = &indices[start..start + n.max(0) as usize];
+                if poly.iter().all(|&v| values[v as usize] > 0.5) {
+                    faces.push(f as u32);
+                }
+                start += n.max(0) as usize;
+            }
+        }
+        other => {
+            return Err(at.err(format!(
+                "{pv} is {other:?}: a scalp primvar is per face (uniform) or per point (vertex)"
+            )))
+        }
+    }
+    if faces.is_empty() {
+        return Err(at.err(format!(
+            "{pv} marks no face (values over 0.5 are the scalp)"
+        )));
+    }
+    Ok(Some(faces))
 }
 
 /// Face indices of the subset `name` (a face `GeomSubset` child of the mesh).
