@@ -12,28 +12,18 @@
 //! (made by `python3 -m venv --system-site-packages target/usd-venv &&
 //! target/usd-venv/bin/pip install usd-core`).
 
+mod usd_common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+use usd_common::usd_python;
 
 fn firehair(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_firehair"))
         .args(args)
         .output()
         .unwrap()
-}
-
-fn usd_python() -> PathBuf {
-    let p = std::env::var_os("FIREHAIR_USD_PYTHON").map_or_else(
-        || Path::new(env!("CARGO_MANIFEST_DIR")).join("target/usd-venv/bin/python"),
-        PathBuf::from,
-    );
-    assert!(
-        p.is_file(),
-        "{}: no Python with usd-core; make it with `python3 -m venv --system-site-packages \
-         target/usd-venv && target/usd-venv/bin/pip install usd-core` (the README's test command does)",
-        p.display()
-    );
-    p
 }
 
 /// Runs the usd-core check on a stage of frames `first..=last`.

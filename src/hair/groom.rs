@@ -138,14 +138,8 @@ pub fn mesh_roots(
     if total.is_nan() || total <= 0.0 {
         return Err("groom: no mesh faces inside the scalp cap".into());
     }
-    Ok((0..count as u64)
-        .map(|i| {
-            let pick = random01(seed, 3 * i) * total;
-            let k = cum.partition_point(|&c| c < pick).min(tris.len() - 1);
-            let (mut u, mut v) = (random01(seed, 3 * i + 1), random01(seed, 3 * i + 2));
-            if u + v > 1.0 {
-                (u, v) = (1.0 - u, 1.0 - v);
-            }
+    Ok(area_picks(&cum, count, seed)
+        .map(|(k, u, v)| {
             let [a, b, c] = tris[k];
             let (pa, pb, pc) = (obj.vertices[a], obj.vertices[b], obj.vertices[c]);
             let n = (vnormal(a) * (1.0 - u - v) + vnormal(b) * u + vnormal(c) * v)
@@ -223,6 +217,22 @@ pub fn groom(
     groom_roots(groom, hair, &roots)
 }
 
+/// `count` seeded, area-weighted points on triangles whose cumulative
+/// areas are `cum` (the last is the total): each the triangle's place in
+/// the list and barycentric `(u, v)` uniform over it.
+fn area_picks(cum: &[f32], count: u32, seed: u64) -> impl Iterator<Item = (usize, f32, f32)> + '_ {
+    let total = cum.last().copied().unwrap_or(0.0);
+    (0..count as u64).map(move |i| {
+        let pick = random01(seed, 3 * i) * total;
+        let k = cum.partition_point(|&c| c < pick).min(cum.len() - 1);
+        let (mut u, mut v) = (random01(seed, 3 * i + 1), random01(seed, 3 * i + 2));
+        if u + v > 1.0 {
+            (u, v) = (1.0 - u, 1.0 - v);
+        }
+        (k, u, v)
+    })
+}
+
 /// `count` roots scattered over the body's scalp triangles at the rest
 /// frame, area-weighted and seeded, each with the smoothed vertex normal
 /// there (shot space).
@@ -238,14 +248,8 @@ pub fn body_roots(body: &Body, count: u32, seed: u64) -> Vec<Root> {
         cum.push(total);
     }
     let tris = body.scalp_triangles();
-    (0..count as u64)
-        .map(|i| {
-            let pick = random01(seed, 3 * i) * total;
-            let k = cum.partition_point(|&c| c < pick).min(tris.len() - 1);
-            let (mut u, mut v) = (random01(seed, 3 * i + 1), random01(seed, 3 * i + 2));
-            if u + v > 1.0 {
-                (u, v) = (1.0 - u, 1.0 - v);
-            }
+    area_picks(&cum, count, seed)
+        .map(|(k, u, v)| {
             let t = topo.triangles[tris[k] as usize];
             let [pa, pb, pc] = t.map(|v| rest[v as usize]);
             let [na, nb, nc] = t.map(|v| normals[v as usize]);
