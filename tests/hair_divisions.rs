@@ -1,7 +1,7 @@
 //! Fine strands: `hair.divisions` up to its limit (128) runs at the default
-//! `hair.substeps`, because the driver scales the substeps with the square of
-//! the segment count (`simulation::substeps_per_frame`); the finer strand
-//! moves like the 16-vertex one. `cargo test --release --test hair_divisions
+//! `hair.substeps`, the same count for any vertices per strand
+//! (`simulation::substeps_per_frame`), so the work grows linearly with them;
+//! the finer strand moves like the 16-vertex one. `cargo test --release --test hair_divisions
 //! -- --nocapture` prints the figures.
 
 use firehair::hair::parameters::Motion;
@@ -47,8 +47,7 @@ fn sixty_four_divisions_dance_stably_and_swing_like_sixteen() {
     let (fine, strain, substeps) = dance_tips(64, frames);
     let (coarse, _, coarse_substeps) = dance_tips(16, frames);
     assert_eq!(coarse_substeps, 150);
-    // 150 · (63/15)² = 2646.
-    assert_eq!(substeps, 2646);
+    assert_eq!(substeps, 150);
     assert!(strain <= 0.005, "strain {strain}");
     // Tip travel from frame 1 (character space), mean over strands, and the
     // gap between the two resolutions' tips.
@@ -80,15 +79,15 @@ fn sixty_four_divisions_dance_stably_and_swing_like_sixteen() {
 }
 
 #[test]
-fn substeps_scale_with_the_square_of_the_segments_and_divisions_stop_at_128() {
+fn substeps_do_not_grow_with_the_vertices_and_divisions_stop_at_128() {
     let mut scene = Scene::builtin();
-    for (divisions, substeps) in [(3, 150), (16, 150), (31, 600), (64, 2646), (128, 10753)] {
+    for divisions in [3, 16, 31, 64, 128] {
         scene.hair.divisions = divisions;
-        assert_eq!(substeps_per_frame(&scene.hair), substeps, "{divisions}");
+        assert_eq!(substeps_per_frame(&scene.hair), 150, "{divisions}");
     }
     scene.hair.substeps = 40;
     scene.hair.divisions = 31;
-    assert_eq!(substeps_per_frame(&scene.hair), 160);
+    assert_eq!(substeps_per_frame(&scene.hair), 40);
     assert!(scene.apply_override("hair.divisions=128").is_ok());
     let err = scene.apply_override("hair.divisions=129").unwrap_err();
     println!("{err}");

@@ -5,7 +5,8 @@
 //! in the last frame's strand OBJ is the elastica's within 5 %, for
 //! Γ = ρgAL³/(EI) = 0.8, 2, 5 and 10 (the keratin default strand has
 //! Γ ≈ 2.5), and for the material of the `stiff_short_walk` look (Γ ≈ 0.14)
-//! run from the look's own scene file.
+//! run from the look's own scene file; and at 64 vertices a strand, at the
+//! same 150 substeps, for the same Γ.
 //!
 //! `cargo test --release --test hair_stiff -- --nocapture` prints the droops.
 
@@ -82,9 +83,13 @@ fn gamma_of(length: f64, thickness: f64, young: f64) -> f64 {
 
 /// Checks the settled strand is straight out along +x at the root and its
 /// tip droop over its length is the elastica's for `gamma` within 5 %.
-fn check(tag: &str, pts: &[[f64; 3]], length: f64, gamma: f64) -> f64 {
-    assert_eq!(pts.len(), 16, "{tag}: one strand of 16 vertices");
-    let (root, tip) = (pts[0], pts[15]);
+fn check(tag: &str, pts: &[[f64; 3]], length: f64, gamma: f64, vertices: usize) -> f64 {
+    assert_eq!(
+        pts.len(),
+        vertices,
+        "{tag}: one strand of {vertices} vertices"
+    );
+    let (root, tip) = (pts[0], pts[vertices - 1]);
     assert!(
         (root[0] - 0.11).abs() < 1e-4 && tip[0] > root[0] && tip[2].abs() < 1e-3,
         "{tag}: the strand does not leave the head's side along +x: {root:?} → {tip:?}"
@@ -99,12 +104,14 @@ fn check(tag: &str, pts: &[[f64; 3]], length: f64, gamma: f64) -> f64 {
     err
 }
 
-#[test]
-fn a_horizontal_strand_droops_like_the_elastica_at_the_default_substeps() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    // The default strand (0.35 m, 0.5 mm radius) with E chosen for Γ, in a
-    // scene file of its own.
-    let dir = std::env::temp_dir().join(format!("firehair_stiff_scene_{}", std::process::id()));
+/// Settles the default strand (0.35 m, 0.5 mm radius) with E chosen for
+/// each Γ, from a scene file of its own, at `vertices` per strand; returns
+/// the droop errors.
+fn droop_errors(vertices: usize) -> Vec<(f64, f64)> {
+    let dir = std::env::temp_dir().join(format!(
+        "firehair_stiff_scene_{vertices}_{}",
+        std::process::id()
+    ));
     std::fs::create_dir_all(&dir).unwrap();
     let (length, thickness) = (0.35f64, 0.0005f64);
     let mut errors = Vec::new();
@@ -113,14 +120,33 @@ fn a_horizontal_strand_droops_like_the_elastica_at_the_default_substeps() {
         let scene = dir.join(format!("stiff_{gamma}.toml"));
         let text = format!(
             "[output]\nname = \"stiff\"\n\n[hair]\nlength = {length}\nthickness = {thickness}\n\
-             young_modulus = {young:e}\nshear_modulus = {:e}\ndensity = {DENSITY}\n",
+             young_modulus = {young:e}\nshear_modulus = {:e}\ndensity = {DENSITY}\n\
+             divisions = {vertices}\n",
             young / 2.7
         );
         std::fs::write(&scene, text).unwrap();
-        let pts = settle(&format!("g{gamma}"), &scene, &[]);
-        errors.push((gamma, check(&format!("Γ = {gamma}"), &pts, length, gamma)));
+        let pts = settle(&format!("g{gamma}_{vertices}"), &scene, &[]);
+        let tag = format!("Γ = {gamma}, {vertices} vertices");
+        errors.push((gamma, check(&tag, &pts, length, gamma, vertices)));
     }
     let _ = std::fs::remove_dir_all(&dir);
+    errors
+}
+
+fn assert_within_five_percent(errors: &[(f64, f64)], what: &str) {
+    for (gamma, err) in errors {
+        assert!(
+            err.abs() <= 0.05,
+            "{what}, Γ = {gamma}: droop off the elastica by {:.1}%",
+            100.0 * err
+        );
+    }
+}
+
+#[test]
+fn a_horizontal_strand_droops_like_the_elastica_at_the_default_substeps() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut errors = droop_errors(16);
     // The stiff look's own strand: its scene file, its material and damping.
     let look = root.join("scenes/stiff_short_walk.toml");
     let table: toml::Table = std::fs::read_to_string(&look).unwrap().parse().unwrap();
@@ -129,12 +155,13 @@ fn a_horizontal_strand_droops_like_the_elastica_at_the_default_substeps() {
     let (length, thickness, young) = (f("length"), f("thickness"), f("young_modulus"));
     let gamma = gamma_of(length, thickness, young);
     let pts = settle("look", &look, &[format!("hair.density={DENSITY}")]);
-    errors.push((gamma, check("stiff_short_walk", &pts, length, gamma)));
-    for (gamma, err) in errors {
-        assert!(
-            err.abs() <= 0.05,
-            "Γ = {gamma}: droop off the elastica by {:.1}%",
-            100.0 * err
-        );
-    }
+    errors.push((gamma, check("stiff_short_walk", &pts, length, gamma, 16)));
+    assert_within_five_percent(&errors, "16 vertices");
+}
+
+/// A finer strand, as a studio groom from USD brings (30–100 points a
+/// curve), at the pipeline's own settings: the same droops at 64 vertices.
+#[test]
+fn a_64_vertex_strand_droops_like_the_elastica_too() {
+    assert_within_five_percent(&droop_errors(64), "64 vertices");
 }

@@ -152,10 +152,8 @@ parameters! {
         turns: f32 = 1.5, "", 0.0 => 100.0;
         /// Helix radius (scaled by `profile`).
         radius: f32 = 0.025, "m", 0.0 => 1.0;
-        /// Vertices per strand. Above 16 the solver takes `substeps · ((divisions − 1)/15)²`
-        /// substeps per frame, so that the shorter segments stay stable and bend as stiffly as on
-        /// the 16-vertex strand: the hair stage does ((divisions − 1)/15)³ times the work (74× at
-        /// 64, 607× at 128), hence the limit.
+        /// Vertices per strand. The hair stage's work grows linearly with it at the same
+        /// `substeps` (a 64-vertex strand costs about 3.4 times a 16-vertex one).
         divisions: u32 = 16, "", 3 => 128;
         /// Helix radius ramp r(u)/radius over root (0) to tip (1): curls grow toward the tip.
         profile: Ramp = Ramp::new(Interpolation::CatmullRom, vec![(0.0, 0.0), (0.4, 0.35), (1.0, 1.0)]), "", 0.0 => 100.0;
@@ -186,7 +184,7 @@ parameters! {
         friction: f32 = 0.3, "", 0.0 => 10.0;
         /// Gravity.
         gravity: Vec3 = Vec3::new(0.0, -9.81, 0.0), "m/s^2", -1000.0 => 1000.0;
-        /// Solver substeps per frame for strands of up to 16 vertices (scaled up with `divisions`).
+        /// Solver substeps per frame, for strands of any `divisions`.
         substeps: u32 = 150, "", 1 => 100000;
         /// Constraint iterations per substep.
         iterations: u32 = 1, "", 1 => 1000;

@@ -4,8 +4,8 @@
 //!
 //! Frame `f` is at time `(f − frame_start) / fps`
 //! ([`crate::hair::frame_clock::frame_time`]): the start frame is the groom (after
-//! its sag-free settle) at time 0. Each frame is [`substeps_per_frame`] solver substeps: more for
-//! strands finer than 16 vertices, so that they stay stable. Strands are
+//! its sag-free settle) at time 0. Each frame is [`substeps_per_frame`] solver substeps, for
+//! strands of any number of vertices. Strands are
 //! independent, so they are stepped in parallel with bit-identical results
 //! for any thread count.
 //!
@@ -99,33 +99,23 @@ pub enum HairError {
     },
 }
 
-/// Segments of the strand the `hair.substeps` count is meant for (16 vertices).
-pub const REFERENCE_SEGMENTS: u32 = 15;
-
-/// Solver substeps per frame: `hair.substeps` for strands of up to
-/// [`REFERENCE_SEGMENTS`] segments, `substeps · (segments / 15)²` (rounded
-/// up) for more.
+/// Solver substeps per frame: `hair.substeps`, whatever the vertices per
+/// strand, so the hair stage's work grows linearly with `hair.divisions`.
 ///
-/// The rule was set with the solver that took stretch and bend in turn,
-/// whose fixed point bends with compliance `α + w·h²`: `α = l/(4·E·I)`
-/// grows with the segment length `l` and the rotational inverse mass
-/// `w ∝ 1/l³` falls with its cube, so `w·h²/α ∝ h²/l⁴`, and taking
-/// `h ∝ l²` kept finer strands as stable as the 16-vertex one. Measured then
-/// on the dance (6 strands, 12 frames, no strain limit), the fewest stable
-/// substeps among 150, 300, 600, … against this rule's: default groom
-/// 300 / 353 at 24 vertices, 300 / 641 at 32, 1200 / 2646 at 64,
-/// 9600 / 10,753 at 128; `stiff_short_walk` 600 / 641 at 32. The direct rod
-/// solve ([`super::deul2018_direct_rod`]) reaches the physical compliance at
-/// any substep; the rule is kept for the motion's time resolution.
-/// The hair stage's cost grows with the cube of the vertices per strand.
+/// Until the direct rod solve, the rule was `substeps · (segments / 15)²`:
+/// the solver that took stretch and bend in turn had a fixed point that bends
+/// with compliance `α + w·h²`, and `w·h²/α ∝ h²/l⁴` for segment length `l`,
+/// so finer strands needed `h ∝ l²` to stay stable and stiff (the cube of the
+/// vertices in work: 74× at 64 vertices, 607× at 128). The direct solve
+/// ([`super::deul2018_direct_rod`]) meets every constraint of the rod
+/// together with the physical compliance `α` at any substep. Measured at the
+/// default 150 substeps: a clamped 64-vertex strand droops like the elastica
+/// within 0.5 % for Γ 0.8–10 (`tests/hair_stiff.rs`); every shipped look runs
+/// stably at 64 and 128 vertices; the 64-vertex dance swings like the
+/// 16-vertex one (`tests/hair_divisions.rs`); and a 64-vertex strand costs
+/// 3.4 times a 16-vertex one.
 pub fn substeps_per_frame(hp: &HairParameters) -> u64 {
-    let base = hp.substeps.max(1) as u64;
-    let segments = hp.divisions.saturating_sub(1);
-    if segments <= REFERENCE_SEGMENTS {
-        return base;
-    }
-    let ratio = segments as f64 / REFERENCE_SEGMENTS as f64;
-    (base as f64 * ratio * ratio).ceil() as u64
+    hp.substeps.max(1) as u64
 }
 
 /// Cells of the head mesh's signed-distance grid along the mesh's longest
