@@ -5,6 +5,8 @@
 //! linearly with samples; `default_density` scatters extra copies to reach
 //! `point_distance`, so its cost is set by the tube volume and barely
 //! depends on samples until samples alone are denser.
+//! `default_shot_strands` builds the default scene's control field at its
+//! 0.015 m voxels for 30, 100 and 300 strands.
 //!
 //! `cargo bench --bench control_field`
 
@@ -70,6 +72,22 @@ fn bench(c: &mut Criterion) {
         }
         g.finish();
     }
+    // The default shot's settings (0.015 m voxels) for a groom of 30 to
+    // 300 strands: the cost per frame the hair side pays at that groom.
+    let shot = firehair::scene::Scene::builtin();
+    let lattice = Transform::new(shot.pyro.voxel_size, Vec3::ZERO);
+    let mut g = c.benchmark_group("control_field/default_shot_strands");
+    g.sample_size(10);
+    g.warm_up_time(std::time::Duration::from_millis(500));
+    g.measurement_time(std::time::Duration::from_secs(3));
+    for strands in [30usize, 100, 300] {
+        let frame = head(strands);
+        g.throughput(Throughput::Elements(strands as u64));
+        g.bench_with_input(BenchmarkId::from_parameter(strands), &frame, |b, frame| {
+            b.iter(|| builder.build(frame, &shot.control, lattice, 0.0))
+        });
+    }
+    g.finish();
     let mut g = c.benchmark_group("fuel_source");
     g.sample_size(10);
     let mut fuel = FuelSourceBuilder::new();

@@ -20,7 +20,10 @@
 //! `mask_outer · r` of a segment; its background is 1 (far from every strand),
 //! so a read anywhere else gives 1. Segments are binned by tile
 //! ([`TileBins`]) and each tile is filled by one thread, so the result is
-//! bit-identical for any thread count.
+//! bit-identical for any thread count. A segment visits only the voxels of
+//! the tile within its reach (`mask_outer` radii and a voxel), where its
+//! scaled distance can be under `mask_outer`; everywhere else the mask is 1
+//! whatever that distance is.
 //!
 //! ```
 //! use firehair::control::strand_mask::strand_mask;
@@ -39,7 +42,7 @@ use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
 use super::ControlParameters;
-use crate::grid::{tile_origin, Field, Mask, Topology, Transform, TILE_VOXELS};
+use crate::grid::{tile_origin, Field, Mask, Topology, Transform, TILE_DIM, TILE_VOXELS};
 use crate::tools::activate::capsule_tiles;
 use crate::tools::tile_bins::TileBins;
 
@@ -140,17 +143,31 @@ pub fn strand_mask<S: AsRef<[Vec3]>>(
             }
             let tile = bins.tiles()[b];
             let origin = tile_origin(tile);
+            // Each segment visits only the voxels of its reach box: beyond it
+            // its scaled distance is over `outer`, where the mask is 1 anyway.
+            let mut nearest = [f32::INFINITY; TILE_VOXELS];
+            for &i in bins.items(b) {
+                let seg = &segments[i as usize];
+                let reach = outer * seg.ra.max(seg.rb) + dx;
+                let lo = transform.world_to_index(seg.a.min(seg.b) - Vec3::splat(reach));
+                let hi = transform.world_to_index(seg.a.max(seg.b) + Vec3::splat(reach));
+                let lo = (lo.floor().as_ivec3() - origin).max(IVec3::ZERO);
+                let hi = (hi.ceil().as_ivec3() - origin).min(IVec3::splat(TILE_DIM - 1));
+                for x in lo.x..=hi.x {
+                    for y in lo.y..=hi.y {
+                        for z in lo.z..=hi.z {
+                            let local = IVec3::new(x, y, z);
+                            let n = ((x << 6) | (y << 3) | z) as usize;
+                            let d = seg.scaled_distance(transform.index_to_world(origin + local));
+                            nearest[n] = nearest[n].min(d);
+                        }
+                    }
+                }
+            }
             let mut values = Box::new([1.0f32; TILE_VOXELS]);
             let mut mask = Mask::EMPTY;
-            for (n, v) in values.iter_mut().enumerate() {
-                let ijk = origin + crate::grid::offset_to_local(n);
-                let x = transform.index_to_world(ijk);
-                let s = bins
-                    .items(b)
-                    .iter()
-                    .map(|&i| segments[i as usize].scaled_distance(x))
-                    .fold(f32::INFINITY, f32::min);
-                *v = smoothstep(inner, outer, s);
+            for (n, (v, s)) in values.iter_mut().zip(&nearest).enumerate() {
+                *v = smoothstep(inner, outer, *s);
                 if *v < 1.0 {
                     mask.set(n, true);
                 }
@@ -210,6 +227,60 @@ mod tests {
         let seg = tube_segments(&[vec![Vec3::ZERO, Vec3::X]], &p)[0];
         assert!((seg.scaled_distance(Vec3::new(0.0, 0.02, 0.0)) - 1.0).abs() < 1e-5);
         assert!((seg.scaled_distance(Vec3::new(1.0, 0.02, 0.0)) - 2.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn reach_boxes_give_the_mask_of_every_segment_at_every_voxel() {
+        // Curly, crossing, tapered strands on a coarse lattice, so segments
+        // share tiles and reach boxes cut tiles at every side.
+        let p = ControlParameters {
+            tube_shape: Ramp::new(
+                crate::params::ramp::Interpolation::Linear,
+                vec![(0.0, 1.0), (1.0, 0.4)],
+            ),
+            ..params()
+        };
+        let strands: Vec<Vec<Vec3>> = (0..12)
+            .map(|i| {
+                (0..16)
+                    .map(|k| {
+                        let a = 0.7 * k as f32 + i as f32;
+                        Vec3::new(
+                            0.02 * i as f32 + 0.03 * a.cos(),
+                            -0.02 * k as f32,
+                            0.03 * a.sin(),
+                        )
+                    })
+                    .collect()
+            })
+            .collect();
+        let t = Transform::new(0.007, Vec3::new(0.001, -0.002, 0.003));
+        let (topo, m) = strand_mask(&strands, &p, t, &mut TileBins::new());
+        let segments = tube_segments(&strands, &p);
+        // Every voxel of a box around the strands and their reach, inside
+        // the mask's tiles or not (a read off them gives the background 1).
+        let pts = strands.iter().flatten();
+        let lo = pts.clone().fold(Vec3::INFINITY, |a, &b| a.min(b)) - Vec3::splat(0.05);
+        let hi = pts.fold(Vec3::NEG_INFINITY, |a, &b| a.max(b)) + Vec3::splat(0.05);
+        let (lo, hi) = (t.world_to_voxel(lo), t.world_to_voxel(hi));
+        let mut inside = 0;
+        for x in lo.x..=hi.x {
+            for y in lo.y..=hi.y {
+                for z in lo.z..=hi.z {
+                    let ijk = IVec3::new(x, y, z);
+                    let w = t.index_to_world(ijk);
+                    let s = segments
+                        .iter()
+                        .map(|g| g.scaled_distance(w))
+                        .fold(f32::INFINITY, f32::min);
+                    let want = smoothstep(p.mask_inner, p.mask_outer, s);
+                    assert_eq!(m.get(&topo, ijk).to_bits(), want.to_bits(), "{ijk}");
+                    inside += usize::from(want < 1.0);
+                }
+            }
+        }
+        assert!(inside > 1000, "{inside} voxels under the mask");
+        assert_eq!(topo.active_voxels(), inside as u64);
     }
 
     #[test]
