@@ -46,8 +46,8 @@ fn sixty_four_divisions_dance_stably_and_swing_like_sixteen() {
     let frames = 12;
     let (fine, strain, substeps) = dance_tips(64, frames);
     let (coarse, _, coarse_substeps) = dance_tips(16, frames);
-    assert_eq!(coarse_substeps, 150);
-    assert_eq!(substeps, 150);
+    let default = Scene::builtin().hair.substeps as u64;
+    assert_eq!((coarse_substeps, substeps), (default, default));
     assert!(strain <= 0.005, "strain {strain}");
     // Tip travel from frame 1 (character space), mean over strands, and the
     // gap between the two resolutions' tips.
@@ -81,9 +81,10 @@ fn sixty_four_divisions_dance_stably_and_swing_like_sixteen() {
 #[test]
 fn substeps_do_not_grow_with_the_vertices_and_divisions_stop_at_128() {
     let mut scene = Scene::builtin();
+    let default = scene.hair.substeps as u64;
     for divisions in [3, 16, 31, 64, 128] {
         scene.hair.divisions = divisions;
-        assert_eq!(substeps_per_frame(&scene.hair), 150, "{divisions}");
+        assert_eq!(substeps_per_frame(&scene.hair), default, "{divisions}");
     }
     scene.hair.substeps = 40;
     scene.hair.divisions = 31;

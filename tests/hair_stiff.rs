@@ -1,12 +1,12 @@
 //! Stiff hair is as stiff as its stiffness says, at the settings users run:
 //! one straight strand groomed horizontally out of the side of a still head,
-//! no sag-free rest, the default 150 substeps and 1 iteration, settled 3 s
+//! no sag-free rest, the default substeps and 1 iteration, settled 3 s
 //! through `firehair simulate --hair-only` from a scene file; its tip droop
 //! in the last frame's strand OBJ is the elastica's within 5 %, for
 //! Γ = ρgAL³/(EI) = 0.8, 2, 5 and 10 (the keratin default strand has
 //! Γ ≈ 2.5), and for the material of the `stiff_short_walk` look (Γ ≈ 0.14)
 //! run from the look's own scene file; and at 64 vertices a strand, at the
-//! same 150 substeps, for the same Γ.
+//! same substeps, for the same Γ.
 //!
 //! `cargo test --release --test hair_stiff -- --nocapture` prints the droops.
 

@@ -184,8 +184,11 @@ parameters! {
         friction: f32 = 0.3, "", 0.0 => 10.0;
         /// Gravity.
         gravity: Vec3 = Vec3::new(0.0, -9.81, 0.0), "m/s^2", -1000.0 => 1000.0;
-        /// Solver substeps per frame, for strands of any `divisions`.
-        substeps: u32 = 150, "", 1 => 100000;
+        /// Solver substeps per frame, for strands of any `divisions`. At 100 (150 before the
+        /// direct rod solve allowed fewer) the default shot's tips stay within 1.0 mm of 150's
+        /// over 48 frames, and every shipped look runs stably at 128 vertices (at 75 the long
+        /// dance does not).
+        substeps: u32 = 100, "", 1 => 100000;
         /// Constraint iterations per substep.
         iterations: u32 = 1, "", 1 => 1000;
         /// Segment strain limit |l − l₀|/l₀: after each substep's rod solve and collisions, a segment

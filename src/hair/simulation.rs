@@ -109,7 +109,7 @@ pub enum HairError {
 /// vertices in work: 74× at 64 vertices, 607× at 128). The direct solve
 /// ([`super::deul2018_direct_rod`]) meets every constraint of the rod
 /// together with the physical compliance `α` at any substep. Measured at the
-/// default 150 substeps: a clamped 64-vertex strand droops like the elastica
+/// default substeps: a clamped 64-vertex strand droops like the elastica
 /// within 0.5 % for Γ 0.8–10 (`tests/hair_stiff.rs`); every shipped look runs
 /// stably at 64 and 128 vertices; the 64-vertex dance swings like the
 /// 16-vertex one (`tests/hair_divisions.rs`); and a 64-vertex strand costs
