@@ -3,8 +3,9 @@
 //! read back from the strand OBJs that `firehair simulate --hair-only`
 //! writes, against the groomed rest lengths; with the strain limit
 //! (`hair.max_strain`, default 0.005) and without it (0). Without it the
-//! worst frame reaches 1.38 % (a tip segment squeezed), with it every frame
-//! stays within 0.5 % and the tips swing as far as before.
+//! worst frame reaches 0.97 % at the default 100 substeps (1.38 % at 150: a
+//! tip segment squeezed), with it every frame stays within 0.5 % and the tips
+//! swing as far as before.
 //! `cargo test --release --test hair_strain -- --nocapture` prints the figures.
 
 use std::path::{Path, PathBuf};
@@ -166,7 +167,8 @@ fn without_the_limit_the_dance_stretches_past_it() {
     );
     let over = s.iter().filter(|f| f.iter().any(|&e| e > 0.005)).count();
     println!("max_strain 0: {over} of 48 frames above 0.5%");
-    assert!(max > 0.01, "max {max}");
+    // Well past the limit (1.5 times it), so the limit has work to do.
+    assert!(max > 0.0075, "max {max}");
 }
 
 /// Tip positions in character space (the head's rigid motion removed),
