@@ -17,6 +17,11 @@
 //! let mut solver = PyroSolver::new(&p);
 //! let r = solver.advance_frame(&mut state, &sources, &[], 0, 1.0 / 24.0).unwrap();
 //! assert!(r.active_voxels > 0 && r.max_speed > 0.0); // hot air starts to rise
+//! // Per active voxel per substep: the stage's time over the voxels stepped.
+//! let per = r.ns_per_voxel_substep.advection * 1e-9;
+//! let voxels = r.times.advection / per;
+//! let mean = voxels / r.substeps as f64; // active voxels of a mean substep
+//! assert!(mean > 0.5 * r.active_voxels as f64 && mean < 2.0 * r.active_voxels as f64);
 //! ```
 
 use std::time::Instant;
@@ -109,6 +114,20 @@ impl StageTimes {
         self.projection += o.projection;
         self.shaping += o.shaping;
     }
+
+    /// Every stage's time multiplied by `k`.
+    fn scaled(&self, k: f64) -> StageTimes {
+        StageTimes {
+            container: self.container * k,
+            sources: self.sources * k,
+            combustion: self.combustion * k,
+            advection: self.advection * k,
+            forces: self.forces * k,
+            control: self.control * k,
+            projection: self.projection * k,
+            shaping: self.shaping * k,
+        }
+    }
 }
 
 /// What one substep did.
@@ -153,6 +172,10 @@ pub struct FrameReport {
     pub bbox: Option<[[f32; 3]; 2]>,
     /// Stage times summed over the substeps.
     pub times: StageTimes,
+    /// Each stage's time per active voxel per substep, in nanoseconds: its
+    /// time over the sum of the substeps' active voxels (wall time on all
+    /// cores, so the figures of a 2-core run are half a core's).
+    pub ns_per_voxel_substep: StageTimes,
     /// CG iterations summed over the substeps.
     pub pressure_iterations: u32,
     /// Largest CG iteration count of a substep.
@@ -254,6 +277,7 @@ impl PyroSolver {
         // hundreds of parallel loops then start in place, instead of each
         // handing its work to the pool and putting the calling thread to
         // sleep until it is done (a futex wake-up per loop).
+        let mut voxel_substeps = 0u64;
         rayon::scope(|_| -> Result<(), PyroError> {
             for k in 0..substeps {
                 self.substep = k;
@@ -265,6 +289,7 @@ impl PyroSolver {
                 }
                 let s = self.step(state, sources, colliders, dt)?;
                 report.times.add(&s.times);
+                voxel_substeps += s.active_voxels;
                 report.pressure_iterations += s.pressure.iterations;
                 report.pressure_iterations_max =
                     report.pressure_iterations_max.max(s.pressure.iterations);
@@ -273,6 +298,9 @@ impl PyroSolver {
             }
             Ok(())
         })?;
+        if voxel_substeps > 0 {
+            report.ns_per_voxel_substep = report.times.scaled(1e9 / voxel_substeps as f64);
+        }
         self.fill_state(&mut report, state);
         Ok(report)
     }
