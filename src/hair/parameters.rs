@@ -153,7 +153,7 @@ parameters! {
         /// Helix radius (scaled by `profile`).
         radius: f32 = 0.025, "m", 0.0 => 1.0;
         /// Vertices per strand. The hair stage's work grows linearly with it at the same
-        /// `substeps` (a 64-vertex strand costs about 3.4 times a 16-vertex one).
+        /// `substeps` (a 64-vertex strand costs 3.4–3.8 times a 16-vertex one).
         divisions: u32 = 16, "", 3 => 128;
         /// Helix radius ramp r(u)/radius over root (0) to tip (1): curls grow toward the tip.
         profile: Ramp = Ramp::new(Interpolation::CatmullRom, vec![(0.0, 0.0), (0.4, 0.35), (1.0, 1.0)]), "", 0.0 => 100.0;

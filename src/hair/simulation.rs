@@ -113,7 +113,7 @@ pub enum HairError {
 /// within 0.5 % for Γ 0.8–10 (`tests/hair_stiff.rs`); every shipped look runs
 /// stably at 64 and 128 vertices; the 64-vertex dance swings like the
 /// 16-vertex one (`tests/hair_divisions.rs`); and a 64-vertex strand costs
-/// 3.4 times a 16-vertex one.
+/// 3.4–3.8 times a 16-vertex one.
 pub fn substeps_per_frame(hp: &HairParameters) -> u64 {
     hp.substeps.max(1) as u64
 }
