@@ -34,7 +34,7 @@ fn fails(args: &[&str]) -> (i32, String) {
 }
 
 #[test]
-fn unknown_key_names_file_line_column_and_known_keys() {
+fn unknown_key_names_file_line_column_and_the_nearest_or_known_keys() {
     let p = scene_file(
         "unknown.toml",
         "[pyro]\ndissipation = 0.3\nshreding = 0.1\n",
@@ -43,7 +43,18 @@ fn unknown_key_names_file_line_column_and_known_keys() {
     assert_eq!(code, 2);
     let expected = format!("error: {}:3:1: pyro.shreding: unknown key", p.display());
     assert!(err.starts_with(&expected), "{err}");
-    assert!(err.contains("shredding"), "lists the known keys: {err}");
+    assert!(
+        err.contains("unknown key; did you mean shredding?"),
+        "{err}"
+    );
+    // Nothing close: the section's keys are listed.
+    let p = scene_file("far.toml", "[pyro]\ncolour = 1\n");
+    let (code, err) = fails(&["simulate", p.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("pyro.colour: unknown key (known in [pyro]: voxel_size,"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -4,7 +4,9 @@
 //! A scene has one table per pipeline stage (`output`, `character`, `groom`,
 //! `hair`, `control`, `fuel`, `pyro`, `render`). A missing key takes its
 //! default; an unknown key, a wrong type or an out-of-range value is an
-//! error naming the file, line, column, key and allowed range. The default
+//! error naming the file, line, column, key and allowed range (a misspelt
+//! key or section names the nearest known one: "did you mean voxel_size?",
+//! [`suggest`]; with none close, every known one). The default
 //! scene is embedded in the binary (`scenes/default.toml`).
 //!
 //! ```
@@ -18,6 +20,7 @@
 mod error;
 mod fuel_box;
 pub mod reference;
+mod suggest;
 pub mod validate;
 
 use error::LineIndex;
@@ -215,7 +218,7 @@ impl Scene {
                 errors.push(at(
                     name.span().start,
                     Some(name.get_ref().clone()),
-                    format!("unknown section (known: {})", Scene::SECTIONS.join(", ")),
+                    unknown_section_message(name.get_ref()),
                 ));
             } else if !value.get_ref().is_table() {
                 errors.push(at(
@@ -251,9 +254,10 @@ impl Scene {
                     }
                     if let Err(e) = result {
                         let (offset, message) = match e {
-                            SetError::UnknownKey => {
-                                (key.span().start, unknown_key_message(section))
-                            }
+                            SetError::UnknownKey => (
+                                key.span().start,
+                                unknown_key_message(section, key.get_ref()),
+                            ),
                             other => (
                                 value.span().start,
                                 self.describe(section, key.get_ref(), other),
@@ -281,7 +285,7 @@ impl Scene {
         match e {
             SetError::Type(m) => format!("{m} (allowed: {allowed})"),
             SetError::Range(m) => format!("{m} (allowed: {allowed})"),
-            SetError::UnknownKey => unknown_key_message(section),
+            SetError::UnknownKey => unknown_key_message(section, key),
         }
     }
 
@@ -304,10 +308,7 @@ impl Scene {
             .split_once('.')
             .ok_or_else(|| err(None, format!("`{path}` is not section.key")))?;
         if !Scene::SECTIONS.contains(&section) {
-            return Err(err(
-                Some(path.into()),
-                format!("unknown section (known: {})", Scene::SECTIONS.join(", ")),
-            ));
+            return Err(err(Some(path.into()), unknown_section_message(section)));
         }
         let raw = raw.trim();
         let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
@@ -362,15 +363,28 @@ impl Scene {
     }
 }
 
-fn unknown_key_message(section: &str) -> String {
+/// The message for `key`, unknown in `section`: the nearest known key when
+/// one is close ("did you mean"), else every key the section has.
+fn unknown_key_message(section: &str, key: &str) -> String {
     let keys: Vec<_> = Scene::section_specs(section)
         .iter()
         .map(|s| s.key)
         .collect();
     if keys.is_empty() {
         format!("unknown key: [{section}] has no parameters yet")
+    } else if let Some(near) = suggest::nearest(key, keys.iter().copied()) {
+        format!("unknown key; did you mean {near}?")
     } else {
         format!("unknown key (known in [{section}]: {})", keys.join(", "))
+    }
+}
+
+/// The message for an unknown `section`: the nearest known one when one is
+/// close, else every section.
+fn unknown_section_message(section: &str) -> String {
+    match suggest::nearest(section, Scene::SECTIONS.iter().copied()) {
+        Some(near) => format!("unknown section; did you mean [{near}]?"),
+        None => format!("unknown section (known: {})", Scene::SECTIONS.join(", ")),
     }
 }
 
@@ -416,9 +430,16 @@ mod tests {
         assert_eq!(e.0.len(), 2);
         assert_eq!((e.0[0].line, e.0[0].column), (3, 1));
         assert_eq!(e.0[0].key.as_deref(), Some("output.nmae"));
-        assert!(e.0[0].message.contains("known in [output]"), "{}", e.0[0]);
+        assert_eq!(e.0[0].message, "unknown key; did you mean name?");
         assert_eq!((e.0[1].line, e.0[1].column), (4, 7));
         assert!(e.0[1].message.contains("expected a number"), "{}", e.0[1]);
+        // Nothing close: every key of the section is listed.
+        let e = Scene::from_str("[output]\ncolour = 3\n", "s.toml").unwrap_err();
+        assert!(
+            e.0[0].message.contains("known in [output]: name,"),
+            "{}",
+            e.0[0]
+        );
         let e = Scene::from_str("[output]\nfps = 0\n", "s.toml").unwrap_err();
         assert!(e.first().message.contains("from 1 to"), "{}", e.first());
     }
@@ -426,6 +447,7 @@ mod tests {
     #[test]
     fn unknown_section_and_bad_toml() {
         let e = Scene::from_str("[pyrro]\nx = 1\n", "s.toml").unwrap_err();
+        assert!(e.to_string().contains("did you mean [pyro]?"), "{e}");
         assert!(
             e.to_string()
                 .starts_with("s.toml:1:2: pyrro: unknown section"),
