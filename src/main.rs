@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use firehair::scene::reference;
 
-use cli::args::{parse_frame_list, parse_frames};
+use cli::frames::{parse_frame_list, parse_frames};
 use cli::{load_scene, out, progress_mode, thread_pool, Cli, Command, Failure};
 
 fn main() -> ExitCode {

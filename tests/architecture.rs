@@ -2,8 +2,10 @@
 //! modules each one names through `crate::…` (`firehair::…` in the binary,
 //! `$crate::…` in macros; `use crate::{a, b::c}` groups too; comments and
 //! string literals are skipped), and checks that the graph follows the
-//! layers documented in `src/lib.rs`: no module names a module of its own
-//! or a higher layer, so there is no cycle, and no stage sees `scene`.
+//! layers documented in `src/lib.rs` (the table is read from there): no
+//! module names a module of its own or a higher layer, so there is no
+//! cycle, and no stage sees `scene`. Inside each module, the files name
+//! each other (`super::x`, `crate::m::x::…`) without a loop either.
 //!
 //! ```text
 //! cargo test --release --test architecture
@@ -12,21 +14,35 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// The layers of `src/lib.rs`, lowest first. A module may use only modules
-/// of strictly lower layers.
-const LAYERS: &[&[&str]] = &[
-    &["grid", "files", "build_info", "progress", "signals"],
-    &["params", "tools"],
-    &["body"],
-    &["hair"],
-    &["control", "source"],
-    &["pyro"],
-    &["io"],
-    &["render"],
-    &["scene"],
-    &["usd", "pipeline", "wedge", "farm"],
-    &["cli"],
-];
+/// The layers of `src/lib.rs`'s table (`//! | N | modules | what |`),
+/// lowest first: the backquoted module names of each row. A module may use
+/// only modules of strictly lower layers.
+fn layers() -> Vec<Vec<String>> {
+    let lib = std::fs::read_to_string(src_dir().join("lib.rs")).expect("src/lib.rs");
+    let mut out: Vec<Vec<String>> = Vec::new();
+    for line in lib.lines() {
+        let Some(row) = line.strip_prefix("//! | ") else {
+            continue;
+        };
+        let mut cells = row.split(" | ");
+        let (Some(n), Some(modules)) = (cells.next(), cells.next()) else {
+            continue;
+        };
+        let Ok(n) = n.trim().parse::<usize>() else {
+            continue;
+        };
+        assert_eq!(n, out.len(), "src/lib.rs: layer rows in order");
+        let names = modules
+            .split('`')
+            .skip(1)
+            .step_by(2)
+            .map(str::to_string)
+            .collect();
+        out.push(names);
+    }
+    assert!(out.len() > 5, "src/lib.rs has its layer table: {out:?}");
+    out
+}
 
 /// The pipeline stages: none of them may see the scene aggregator.
 const STAGES: &[&str] = &["body", "hair", "control", "source", "pyro"];
@@ -252,8 +268,133 @@ fn graph(src: &Path) -> Graph {
     edges
 }
 
+/// The module path of a file under `src` (`hair/rod.rs` → `[hair, rod]`,
+/// `hair/mod.rs` → `[hair]`, `pipeline.rs` → `[pipeline]`).
+fn module_path(rel: &Path) -> Vec<String> {
+    let mut parts: Vec<String> = rel
+        .components()
+        .map(|c| {
+            c.as_os_str()
+                .to_string_lossy()
+                .trim_end_matches(".rs")
+                .to_string()
+        })
+        .collect();
+    if parts.last().is_some_and(|p| p == "mod") {
+        parts.pop();
+    }
+    parts
+}
+
+/// The file (relative to `src`) of the longest prefix of `path` that is a
+/// module with a file of its own: `m/a/b.rs` or `m/a/b/mod.rs`, else
+/// shorter. `None` if only the crate root matches.
+fn file_of(src: &Path, path: &[String]) -> Option<String> {
+    (1..=path.len()).rev().find_map(|n| {
+        let base = path[..n].join("/");
+        [format!("{base}.rs"), format!("{base}/mod.rs")]
+            .into_iter()
+            .find(|f| src.join(f).is_file())
+    })
+}
+
+/// The identifier paths after each `root::` of `code` (`super`, `self` or
+/// `crate`): `super::a::b::{c, d}` gives `[a, b, c]` and `[a, b, d]`.
+fn paths_after(code: &str, root: &str) -> Vec<Vec<String>> {
+    let b = code.as_bytes();
+    let ident = |c: u8| c.is_ascii_alphanumeric() || c == b'_';
+    let mut out = Vec::new();
+    let mut from = 0;
+    while let Some(k) = code[from..].find(root) {
+        let at = from + k;
+        from = at + root.len();
+        if at > 0 && (ident(b[at - 1]) || b[at - 1] == b'$')
+            || b.get(from).is_some_and(|&c| ident(c))
+        {
+            continue;
+        }
+        let mut rest = &code[from..];
+        let mut path = Vec::new();
+        // `super::super::` climbs: kept as segments for the caller.
+        while let Some(r) = rest.trim_start().strip_prefix("::") {
+            let r = r.trim_start();
+            if let Some(group) = r.strip_prefix('{') {
+                let end = group.find('}').unwrap_or(group.len());
+                for item in group[..end].split(',') {
+                    let mut p = path.clone();
+                    p.push(first_ident(item));
+                    out.push(p);
+                }
+                path.clear();
+                break;
+            }
+            let id = first_ident(r);
+            if id.is_empty() {
+                break;
+            }
+            rest = &r[id.len()..];
+            path.push(id);
+        }
+        if !path.is_empty() {
+            out.push(path);
+        }
+    }
+    out.retain(|p| p.iter().all(|s| !s.is_empty()));
+    out
+}
+
+/// Edges between files inside one top-level module: `a.rs → b.rs` when `a`
+/// names `b` by `super::…`, `self::…` or `crate::…`. A module's own root
+/// file (`m/mod.rs`, `m.rs`: its public face, which names its children) is
+/// neither end of an edge, and unit-test modules (from `#[cfg(test)]` on)
+/// are left out.
+fn file_graph(src: &Path) -> Graph {
+    let mut files = Vec::new();
+    rust_files(src, &mut files);
+    let mut edges = Graph::new();
+    for p in &files {
+        let rel = p.strip_prefix(src).expect("under src");
+        let name = rel.display().to_string();
+        let here = module_path(rel);
+        if here.len() < 2 {
+            continue; // a module root or the crate root
+        }
+        let text = std::fs::read_to_string(p).expect("readable");
+        let code = code_only(&text);
+        let code = code.split("#[cfg(test)]").next().unwrap_or("");
+        let mut targets: Vec<Vec<String>> = Vec::new();
+        for path in paths_after(code, "super") {
+            let mut base = here[..here.len() - 1].to_vec();
+            let mut segs = path.as_slice();
+            while segs.first().is_some_and(|s| s == "super") {
+                base.pop();
+                segs = &segs[1..];
+            }
+            base.extend(segs.iter().cloned());
+            targets.push(base);
+        }
+        for path in paths_after(code, "crate") {
+            targets.push(path);
+        }
+        for t in targets {
+            let Some(to) = file_of(src, &t) else { continue };
+            let to_module = module_path(Path::new(&to));
+            if to != name && to_module.len() >= 2 && to_module[0] == here[0] {
+                edges
+                    .entry((name.clone(), to))
+                    .or_default()
+                    .insert(name.clone());
+            }
+        }
+    }
+    edges
+}
+
 fn layer_of(module: &str) -> Option<usize> {
-    LAYERS.iter().position(|l| l.contains(&module))
+    thread_local! {
+        static LAYERS: Vec<Vec<String>> = layers();
+    }
+    LAYERS.with(|l| l.iter().position(|l| l.iter().any(|m| m == module)))
 }
 
 /// A cycle of the graph, if there is one, as its modules in order.
@@ -319,7 +460,7 @@ fn problems(edges: &Graph) -> Vec<String> {
             (None, _) | (_, None) => {
                 let m = if layer_of(a).is_none() { a } else { b };
                 out.push(format!(
-                    "module `{m}` is in no layer (add it to src/lib.rs and LAYERS): {}",
+                    "module `{m}` is in no layer (add it to src/lib.rs's table): {}",
                     show(&edge)
                 ));
             }
@@ -349,6 +490,66 @@ fn the_module_graph_follows_the_layers() {
         "the module graph breaks the layers:\n{}",
         p.join("\n")
     );
+}
+
+#[test]
+fn no_loops_between_the_files_of_a_module() {
+    let edges = file_graph(&src_dir());
+    // Sanity: the extraction sees edges everyone knows are there.
+    for (a, b) in [
+        (
+            "hair/kugelstadt2016_cosserat.rs",
+            "hair/deul2018_direct_rod.rs",
+        ),
+        ("hair/deul2018_direct_rod.rs", "hair/rod.rs"),
+        ("render/sheet.rs", "render/font.rs"),
+        (
+            "pyro/advection/selle2008_maccormack.rs",
+            "pyro/advection/lanes.rs",
+        ),
+    ] {
+        assert!(
+            edges.contains_key(&(a.to_string(), b.to_string())),
+            "{a} -> {b} not found"
+        );
+    }
+    if let Some(cycle) = find_cycle(&edges) {
+        panic!("a loop between files: {}", cycle.join(" -> "));
+    }
+}
+
+#[test]
+fn a_loop_between_two_files_of_a_module_is_found() {
+    let dir = std::env::temp_dir().join(format!("fh-arch-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("m/inner")).unwrap();
+    let write = |f: &str, text: &str| std::fs::write(dir.join(f), text).unwrap();
+    write(
+        "m/mod.rs",
+        "pub mod a;\npub mod b;\npub mod inner;\nuse self::a::A;\n",
+    );
+    write("m/a.rs", "use super::b::B; // uses b\npub struct A;\n");
+    write(
+        "m/b.rs",
+        "pub struct B;\nfn f() { crate::m::inner::c::C; }\n",
+    );
+    write("m/inner/mod.rs", "pub mod c;\n");
+    write(
+        "m/inner/c.rs",
+        "use super::super::{a::A, b};\n#[cfg(test)]\nmod tests { use super::*; }\n",
+    );
+    let edges = file_graph(&dir);
+    let keys: Vec<_> = edges.keys().cloned().collect();
+    let want = |a: &str, b: &str| (a.to_string(), b.to_string());
+    assert!(keys.contains(&want("m/a.rs", "m/b.rs")), "{keys:?}");
+    assert!(keys.contains(&want("m/b.rs", "m/inner/c.rs")), "{keys:?}");
+    assert!(keys.contains(&want("m/inner/c.rs", "m/a.rs")), "{keys:?}");
+    let cycle = find_cycle(&edges).expect("a -> b -> c -> a");
+    assert_eq!(cycle.len(), 4, "{cycle:?}");
+    // Without c's use of a there is none.
+    write("m/inner/c.rs", "pub struct C;\n");
+    assert_eq!(find_cycle(&file_graph(&dir)), None);
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -5,6 +5,7 @@ pub mod allocator;
 pub mod args;
 pub mod child;
 pub mod farm;
+pub mod frames;
 pub mod inspect;
 pub mod out;
 pub mod render;

@@ -14,7 +14,7 @@ use clap::Args;
 use firehair::hair::HairError;
 use firehair::pipeline::{simulate, PipelineError, SimulateOptions};
 
-use super::args::parse_frames;
+use super::frames::parse_frames;
 use super::{load_scene, out, progress_mode, scene_name, thread_pool, Failure};
 
 /// The arguments of `firehair simulate`.

@@ -92,7 +92,7 @@ pub fn plan(args: &WedgeArgs) -> Result<Plan, String> {
         base.apply_override(o).map_err(|e| e.to_string())?;
     }
     if let Some(f) = &args.frames {
-        let (a, b) = super::args::parse_frames(f)?;
+        let (a, b) = super::frames::parse_frames(f)?;
         base.output.frame_start = a;
         base.output.frame_end = b;
     }
@@ -127,7 +127,7 @@ pub fn plan(args: &WedgeArgs) -> Result<Plan, String> {
     }
     let sheet_frames = match &args.sheet_frames {
         Some(list) => {
-            let ranges = super::args::parse_frame_list(list)?;
+            let ranges = super::frames::parse_frame_list(list)?;
             wedge::sheet_frames(&ranges, first, last)
                 .map_err(|e| format!("--sheet-frames {list}: {e}"))?
         }

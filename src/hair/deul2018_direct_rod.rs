@@ -38,7 +38,7 @@
 
 use glam::{DMat3, DQuat, DVec3};
 
-use super::kugelstadt2016_cosserat::{bend_error, Rod};
+use super::rod::{bend_error, Rod};
 
 /// A 6-vector.
 pub type V6 = [f64; 6];

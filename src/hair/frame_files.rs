@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 
-use super::simulation::HairError;
+use super::error::HairError;
 use super::strand::HairFrame;
 use crate::files::atomic::write_bytes;
 use crate::files::obj::{write_strands, ObjData};

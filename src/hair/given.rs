@@ -17,8 +17,8 @@
 //! assert_eq!(frame.strands.len(), hair.strand_count());
 //! ```
 
+use super::error::HairError;
 use super::parameters::HairSections;
-use super::simulation::HairError;
 use super::strand::{HairFrame, Strand};
 use crate::body::curves::CurveKind;
 use crate::body::strand_curves::CurveFrames;

@@ -17,6 +17,7 @@
 pub mod bvh;
 pub mod character;
 pub mod deul2018_direct_rod;
+pub mod error;
 pub mod frame_clock;
 pub mod frame_files;
 pub mod given;
@@ -27,6 +28,7 @@ pub mod mesh_sdf;
 pub mod mesh_shape;
 pub mod parameters;
 pub mod provot1995_strain_limit;
+pub mod rod;
 pub mod rod_health;
 pub mod simulation;
 pub mod strand;

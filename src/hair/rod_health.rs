@@ -13,7 +13,7 @@
 use glam::DVec3;
 
 use super::character::Collider;
-use super::kugelstadt2016_cosserat::Rod;
+use super::rod::Rod;
 
 /// Speed (m/s) above which a hair vertex counts as a runaway.
 pub const MAX_HAIR_SPEED: f64 = 1000.0;

@@ -46,58 +46,20 @@ use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
 use super::character::Character;
+pub use super::error::HairError;
 use super::frame_files::write_hair_frame;
 use super::given::{given_key, GivenHair};
 use super::groom::{groom, groom_body, groom_curves};
-use super::kugelstadt2016_cosserat::{CosseratSolver, Rod, RodMaterial, StepEnv};
+use super::kugelstadt2016_cosserat::{CosseratSolver, StepEnv};
 use super::mesh_sdf::MeshSdf;
 use super::parameters::{HairParameters, HairSections, Scalp};
+use super::rod::{Rod, RodMaterial};
 pub use super::rod_health::{
     drape_out, rod_instability, MAX_HAIR_REACH, MAX_HAIR_SPEED, MAX_SOLVE_STRAIN,
 };
 use super::strand::{HairFrame, Strand};
 use crate::body::{Body, RootBinding};
-use crate::files::atomic::WriteError;
 use crate::files::obj::ObjData;
-
-/// Why the hair stage failed.
-#[derive(Debug, thiserror::Error)]
-pub enum HairError {
-    /// The scene cannot be simulated (bad file, bad keyframes, …).
-    #[error("hair: {0}")]
-    Setup(String),
-    /// A stop was requested ([`crate::signals`]): the work in progress was
-    /// given up.
-    #[error("hair: stopped by a signal")]
-    Stopped,
-    /// An output file could not be written.
-    #[error("hair: {0}")]
-    Write(#[from] WriteError),
-    /// `advance_to` was asked to go back in time.
-    #[error("hair: cannot go back from time {from} s to {to} s")]
-    Backwards {
-        /// Current time.
-        from: f32,
-        /// Requested time.
-        to: f32,
-    },
-    /// A strand blew up: non-finite state or a runaway vertex.
-    #[error(
-        "hair: strand {strand} became unstable at {time:.4} s (frame {frame}): {reason}; \
-         raise hair.substeps, or lower hair.young_modulus / hair.shear_modulus, \
-         hair.divisions or the character's motion speed"
-    )]
-    Unstable {
-        /// Strand index.
-        strand: usize,
-        /// Frame number being computed.
-        frame: u32,
-        /// Simulation time (s) of the substep that failed.
-        time: f64,
-        /// What went wrong.
-        reason: String,
-    },
-}
 
 /// Solver substeps per frame: `hair.substeps`, whatever the vertices per
 /// strand, so the hair stage's work grows linearly with `hair.divisions`.

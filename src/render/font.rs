@@ -6,7 +6,7 @@
 //!
 //! ```
 //! use firehair::render::font::{draw_label, label_size};
-//! use firehair::render::sheet::Raster;
+//! use firehair::render::raster::Raster;
 //! let mut r = Raster::new(64, 32, [0, 0, 0]);
 //! draw_label(&mut r, 2, 2, "Hi", 1);
 //! let (w, h) = label_size("Hi", 1);
@@ -14,7 +14,7 @@
 //! assert_eq!(r.pixel(2 + 2, 2 + 2), [255, 255, 255]); // the top-left pixel of "H"
 //! ```
 
-use super::sheet::Raster;
+use super::raster::Raster;
 
 /// Glyph width in pixels (before scaling).
 pub const GLYPH_WIDTH: u32 = 5;

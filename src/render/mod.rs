@@ -33,6 +33,7 @@ pub mod image;
 pub mod march;
 pub mod mesh_head;
 pub mod parameters;
+pub mod raster;
 pub mod shadow;
 pub mod sheet;
 pub mod shot_camera;

@@ -18,12 +18,9 @@
 //! assert_eq!((sheet.width, sheet.height), (2 * 40 + 3 * GAP, 2 * 20 + 3 * GAP));
 //! ```
 
-use std::path::Path;
-
 use super::font::{draw_label, PADDING};
-use super::image::write_png_rgb;
-use super::{Image, RenderError};
-use crate::files::atomic::write_atomic;
+pub use super::raster::Raster;
+use super::RenderError;
 
 /// Gap between cells and around the sheet, pixels.
 pub const GAP: u32 = 4;
@@ -33,100 +30,6 @@ pub const BACKGROUND: [u8; 3] = [40, 40, 40];
 pub const MISSING: [u8; 3] = [12, 12, 12];
 /// Cell width per step of label scale: labels are drawn at `max(1, width / this)`.
 pub const LABEL_SCALE_WIDTH: u32 = 320;
-
-/// An 8-bit sRGB image, row-major from the top-left pixel.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Raster {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// RGB bytes, three a pixel.
-    pub rgb: Vec<u8>,
-}
-
-impl Raster {
-    /// A raster filled with one colour.
-    pub fn new(width: u32, height: u32, fill: [u8; 3]) -> Self {
-        Self {
-            width,
-            height,
-            rgb: fill.repeat(width as usize * height as usize),
-        }
-    }
-
-    /// The beauty of a rendered frame over black.
-    pub fn from_image(img: &Image) -> Self {
-        Self {
-            width: img.width,
-            height: img.height,
-            rgb: img.srgb8(),
-        }
-    }
-
-    /// The colour at (`x`, `y`), black off the raster.
-    pub fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
-        if x >= self.width || y >= self.height {
-            return [0; 3];
-        }
-        let i = 3 * (y as usize * self.width as usize + x as usize);
-        [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
-    }
-
-    /// Applies `f` to every pixel of the rectangle clipped to the raster.
-    fn each_in_rect(&mut self, x: u32, y: u32, w: u32, h: u32, f: impl Fn(&mut [u8])) {
-        let (x1, y1) = (
-            x.saturating_add(w).min(self.width),
-            y.saturating_add(h).min(self.height),
-        );
-        for py in y.min(y1)..y1 {
-            for px in x.min(x1)..x1 {
-                let i = 3 * (py as usize * self.width as usize + px as usize);
-                f(&mut self.rgb[i..i + 3]);
-            }
-        }
-    }
-
-    /// Fills a rectangle (clipped to the raster).
-    pub fn fill_rect(&mut self, x: u32, y: u32, w: u32, h: u32, rgb: [u8; 3]) {
-        self.each_in_rect(x, y, w, h, |p| p.copy_from_slice(&rgb));
-    }
-
-    /// Scales the colours of a rectangle (clipped) by `keep` in 0..1.
-    pub fn darken_rect(&mut self, x: u32, y: u32, w: u32, h: u32, keep: f32) {
-        let k = keep.clamp(0.0, 1.0);
-        self.each_in_rect(x, y, w, h, |p| {
-            for c in p {
-                *c = (*c as f32 * k + 0.5) as u8;
-            }
-        });
-    }
-
-    /// Copies `src` with its top-left at (`x`, `y`), clipped.
-    pub fn blit(&mut self, src: &Raster, x: u32, y: u32) {
-        if x >= self.width {
-            return;
-        }
-        for sy in 0..src.height {
-            let ty = y + sy;
-            if ty >= self.height {
-                break;
-            }
-            let n = src.width.min(self.width.saturating_sub(x)) as usize;
-            let s = 3 * (sy as usize * src.width as usize);
-            let t = 3 * (ty as usize * self.width as usize + x as usize);
-            self.rgb[t..t + 3 * n].copy_from_slice(&src.rgb[s..s + 3 * n]);
-        }
-    }
-
-    /// Writes the raster as an 8-bit RGB PNG, atomically.
-    pub fn write_png(&self, path: &Path) -> Result<(), RenderError> {
-        write_atomic(path, |tmp| {
-            write_png_rgb(tmp, self.width, self.height, &self.rgb)
-        })?;
-        Ok(())
-    }
-}
 
 /// One cell of a sheet: a rendered frame's beauty (none when the frame is
 /// missing) and its label (lines split at `\n`).
@@ -184,6 +87,7 @@ pub fn labelled_sheet(rows: &[Vec<SheetCell>]) -> Result<Raster, RenderError> {
 mod tests {
     use super::*;
     use crate::render::font::TEXT_COLOR;
+    use crate::render::Image;
     use glam::Vec3;
 
     #[test]

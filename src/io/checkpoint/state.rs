@@ -24,7 +24,7 @@
 use glam::{DQuat, DVec3, IVec3, Vec3};
 
 use crate::grid::{Field, GridValue, Mask, Topology, Transform, TILE_VOXELS};
-use crate::hair::kugelstadt2016_cosserat::Rod;
+use crate::hair::rod::Rod;
 use crate::hair::HairCheckpoint;
 use crate::pyro::PyroState;
 

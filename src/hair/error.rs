@@ -1,0 +1,50 @@
+//! How the hair stage fails ([`HairError`]): a scene it cannot set up, a
+//! stop request, a file it cannot write, a step back in time, a strand that
+//! blew up. Every hair file returns it, so it lives apart from them.
+//!
+//! ```
+//! use firehair::hair::HairError;
+//! let e = HairError::Backwards { from: 1.0, to: 0.5 };
+//! assert_eq!(e.to_string(), "hair: cannot go back from time 1 s to 0.5 s");
+//! ```
+
+use crate::files::atomic::WriteError;
+
+/// Why the hair stage failed.
+#[derive(Debug, thiserror::Error)]
+pub enum HairError {
+    /// The scene cannot be simulated (bad file, bad keyframes, …).
+    #[error("hair: {0}")]
+    Setup(String),
+    /// A stop was requested ([`crate::signals`]): the work in progress was
+    /// given up.
+    #[error("hair: stopped by a signal")]
+    Stopped,
+    /// An output file could not be written.
+    #[error("hair: {0}")]
+    Write(#[from] WriteError),
+    /// `advance_to` was asked to go back in time.
+    #[error("hair: cannot go back from time {from} s to {to} s")]
+    Backwards {
+        /// Current time.
+        from: f32,
+        /// Requested time.
+        to: f32,
+    },
+    /// A strand blew up: non-finite state or a runaway vertex.
+    #[error(
+        "hair: strand {strand} became unstable at {time:.4} s (frame {frame}): {reason}; \
+         raise hair.substeps, or lower hair.young_modulus / hair.shear_modulus, \
+         hair.divisions or the character's motion speed"
+    )]
+    Unstable {
+        /// Strand index.
+        strand: usize,
+        /// Frame number being computed.
+        frame: u32,
+        /// Simulation time (s) of the substep that failed.
+        time: f64,
+        /// What went wrong.
+        reason: String,
+    },
+}
