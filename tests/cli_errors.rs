@@ -2,15 +2,10 @@
 //! a non-zero exit code, never a panic or a backtrace.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
-fn firehair(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_firehair"))
-        .args(args)
-        .env_remove("RUST_BACKTRACE")
-        .output()
-        .expect("the binary runs")
-}
+#[allow(dead_code)]
+mod common;
+use common::firehair;
 
 fn scene_file(name: &str, text: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("fh-cli-{}", std::process::id()));

@@ -3,15 +3,10 @@
 //! Each test names what the user saw before.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
-fn firehair(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_firehair"))
-        .args(args)
-        .env_remove("RUST_BACKTRACE")
-        .output()
-        .expect("the binary runs")
-}
+#[allow(dead_code)]
+mod common;
+use common::firehair;
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("fh-faults-{}-{name}", std::process::id()));

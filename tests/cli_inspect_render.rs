@@ -7,6 +7,10 @@ use firehair::grid::{Field, Topology, Transform};
 use firehair::io::vdb::{self, FileOptions, GridToWrite};
 use glam::{IVec3, Vec3};
 
+#[allow(dead_code)]
+mod common;
+use common::firehair;
+
 fn cache(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("fh-cli-cache-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -124,13 +128,6 @@ fn render_writes_exr_png_and_a_contact_sheet() {
         assert!(out_dir.join(f).is_file(), "{f} missing");
     }
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-fn firehair(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_firehair"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 /// The values of one channel of an EXR file.

@@ -6,15 +6,11 @@
 //! SIGTERM (a time limit, a preemption) is finished by `farm retry`.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-fn firehair(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_firehair"))
-        .args(args)
-        .env_remove("RUST_BACKTRACE")
-        .output()
-        .expect("the binary runs")
-}
+#[allow(dead_code)]
+mod common;
+use common::firehair;
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()

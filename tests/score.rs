@@ -4,7 +4,7 @@
 //! writes beside the cache, and missing files or grids are user errors.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use firehair::grid::{Field, Topology, Transform};
 use firehair::io::vdb::{self, FileOptions, GridToWrite};
@@ -12,12 +12,9 @@ use firehair::scene::Scene;
 use glam::{IVec3, Vec3};
 use serde_json::Value;
 
-fn firehair(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_firehair"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+#[allow(dead_code)]
+mod common;
+use common::firehair;
 
 fn ok(out: &Output) -> String {
     assert!(

@@ -19,12 +19,9 @@ use std::process::{Command, Output};
 
 use usd_common::usd_python;
 
-fn firehair(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_firehair"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+#[allow(dead_code)]
+mod common;
+use common::firehair;
 
 /// Runs the usd-core check on a stage of frames `first..=last`.
 fn check(stage: &Path, first: u32, last: u32, fov: f32) -> Output {

@@ -4,17 +4,12 @@
 //! before anything runs, with the message `--set` gives.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use firehair::scene::Scene;
 
-fn firehair(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_firehair"))
-        .args(args)
-        .env_remove("RUST_BACKTRACE")
-        .output()
-        .expect("the binary runs")
-}
+#[allow(dead_code)]
+mod common;
+use common::firehair;
 
 fn work_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("fh-wedge-{}-{name}", std::process::id()));
