@@ -31,7 +31,7 @@
 //! | 4 | [`control`], [`source`] | the control field and the fuel source from the strands |
 //! | 5 | [`pyro`] | the sparse fire solver |
 //! | 6 | [`io`] | the OpenVDB cache, checkpoints, the `[output]` section |
-//! | 7 | [`render`] | preview images, rendering from the cache |
+//! | 7 | [`render`], [`score`] | preview images, rendering from the cache; the fire-follows-hair score of a cache |
 //! | 8 | [`scene`] | the `Scene` aggregator: scene file, `--set`, validation, reference |
 //! | 9 | [`usd`], [`pipeline`], [`wedge`], [`farm`] | whole shots: the USD stage, `simulate`, wedges, the farm |
 //! | 10 | `cli` (the `firehair` binary, `src/main.rs`) | commands and their flags |
@@ -55,6 +55,7 @@ pub mod progress;
 pub mod pyro;
 pub mod render;
 pub mod scene;
+pub mod score;
 pub mod signals;
 pub mod source;
 pub mod tools;

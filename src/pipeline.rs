@@ -7,7 +7,7 @@
 //! velocity sidecar, and one JSON line in `<out>/<name>.log.jsonl` (time per
 //! stage, active voxels, bytes per active voxel, resident memory, pressure
 //! iterations and residual, max speed, substeps, and the fire-follows-hair
-//! [`score`](crate::tools::score) of the frame's fire and strands). Before
+//! [`score`](crate::score) of the frame's fire and strands). Before
 //! the first frame it writes the effective scene, every value with the
 //! defaults filled in, to `<out>/<name>.scene.toml`.
 //!

@@ -1,4 +1,4 @@
-//! `firehair score`: the fire-follows-hair score ([`firehair::tools::score`])
+//! `firehair score`: the fire-follows-hair score ([`firehair::score`])
 //! of cached frames. A frame `DIR/X.0024.vdb` is scored from its grids
 //! `temperature`, `flame` (each read when its weight in E is not 0) and
 //! `vel`, against the strands in `DIR/X_hair.0024.obj`; R, the weights and
@@ -13,7 +13,7 @@ use firehair::grid::{Field, GridValue, Topology};
 use firehair::hair::frame_files::{read_sidecar, read_strands};
 use firehair::io::vdb::{self, VdbError, VdbFile};
 use firehair::scene::Scene;
-use firehair::tools::score::{score_moving, FireHairScore, ScoreParameters};
+use firehair::score::{score_moving, FireHairScore, ScoreParameters};
 use serde::Serialize;
 
 use firehair::render::cache::{frame_of, vdb_files};

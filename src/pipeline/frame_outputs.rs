@@ -21,8 +21,8 @@ use crate::io::vdb::{self, GridToWrite};
 use crate::pyro::PyroState;
 use crate::render::Volume;
 use crate::scene::Scene;
+use crate::score::{self, FireHairScore};
 use crate::source::FuelSource;
-use crate::tools::score::{self, FireHairScore};
 
 /// The cache grids of one frame, in the order the scene lists them.
 pub(super) fn cache_grids<'a>(

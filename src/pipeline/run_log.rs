@@ -16,7 +16,7 @@ use serde::Serialize;
 use super::{io_err, PipelineError, RunSummary};
 use crate::progress::Progress;
 use crate::pyro::FrameReport;
-use crate::tools::score::FireHairScore;
+use crate::score::FireHairScore;
 
 /// One line of the run log.
 #[derive(Debug, Clone, Serialize)]

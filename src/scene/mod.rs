@@ -40,8 +40,8 @@ use crate::io::OutputParameters;
 use crate::params::{ParamSpec, Section, SetError};
 use crate::pyro::PyroParameters;
 use crate::render::RenderParameters;
+use crate::score::ScoreParameters;
 use crate::source::FuelParameters;
-use crate::tools::score::ScoreParameters;
 
 /// The built-in default scene, embedded at compile time.
 pub const DEFAULT_SCENE: &str = include_str!("../../scenes/default.toml");

@@ -10,7 +10,6 @@
 //!   thread-count-independent rasterizing.
 //! - [`prune`]: retire tiles whose fields are all below a threshold.
 //! - [`segment_grid`]: line segments binned in a uniform hash grid.
-//! - [`score`]: the fire-follows-hair score (follow, near, cover, along).
 
 pub mod activate;
 pub mod dilate;
@@ -18,6 +17,5 @@ pub mod noise;
 pub mod prune;
 pub mod resample;
 pub mod sample;
-pub mod score;
 pub mod segment_grid;
 pub mod tile_bins;

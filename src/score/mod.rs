@@ -45,7 +45,7 @@
 //!
 //! ```
 //! use firehair::grid::{Field, Topology, Transform};
-//! use firehair::tools::score::{score, ScoreParameters};
+//! use firehair::score::{score, ScoreParameters};
 //! use glam::{IVec3, Vec3};
 //! let mut topo = Topology::new(Transform::new(0.01, Vec3::ZERO));
 //! topo.insert_tiles([IVec3::ZERO]);
