@@ -315,7 +315,10 @@ pub fn read_obj_sequence(
         };
         Ok((counts, points, side))
     };
-    let read_all: Vec<Frame> = paths.par_iter().map(read).collect::<Result<_, _>>()?;
+    // Read in parallel, but report the first bad file in frame order (a
+    // parallel collect into a Result returns whichever error came first).
+    let results: Vec<Result<Frame, BodyError>> = paths.par_iter().map(read).collect();
+    let read_all: Vec<Frame> = results.into_iter().collect::<Result<_, _>>()?;
     let counts = read_all[0].0.clone();
     if let Some(k) = read_all.iter().position(|f| f.0 != counts) {
         return Err(err(
