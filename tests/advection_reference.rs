@@ -130,6 +130,22 @@ fn reference(
     out
 }
 
+/// [`reference`] of a cell-centred scalar (carried as the `x` of a vector
+/// field, the lattice values [`reference`] reads).
+fn scalar_reference(
+    topo: &Topology,
+    vel: &Field<Vec3>,
+    src: &Field<f32>,
+    k: f32,
+    scheme: Scheme,
+) -> Field<f32> {
+    let mut as_vec = Field::new(topo, Vec3::splat(src.background));
+    for ijk in voxels(topo) {
+        as_vec.set(topo, ijk, Vec3::splat(src.get(topo, ijk)));
+    }
+    reference(topo, vel, &as_vec, 0, None, k, scheme)
+}
+
 /// Largest difference between two fields over the voxels, and the largest
 /// magnitude of `want`.
 fn gap(topo: &Topology, got: &Field<f32>, want: &Field<f32>) -> (f32, f32) {
@@ -144,15 +160,11 @@ fn the_fast_scalar_advection_is_the_plain_maccormack() {
     let topo = topology();
     let vel = swirl(&topo);
     let phi = blob(&topo);
-    let mut as_vec = Field::new(&topo, Vec3::ZERO);
-    for ijk in voxels(&topo) {
-        as_vec.set(&topo, ijk, Vec3::splat(phi.get(&topo, ijk)));
-    }
     for scheme in [Scheme::MacCormack, Scheme::SemiLagrangian] {
         for k in [0.6f32, 1.0] {
             let (mut out, mut tmp) = (phi.clone(), phi.clone());
             advect_scalar(&topo, &vel, &phi, &mut out, &mut tmp, k, scheme);
-            let want = reference(&topo, &vel, &as_vec, 0, None, k, scheme);
+            let want = scalar_reference(&topo, &vel, &phi, k, scheme);
             let (d, m) = gap(&topo, &out, &want);
             println!("scalar {scheme:?}, k = {k}: largest gap {d:.2e} of {m:.3}");
             assert!(m > 0.5, "the blob is there: {m}");
@@ -185,11 +197,7 @@ fn five_scalars_advected_together_are_each_the_plain_maccormack() {
         let mut refs: Vec<&mut Field<f32>> = got.iter_mut().collect();
         advect_scalars(&topo, &vel, &mut refs, &mut scratch, 0.8, scheme);
         for (f, (src, out)) in fields.iter().zip(&got).enumerate() {
-            let mut as_vec = Field::new(&topo, Vec3::ZERO);
-            for ijk in voxels(&topo) {
-                as_vec.set(&topo, ijk, Vec3::splat(src.get(&topo, ijk)));
-            }
-            let want = reference(&topo, &vel, &as_vec, 0, None, 0.8, scheme);
+            let want = scalar_reference(&topo, &vel, src, 0.8, scheme);
             let (d, m) = gap(&topo, out, &want);
             assert!(m > 0.5, "field {f} is there: {m}");
             assert!(d <= 4e-6 * m, "{scheme:?} field {f}: off by {d} (of {m})");

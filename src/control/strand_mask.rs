@@ -60,6 +60,14 @@ pub struct TubeSegment {
 }
 
 impl TubeSegment {
+    /// How far from the segment its scaled distance can be under `outer`
+    /// tube radii, with `pad` to spare (m): where it is binned and which
+    /// voxels it visits.
+    #[inline]
+    pub fn reach(&self, outer: f32, pad: f32) -> f32 {
+        outer * self.ra.max(self.rb) + pad
+    }
+
     /// Distance from `p` to the segment in units of the tube radius at the
     /// nearest point.
     #[inline]
@@ -132,7 +140,7 @@ pub fn strand_mask<S: AsRef<[Vec3]>>(
     }
     bins.build(segments.len(), |i, out| {
         let s = &segments[i];
-        let reach = outer * s.ra.max(s.rb) + dx;
+        let reach = s.reach(outer, dx);
         out.extend(capsule_tiles(&topo, s.a, s.b, reach));
     });
     let tiles: Vec<(IVec3, Mask, Box<[f32; TILE_VOXELS]>)> = (0..bins.len())
@@ -148,7 +156,7 @@ pub fn strand_mask<S: AsRef<[Vec3]>>(
             let mut nearest = [f32::INFINITY; TILE_VOXELS];
             for &i in bins.items(b) {
                 let seg = &segments[i as usize];
-                let reach = outer * seg.ra.max(seg.rb) + dx;
+                let reach = seg.reach(outer, dx);
                 let lo = transform.world_to_index(seg.a.min(seg.b) - Vec3::splat(reach));
                 let hi = transform.world_to_index(seg.a.max(seg.b) + Vec3::splat(reach));
                 let lo = (lo.floor().as_ivec3() - origin).max(IVec3::ZERO);
