@@ -30,7 +30,7 @@
 //! | 3 | [`hair`] | character, groom, elastic rods |
 //! | 4 | [`control`], [`source`] | the control field and the fuel source from the strands |
 //! | 5 | [`pyro`] | the sparse fire solver |
-//! | 6 | [`io`] | the OpenVDB cache, checkpoints, the `[output]` section |
+//! | 6 | [`io`], [`procedural`] | the OpenVDB cache, checkpoints, the `[output]` section; fire built straight from the strands (no simulation) |
 //! | 7 | [`render`], [`score`] | preview images, rendering from the cache; the fire-follows-hair score of a cache |
 //! | 8 | [`scene`] | the `Scene` aggregator: scene file, `--set`, validation, reference |
 //! | 9 | [`usd`], [`pipeline`], [`wedge`], [`farm`] | whole shots: the USD stage, `simulate`, wedges, the farm |
@@ -51,6 +51,7 @@ pub mod hair;
 pub mod io;
 pub mod params;
 pub mod pipeline;
+pub mod procedural;
 pub mod progress;
 pub mod pyro;
 pub mod render;

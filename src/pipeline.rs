@@ -366,6 +366,7 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                         score_seconds: 0.0,
                         checkpoint_seconds: 0.0,
                         pyro: None,
+                        procedural: None,
                         score: None,
                     };
                     if let Some(fire) = inputs.fire {
@@ -381,7 +382,12 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                         // The start frame is the initial state at t = 0: the fire
                         // has not been stepped (it is empty); every later frame
                         // steps it one frame, from the previous frame's time to its own.
-                        let report = if frame == o.frame_start {
+                        let report = if let Some(built) = fire.procedural {
+                            // Procedural fire: the frame's state is built, not stepped.
+                            state = built.state;
+                            line.procedural = Some(built.report);
+                            solver.state_report(&state, frame)
+                        } else if frame == o.frame_start {
                             solver.state_report(&state, frame)
                         } else {
                             match solver.advance_frame(

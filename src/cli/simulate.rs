@@ -37,6 +37,11 @@ pub struct SimulateArgs {
     /// Simulate and write only the hair (fast look development).
     #[arg(long)]
     pub hair_only: bool,
+    /// Build the fire procedurally from the strands instead of simulating it (thesis §9.1;
+    /// the scene's [procedural] section, as --set procedural.enabled=true): look development
+    /// in seconds, and crowds.
+    #[arg(long)]
+    pub procedural: bool,
     /// Also render a preview EXR and PNG of every frame as it is written.
     #[arg(long)]
     pub render: bool,
@@ -55,12 +60,17 @@ pub fn run(args: SimulateArgs, quiet: bool) -> Result<(), Failure> {
         out,
         frames,
         threads,
-        set,
+        mut set,
         hair_only,
+        procedural,
         render,
         resume,
     } = args;
-    let again = resume_command(scene_path.as_deref(), &out, frames.as_deref(), &set, render);
+    let flags = Flags { procedural, render };
+    let again = resume_command(scene_path.as_deref(), &out, frames.as_deref(), &set, flags);
+    if procedural {
+        set.push("procedural.enabled=true".to_string());
+    }
     let mut scene = load_scene(scene_path.as_deref(), &set)?;
     if let Some(f) = &frames {
         let (a, b) = parse_frames(f).map_err(Failure::input)?;
@@ -131,13 +141,20 @@ pub fn run(args: SimulateArgs, quiet: bool) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The switches of a run that its resume command repeats.
+#[derive(Debug, Clone, Copy)]
+struct Flags {
+    procedural: bool,
+    render: bool,
+}
+
 /// The `simulate` command line that continues this run (without `--resume`).
 fn resume_command(
     scene: Option<&Path>,
     out: &Path,
     frames: Option<&str>,
     set: &[String],
-    render: bool,
+    flags: Flags,
 ) -> String {
     let quote = firehair::farm::script::quote;
     let mut words = vec!["firehair".to_string(), "simulate".to_string()];
@@ -149,7 +166,10 @@ fn resume_command(
     for s in set {
         words.extend(["--set".to_string(), quote(s)]);
     }
-    if render {
+    if flags.procedural {
+        words.push("--procedural".into());
+    }
+    if flags.render {
         words.push("--render".into());
     }
     words.join(" ")

@@ -71,6 +71,19 @@ pub struct ControlField {
     pub mask: Option<(Topology, Field<f32>)>,
 }
 
+impl ControlField {
+    /// A field with no tiles (no strands) on the lattice of `transform`.
+    pub fn empty(transform: Transform) -> Self {
+        let topo = Topology::new(transform);
+        Self {
+            vel: Field::new(&topo, Vec3::ZERO),
+            weight: Field::new(&topo, 0.0),
+            mask: None,
+            topo,
+        }
+    }
+}
+
 /// Builds control fields, owning the scratch memory reused between calls.
 #[derive(Debug, Default)]
 pub struct ControlFieldBuilder {

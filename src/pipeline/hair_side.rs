@@ -19,7 +19,9 @@ use crate::control::{ControlField, ControlFieldBuilder};
 use crate::grid::{Topology, Transform};
 use crate::hair::character::Collider as CharacterCollider;
 use crate::hair::{HairError, HairFrame, HairSimulation};
+use crate::io::output::CacheGrid;
 use crate::params::source_mode::SourceMode;
+use crate::procedural::{ProceduralBuilder, ProceduralFire};
 use crate::pyro::{self, Sources};
 use crate::scene::Scene;
 use crate::source::{FuelSource, FuelSourceBuilder};
@@ -96,6 +98,58 @@ pub(super) struct FireInputs {
     pub(super) colliders: Vec<CharacterCollider>,
     pub(super) control_seconds: f64,
     pub(super) fuel_seconds: f64,
+    /// The frame's fire built from the strands (`[procedural] enabled`);
+    /// the control field, fuel source and sources are then empty unless
+    /// the cache lists `control_vel` or `fuel_source`.
+    pub(super) procedural: Option<ProceduralFire>,
+}
+
+/// The hair side's builders, each owning its scratch memory.
+#[derive(Default)]
+struct Builders {
+    control: ControlFieldBuilder,
+    fuel: FuelSourceBuilder,
+    procedural: ProceduralBuilder,
+}
+
+impl Builders {
+    /// The fire side's inputs of the strands `strands` at time `t` (the
+    /// colliders are the caller's).
+    fn build(
+        &mut self,
+        scene: &Scene,
+        strands: &HairFrame,
+        transform: Transform,
+        t: f32,
+    ) -> FireInputs {
+        let procedural = scene.procedural.enabled;
+        let grids = &scene.output.grids;
+        let clock = Instant::now();
+        let control = match !procedural || grids.contains(&CacheGrid::ControlVel) {
+            true => self.control.build(strands, &scene.control, transform, t),
+            false => ControlField::empty(transform),
+        };
+        let control_seconds = clock.elapsed().as_secs_f64();
+        let clock = Instant::now();
+        let fuel = match !procedural || grids.contains(&CacheGrid::FuelSource) {
+            true => self.fuel.build(strands, &scene.fuel, transform, t),
+            false => FuelSource::empty(transform),
+        };
+        let fuel_seconds = clock.elapsed().as_secs_f64();
+        FireInputs {
+            sources: match procedural {
+                false => pyro_sources(scene, &control, &fuel),
+                true => Sources::empty(transform),
+            },
+            procedural: procedural
+                .then(|| self.procedural.build(strands, &scene.procedural, transform)),
+            colliders: Vec::new(),
+            control,
+            fuel,
+            control_seconds,
+            fuel_seconds,
+        }
+    }
 }
 
 /// What the hair side is asked to do: `transform` is the fire side's, so
@@ -126,8 +180,7 @@ pub(super) fn hair_side(
         transform,
     } = job;
     let o = &scene.output;
-    let mut control_builder = ControlFieldBuilder::new();
-    let mut fuel_builder = FuelSourceBuilder::new();
+    let mut builders = Builders::default();
     for frame in first_frame..=o.frame_end {
         if crate::signals::pending().is_some() {
             return;
@@ -137,21 +190,10 @@ pub(super) fn hair_side(
             let clock = Instant::now();
             let strands = hair.advance_to(t)?.clone();
             let hair_seconds = clock.elapsed().as_secs_f64();
-            let fire = (!hair_only).then(|| {
-                let clock = Instant::now();
-                let control = control_builder.build(&strands, &scene.control, transform, t);
-                let control_seconds = clock.elapsed().as_secs_f64();
-                let clock = Instant::now();
-                let fuel = fuel_builder.build(&strands, &scene.fuel, transform, t);
-                let fuel_seconds = clock.elapsed().as_secs_f64();
-                FireInputs {
-                    sources: pyro_sources(scene, &control, &fuel),
-                    colliders: hair.character().colliders(t),
-                    control,
-                    fuel,
-                    control_seconds,
-                    fuel_seconds,
-                }
+            let fire = (!hair_only).then(|| builders.build(scene, &strands, transform, t));
+            let fire = fire.map(|mut f| {
+                f.colliders = hair.character().colliders(t);
+                f
             });
             if crate::signals::stop_requested() {
                 // The builders may have given their work up part-way.

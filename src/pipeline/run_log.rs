@@ -14,6 +14,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::{io_err, PipelineError, RunSummary};
+use crate::procedural::ProceduralReport;
 use crate::progress::Progress;
 use crate::pyro::FrameReport;
 use crate::score::FireHairScore;
@@ -43,6 +44,10 @@ pub(super) struct LogLine {
     pub(super) checkpoint_seconds: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) pyro: Option<FrameReport>,
+    /// The procedural build of the frame (`[procedural] enabled`); `pyro`
+    /// then reports the state it built, with no substeps.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) procedural: Option<ProceduralReport>,
     /// How the fire follows the hair (`firehair score` reads the same from the cache).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) score: Option<FireHairScore>,
@@ -63,6 +68,13 @@ pub(super) fn emit_line(
     let json = serde_json::to_string(&line).unwrap_or_default();
     writeln!(log, "{json}").map_err(|e| io_err(log_path, e))?;
     let status = match &line.pyro {
+        Some(r) if line.procedural.is_some() => format!(
+            "procedural, {} voxels, follow {:.2} near {:.2}, {:.2} s",
+            r.active_voxels,
+            line.score.map_or(0.0, |s| s.follow),
+            line.score.map_or(0.0, |s| s.near),
+            line.seconds
+        ),
         Some(r) => format!(
             "{} substeps, {} voxels, {:.1} B/voxel, follow {:.2} near {:.2}, {:.2} s",
             r.substeps,

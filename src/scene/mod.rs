@@ -38,6 +38,7 @@ use crate::control::ControlParameters;
 use crate::hair::{CharacterParameters, GroomParameters, HairParameters, HairSections};
 use crate::io::OutputParameters;
 use crate::params::{ParamSpec, Section, SetError};
+use crate::procedural::ProceduralParameters;
 use crate::pyro::PyroParameters;
 use crate::render::RenderParameters;
 use crate::score::ScoreParameters;
@@ -154,6 +155,7 @@ scene_sections! {
     control: ControlParameters,
     fuel: FuelParameters,
     pyro: PyroParameters,
+    procedural: ProceduralParameters,
     render: RenderParameters,
 }
 

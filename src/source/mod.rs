@@ -65,6 +65,21 @@ pub struct FuelSource {
     pub emission: Field<f32>,
 }
 
+impl FuelSource {
+    /// A source with no tiles (no strands) on the lattice of `transform`.
+    pub fn empty(transform: Transform) -> Self {
+        let topo = Topology::new(transform);
+        Self {
+            fuel: Field::new(&topo, 0.0),
+            temperature: Field::new(&topo, 0.0),
+            density: Field::new(&topo, 0.0),
+            vel: Field::new(&topo, Vec3::ZERO),
+            emission: Field::new(&topo, 0.0),
+            topo,
+        }
+    }
+}
+
 /// Builds fuel sources, owning the scratch memory reused between calls.
 #[derive(Debug, Default)]
 pub struct FuelSourceBuilder {

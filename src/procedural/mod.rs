@@ -1,0 +1,194 @@
+//! Procedural fire-hair (thesis §9.1): the flame volume built straight from
+//! the strands, with no fire simulation, for look development in seconds
+//! and for crowds.
+//!
+//! "Simulation is not necessarily the only approach … animating noise added
+//! to the deformation of geometry, then procedurally giving it heat and
+//! temperature attributes … rendered using a fire shader." Per frame:
+//!
+//! 1. [`pieces`]: each strand becomes `segments` tapered pieces with their
+//!    own breakup noise; [`licks`]: small flames breaking off near the tips,
+//!    trailing behind the hair, rising and fading.
+//! 2. [`rasterize`]: every voxel the pieces reach takes `temperature`,
+//!    `heat` and `density` from ramps over the strand parameter `u` and over
+//!    the distance to the axis (`falloff`), sampled at a point the animated
+//!    curl noise displaces, and a `vel` that follows the strands.
+//! 3. [`ProceduralBuilder::build`] writes them into a [`PyroState`], the
+//!    simulation's own sparse grid (`flame` = `flame` × heat; fuel,
+//!    divergence and pressure 0; velocity on the MAC faces), so the cache,
+//!    the USD stage, `render`, `score`, `wedge` and `farm` take it as they
+//!    take a simulated frame.
+//!
+//! A frame depends only on the strands at its time and the seed: it is the
+//! same every time, on any thread count, resumed or not.
+//!
+//! ```
+//! use firehair::grid::Transform;
+//! use firehair::hair::strand::{HairFrame, Strand};
+//! use firehair::procedural::{ProceduralBuilder, ProceduralParameters};
+//! use glam::{IVec3, Vec3};
+//! let s = Strand { points: vec![Vec3::ZERO, Vec3::Y * 0.3], velocities: vec![Vec3::ZERO; 2], radius: 0.001 };
+//! let frame = HairFrame { time: 0.5, strands: vec![s] };
+//! let p = ProceduralParameters { noise_amplitude: 0.0, breakup: 0.0, licks: 0.0, ..Default::default() };
+//! let fire = ProceduralBuilder::new().build(&frame, &p, Transform::new(0.01, Vec3::ZERO));
+//! let t = fire.state.temperature.get(&fire.state.topo, IVec3::new(0, 10, 0));
+//! assert!((t - p.temperature * p.temperature_ramp.eval(1.0 / 3.0)).abs() < 1e-3);
+//! // The fire flows up the strand at `flow`.
+//! let v = fire.state.cell_centred_vel().get(&fire.state.topo, IVec3::new(0, 10, 0));
+//! assert!((v - Vec3::Y * p.flow).length() < 1e-5);
+//! assert_eq!(fire.state.temperature.get(&fire.state.topo, IVec3::new(5, 10, 0)), 0.0);
+//! ```
+
+pub mod licks;
+pub mod parameters;
+pub mod pieces;
+pub mod rasterize;
+
+use std::time::Instant;
+
+use glam::{IVec3, Vec3};
+use rayon::prelude::*;
+use serde::Serialize;
+
+pub use parameters::ProceduralParameters;
+
+use crate::grid::{offset_to_local, voxel_offset, Accessor, Field, Topology, Transform};
+use crate::hair::strand::HairFrame;
+use crate::pyro::PyroState;
+use crate::tools::tile_bins::TileBins;
+use pieces::{AlongStrand, Piece};
+
+/// What one procedural frame did (the run log's `procedural`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct ProceduralReport {
+    /// Tube pieces drawn.
+    pub pieces: usize,
+    /// Licks alive and drawn.
+    pub licks: usize,
+    /// Tiles of the fire.
+    pub active_tiles: usize,
+    /// Voxels some piece reaches.
+    pub active_voxels: u64,
+    /// Wall time of the build, s.
+    pub seconds: f64,
+}
+
+/// A frame of procedural fire.
+#[derive(Debug, Clone)]
+pub struct ProceduralFire {
+    /// The fire, in the simulation's state layout.
+    pub state: PyroState,
+    /// What the build did.
+    pub report: ProceduralReport,
+}
+
+/// Builds procedural fire, owning the scratch memory reused between calls.
+#[derive(Debug, Default)]
+pub struct ProceduralBuilder {
+    per_strand: Vec<(AlongStrand, Vec<Piece>, Vec<Piece>)>,
+    pieces: Vec<Piece>,
+    bins: TileBins,
+}
+
+impl ProceduralBuilder {
+    /// A builder with empty scratch memory.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The fire of `frame`'s strands at the frame's time on the lattice of
+    /// `transform`. Degenerate strands contribute nothing.
+    pub fn build(
+        &mut self,
+        frame: &HairFrame,
+        p: &ProceduralParameters,
+        transform: Transform,
+    ) -> ProceduralFire {
+        let clock = Instant::now();
+        let time = frame.time;
+        self.per_strand
+            .resize_with(frame.strands.len(), Default::default);
+        self.per_strand
+            .par_iter_mut()
+            .zip(frame.strands.par_iter().enumerate())
+            .for_each(|((along, tubes, licks), (i, s))| {
+                tubes.clear();
+                licks.clear();
+                pieces::strand_pieces(s, i, p, along, tubes);
+                licks::strand_licks(along, i, p, time, licks);
+            });
+        self.pieces.clear();
+        let mut report = ProceduralReport::default();
+        for (_, tubes, _) in &self.per_strand[..frame.strands.len()] {
+            self.pieces.extend_from_slice(tubes);
+            report.pieces += tubes.len();
+        }
+        for (_, _, licks) in &self.per_strand[..frame.strands.len()] {
+            self.pieces.extend_from_slice(licks);
+            report.licks += licks.len();
+        }
+        let tiles = rasterize::rasterize(&self.pieces, p, transform, time, &mut self.bins);
+        let mut state = PyroState::new(transform);
+        state.time = time;
+        state
+            .topo
+            .insert_tiles_masked(tiles.iter().map(|t| (t.tile, t.mask)));
+        let topo = &state.topo;
+        let fill = |f: &mut Field<f32>, of: &dyn Fn(&rasterize::FireTile) -> &[f32; 512]| {
+            *f = Field::new(topo, 0.0);
+            for t in &tiles {
+                let s = topo.slot(t.tile).expect("tile was just inserted");
+                f.tiles_mut()[s] = *of(t);
+            }
+        };
+        fill(&mut state.temperature, &|t| &t.temperature);
+        fill(&mut state.heat, &|t| &t.heat);
+        fill(&mut state.density, &|t| &t.density);
+        let mut flame = state.heat.clone();
+        for tile in flame.tiles_mut() {
+            for v in tile.iter_mut() {
+                *v *= p.flame;
+            }
+        }
+        state.flame = flame;
+        for f in [&mut state.fuel, &mut state.divergence, &mut state.pressure] {
+            *f = Field::new(topo, 0.0);
+        }
+        let mut centred = Field::new(topo, Vec3::ZERO);
+        for t in &tiles {
+            let s = topo.slot(t.tile).expect("tile was just inserted");
+            centred.tiles_mut()[s] = *t.vel;
+        }
+        state.vel = faces_from_centres(topo, &centred);
+        report.active_tiles = state.topo.len();
+        report.active_voxels = state.topo.active_voxels();
+        report.seconds = clock.elapsed().as_secs_f64();
+        ProceduralFire { state, report }
+    }
+}
+
+/// MAC face velocities from cell-centred ones: component `a` of voxel `ijk`
+/// (the face at `ijk − ½eₐ`) is the mean of the two cells it parts (a cell
+/// outside the fire counts as still).
+pub fn faces_from_centres(topo: &Topology, centred: &Field<Vec3>) -> Field<Vec3> {
+    let mut out = Field::new(topo, Vec3::ZERO);
+    crate::grid::par::par_tiles(topo, &mut out, |slot, origin, tile| {
+        let own = &centred.tiles()[slot];
+        let mut acc = Accessor::new(topo, centred);
+        for (n, o) in tile.iter_mut().enumerate() {
+            let l = offset_to_local(n);
+            // The cell below on each axis: in this tile unless on its low face.
+            let mut below = |axis: usize| {
+                let step = [IVec3::X, IVec3::Y, IVec3::Z][axis];
+                let v = match l[axis] > 0 {
+                    true => own[voxel_offset(l - step)],
+                    false => acc.get(origin + l - step),
+                };
+                v[axis]
+            };
+            let b = Vec3::new(below(0), below(1), below(2));
+            *o = 0.5 * (own[n] + b);
+        }
+    });
+    out
+}

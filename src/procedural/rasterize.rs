@@ -1,0 +1,237 @@
+//! Flame pieces → the sparse procedural fire: every voxel takes, over the
+//! pieces that reach it, the largest of each field, sampled at its
+//! noise-displaced position (thesis §9.1: "animating noise added to the
+//! deformation of geometry, then procedurally giving it heat and
+//! temperature attributes").
+//!
+//! At voxel centre `x` the sample point is `x' = x + D(x)`, with `D` the
+//! animated curl noise (Bridson et al. 2007, [`CachedCurl`]) of
+//! `noise_frequency`, evolving at `noise_speed` and climbing at
+//! `noise_rise`, scaled by `noise_amplitude` and never longer than twice
+//! it. For a piece with nearest axis point at parameter `t` (arc parameter
+//! `u`, radius `r`, distance `d` from `x'`):
+//!
+//! ```text
+//! w = falloff(d / r) · strength                      (0 for d ≥ r)
+//! c = w · max(0, 1 + 2·breakup·fbm(breakup_frequency·y + offset))
+//!     y = x' with its coordinate s along the piece's axis â replaced by
+//!         (s − breakup_speed·time) / breakup_stretch: streaks along the
+//!         hair, sliding tip-ward
+//! temperature = max over pieces of temperature · temperature_ramp(u) · c
+//! heat, density: the same with their own scale and ramp
+//! vel = Σ w·v(t) / Σ w                               (cell-centred)
+//! ```
+//!
+//! A voxel is active where some piece reaches it (`Σ w > 0`). So every
+//! active voxel lies within `r + 2·noise_amplitude` of a piece's axis
+//! ([`reach`]). Pieces are binned by tile ([`TileBins`]) and each tile is
+//! filled by one thread in piece order, so the result is bit-identical for
+//! any thread count.
+//!
+//! ```
+//! use firehair::grid::Transform;
+//! use firehair::procedural::pieces::Piece;
+//! use firehair::procedural::rasterize::rasterize;
+//! use firehair::procedural::ProceduralParameters;
+//! use firehair::source::cylinders::NoiseId;
+//! use firehair::tools::tile_bins::TileBins;
+//! use glam::Vec3;
+//! let p = ProceduralParameters { noise_amplitude: 0.0, breakup: 0.0, ..Default::default() };
+//! let noise = NoiseId { offset: Vec3::ZERO, drift: Vec3::X };
+//! let piece = Piece { a: Vec3::ZERO, b: Vec3::X * 0.1, ra: 0.02, rb: 0.02, ua: 0.0, ub: 0.0,
+//!     va: Vec3::Y, vb: Vec3::Y, strength: 1.0, noise };
+//! let tiles = rasterize(&[piece], &p, Transform::new(0.01, Vec3::ZERO), 0.0, &mut TileBins::new());
+//! let hottest = tiles.iter().flat_map(|t| t.temperature.iter()).fold(0.0f32, |m, &v| m.max(v));
+//! // On the axis: temperature × temperature_ramp(0) × falloff(0).
+//! assert!((hottest - p.temperature * p.temperature_ramp.eval(0.0)).abs() < 1e-6);
+//! ```
+
+use glam::{IVec3, Vec3};
+use rayon::prelude::*;
+
+use super::pieces::Piece;
+use super::ProceduralParameters;
+use crate::grid::{tile_origin, voxel_offset, Mask, Topology, Transform, TILE_DIM, TILE_VOXELS};
+use crate::tools::activate::capsule_tiles;
+use crate::tools::noise::{fbm, noise_seed, CachedCurl};
+use crate::tools::tile_bins::TileBins;
+
+/// Salt of the displacement noise's seed (apart from the breakup's).
+const DISPLACEMENT_SALT: u64 = 0x6469_7370;
+
+/// One filled tile of the procedural fire.
+pub struct FireTile {
+    /// Tile coordinate.
+    pub tile: IVec3,
+    /// Voxels some piece reaches.
+    pub mask: Mask,
+    /// Temperature.
+    pub temperature: Box<[f32; TILE_VOXELS]>,
+    /// Heat.
+    pub heat: Box<[f32; TILE_VOXELS]>,
+    /// Smoke density.
+    pub density: Box<[f32; TILE_VOXELS]>,
+    /// Cell-centred fire velocity (m/s).
+    pub vel: Box<[Vec3; TILE_VOXELS]>,
+}
+
+/// How far from a piece's axis it can reach a voxel centre (m): its radius
+/// plus the longest displacement, 2 × `noise_amplitude`.
+pub fn reach(piece: &Piece, p: &ProceduralParameters) -> f32 {
+    piece.radius() + 2.0 * p.noise_amplitude
+}
+
+/// The noise displacement `D(x)` of world point `x` at `time` (see the
+/// module doc); at most 2 × `noise_amplitude` long.
+#[inline]
+pub fn displacement(curl: &mut CachedCurl, x: Vec3, p: &ProceduralParameters, time: f32) -> Vec3 {
+    let amp = p.noise_amplitude;
+    if amp == 0.0 {
+        return Vec3::ZERO;
+    }
+    let q = x - Vec3::Y * (p.noise_rise * time);
+    let d = curl.curl(q, p.noise_speed * time, p.noise_frequency) * amp;
+    let (len, cap) = (d.length(), 2.0 * amp);
+    if len > cap {
+        d * (cap / len)
+    } else {
+        d
+    }
+}
+
+/// Rasterizes `pieces` on the lattice of `transform` at `time` (s, animates
+/// the noise). Returns the reached tiles sorted by coordinate; nothing if a
+/// stop was requested part-way ([`crate::signals`]).
+pub fn rasterize(
+    pieces: &[Piece],
+    p: &ProceduralParameters,
+    transform: Transform,
+    time: f32,
+    bins: &mut TileBins,
+) -> Vec<FireTile> {
+    let dx = transform.voxel_size;
+    if !(dx > 0.0 && dx.is_finite()) {
+        return Vec::new();
+    }
+    let empty = Topology::new(transform);
+    bins.build(pieces.len(), |i, out| {
+        let c = &pieces[i];
+        if c.is_finite() && c.a.abs().max(c.b.abs()).max_element() / dx < 1e9 {
+            out.extend(capsule_tiles(&empty, c.a, c.b, reach(c, p) + dx));
+        }
+    });
+    let tiles: Vec<Option<FireTile>> = (0..bins.len())
+        .into_par_iter()
+        .map(|b| {
+            if crate::signals::stop_requested() {
+                return None;
+            }
+            fill_tile(pieces, bins.tiles()[b], bins.items(b), p, transform, time)
+        })
+        .collect();
+    match crate::signals::stop_requested() {
+        true => Vec::new(),
+        false => tiles.into_iter().flatten().collect(),
+    }
+}
+
+/// One tile from the pieces `items` that may reach it (in piece order).
+fn fill_tile(
+    pieces: &[Piece],
+    tile: IVec3,
+    items: &[u32],
+    p: &ProceduralParameters,
+    transform: Transform,
+    time: f32,
+) -> Option<FireTile> {
+    let origin = tile_origin(tile);
+    // The displaced sample point of a voxel, made the first time a piece
+    // reaches it (the same value whichever piece asks first).
+    let mut curl = CachedCurl::new(noise_seed(p.seed ^ DISPLACEMENT_SALT));
+    let mut sample = [Vec3::ZERO; TILE_VOXELS];
+    let mut sampled = Mask::EMPTY;
+    let mut sample_at = |o: usize, l: IVec3| {
+        if !sampled.get(o) {
+            let x = transform.index_to_world(origin + l);
+            sample[o] = x + displacement(&mut curl, x, p, time);
+            sampled.set(o, true);
+        }
+        sample[o]
+    };
+    let bseed = noise_seed(p.seed);
+    let breakup = |c: &Piece, q: Vec3| {
+        if p.breakup == 0.0 {
+            return 1.0;
+        }
+        // Along the piece's axis the pattern is `breakup_stretch` times
+        // longer and slides tip-ward at `breakup_speed`.
+        let axis = (c.b - c.a).normalize_or_zero();
+        let along = q.dot(axis);
+        let slid = (along - p.breakup_speed * time) / p.breakup_stretch;
+        let q = (q + axis * (slid - along)) * p.breakup_frequency + c.noise.offset;
+        (1.0 + 2.0 * p.breakup * fbm(q, bseed, 2)).max(0.0)
+    };
+    let mut out = FireTile {
+        tile,
+        mask: Mask::EMPTY,
+        temperature: Box::new([0.0; TILE_VOXELS]),
+        heat: Box::new([0.0; TILE_VOXELS]),
+        density: Box::new([0.0; TILE_VOXELS]),
+        vel: Box::new([Vec3::ZERO; TILE_VOXELS]),
+    };
+    let mut wsum = [0.0f32; TILE_VOXELS];
+    let top = IVec3::splat(TILE_DIM - 1);
+    for &i in items {
+        let c = &pieces[i as usize];
+        let r = reach(c, p);
+        let lo = transform.world_to_index(c.a.min(c.b) - Vec3::splat(r));
+        let hi = transform.world_to_index(c.a.max(c.b) + Vec3::splat(r));
+        let lo = (lo.floor().as_ivec3() - origin).max(IVec3::ZERO);
+        let hi = (hi.ceil().as_ivec3() - origin).min(top);
+        let ab = c.b - c.a;
+        let len2 = ab.length_squared();
+        for x in lo.x..=hi.x {
+            for y in lo.y..=hi.y {
+                for z in lo.z..=hi.z {
+                    let l = IVec3::new(x, y, z);
+                    let o = voxel_offset(l);
+                    let q = sample_at(o, l);
+                    let t = if len2 > 0.0 {
+                        ((q - c.a).dot(ab) / len2).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    let radius = c.ra + (c.rb - c.ra) * t;
+                    let d2 = q.distance_squared(c.a + ab * t);
+                    if !(d2 < radius * radius) {
+                        continue;
+                    }
+                    let d = d2.sqrt();
+                    let w = p.falloff.eval(d / radius).max(0.0) * c.strength;
+                    if w <= 0.0 {
+                        continue;
+                    }
+                    wsum[o] += w;
+                    out.vel[o] += c.va.lerp(c.vb, t) * w;
+                    let e = w * breakup(c, q);
+                    if e > 0.0 {
+                        let u = c.ua + (c.ub - c.ua) * t;
+                        let at = |v: &mut f32, scale: f32, ramp: &crate::params::ramp::Ramp| {
+                            *v = v.max(scale * ramp.eval(u).max(0.0) * e);
+                        };
+                        at(&mut out.temperature[o], p.temperature, &p.temperature_ramp);
+                        at(&mut out.heat[o], p.heat, &p.heat_ramp);
+                        at(&mut out.density[o], p.density, &p.density_ramp);
+                    }
+                }
+            }
+        }
+    }
+    for o in 0..TILE_VOXELS {
+        if wsum[o] > 0.0 {
+            out.mask.set(o, true);
+            out.vel[o] /= wsum[o];
+        }
+    }
+    (!out.mask.is_empty()).then_some(out)
+}
