@@ -12,15 +12,17 @@
 //! position, velocity and tangent at `u_n` now, it sits at
 //!
 //! ```text
-//! x(τ) = X + (flow·T − (1 − lick_inherit)·V)·τ + ½·buoyancy·τ²·ŷ
+//! x(τ) = X − (1 − lick_inherit)·V·τ + ½·buoyancy·τ²·ŷ
 //! ```
 //!
 //! (it was born where the strand was, `≈ X − V·τ`, and has since moved at
-//! `lick_inherit` of the hair's velocity, up the strand at `flow` and up
-//! with `buoyancy`); it is a capsule from `x(τ − ℓ)` to `x(τ)`, `ℓ =
-//! min(lick_stretch, τ)`, of radius `lick_radius × (1 + f)/2` and strength
-//! `f²`, with `f = 1 − τ / lick_lifetime`. Its fire velocity is the
-//! velocity of that motion, `lick_inherit·V + flow·T + buoyancy·τ·ŷ`.
+//! `lick_inherit` of the hair's velocity and risen with `buoyancy`: off the
+//! hair it no longer flows along it); it is a capsule from `x(τ − ℓ)` to
+//! `x(τ)`, `ℓ = min(lick_stretch, τ)`, of radius `lick_radius × (1 + f)/2`
+//! and strength `f²`, with `f = 1 − τ / lick_lifetime`. Its fire velocity is
+//! the velocity of that motion, `lick_inherit·V + buoyancy·τ·ŷ`. (`X, V`
+//! are the strand's now: the lick trails behind the hair's current motion,
+//! a straight trail where the real one would curve with the hair's path.)
 //!
 //! ```
 //! use firehair::procedural::licks::{lick_reach, strand_licks};
@@ -45,7 +47,6 @@ use glam::Vec3;
 
 use super::pieces::{AlongStrand, Piece};
 use super::ProceduralParameters;
-use crate::params::ramp::{Interpolation, Ramp};
 use crate::source::cylinders::noise_id;
 use crate::tools::noise::{random01, strand_seed};
 
@@ -54,26 +55,10 @@ const LICK_SALT: u64 = 0x6c69_636b_7321;
 
 /// How far a lick's path can take it from the strand point it was born at,
 /// for strand speeds up to `max_speed` (m/s): its displacement over a
-/// lifetime, `L·(|flow| + (1 − inherit)·max_speed) + ½·|buoyancy|·L²`.
+/// lifetime, `L·(1 − inherit)·max_speed + ½·|buoyancy|·L²`.
 pub fn lick_reach(p: &ProceduralParameters, max_speed: f32) -> f32 {
     let life = p.lick_lifetime;
-    let drift = p.flow.abs() * ramp_bound(&p.flow_ramp) + (1.0 - p.lick_inherit) * max_speed;
-    life * drift + 0.5 * p.buoyancy.abs() * life * life
-}
-
-/// The largest |value| of `ramp` over [0, 1]: its points' for straight
-/// segments, sampled finely (and padded) where a Catmull-Rom may overshoot.
-pub fn ramp_bound(ramp: &Ramp) -> f32 {
-    let points = ramp.points().iter().fold(0.0f32, |m, q| m.max(q.1.abs()));
-    match ramp.interpolation {
-        Interpolation::CatmullRom => {
-            (0..=1024)
-                .map(|i| ramp.eval(i as f32 / 1024.0).abs())
-                .fold(points, f32::max)
-                * 1.01
-        }
-        _ => points,
-    }
+    life * (1.0 - p.lick_inherit) * max_speed + 0.5 * p.buoyancy.abs() * life * life
 }
 
 /// Appends the licks alive at time `t` of strand `index` (resampled in
@@ -103,13 +88,12 @@ pub fn strand_licks(
         let age = age as f32;
         let f = 1.0 - age / p.lick_lifetime;
         let u = p.lick_start + (1.0 - p.lick_start) * r(1);
-        let (x, v, tangent) = along.at(u);
-        let flow = tangent * (p.flow * p.flow_ramp.eval(u));
-        let rel = flow - v * (1.0 - p.lick_inherit);
+        let (x, v, _) = along.at(u);
+        let rel = -v * (1.0 - p.lick_inherit);
         let at = |tau: f32| x + rel * tau + Vec3::Y * (0.5 * p.buoyancy * tau * tau);
         let tail = (age - p.lick_stretch.min(age)).max(0.0);
         let radius = p.lick_radius * 0.5 * (1.0 + f);
-        let vel = v * p.lick_inherit + flow + Vec3::Y * (p.buoyancy * age);
+        let vel = v * p.lick_inherit + Vec3::Y * (p.buoyancy * age);
         out.push(Piece {
             a: at(tail),
             b: at(age),

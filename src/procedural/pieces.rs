@@ -116,9 +116,21 @@ pub fn fire_velocity(p: &ProceduralParameters, v: Vec3, tangent: Vec3, u: f32) -
     v * p.follow_motion + tangent * (p.flow * p.flow_ramp.eval(u))
 }
 
+/// Pieces a strand of `vertices` points is split into: `segments`, or its
+/// own segment count when that is more, so a piece never cuts the corner
+/// of a curl the strand itself resolves.
+pub fn piece_count(p: &ProceduralParameters, vertices: usize) -> usize {
+    (p.segments.max(1) as usize).max(vertices.saturating_sub(1))
+}
+
 /// Appends strand `index`'s tube pieces to `out` (resampling it into
 /// `along`, which the licks then read); a degenerate strand (under two
 /// points, zero length, non-finite) adds none and leaves `along` empty.
+///
+/// The strand is resampled into [`piece_count`] pieces; consecutive pieces
+/// share a breakup noise so that there are `segments` noises along it. The
+/// velocity at a piece's ends takes the strand's tangent there (central
+/// differences), so it turns smoothly from piece to piece.
 pub fn strand_pieces(
     strand: &Strand,
     index: usize,
@@ -126,28 +138,29 @@ pub fn strand_pieces(
     along: &mut AlongStrand,
     out: &mut Vec<Piece>,
 ) {
-    let n = p.segments.max(1) as usize;
+    let n = piece_count(p, strand.points.len());
     along.resample(strand, n);
     if along.length <= 0.0 {
         return;
     }
+    let noises = p.segments.max(1) as usize;
     let radius = |u: f32| (p.radius * p.radius_ramp.eval(u)).max(0.0);
+    let pts = &along.points;
+    let tangent = |k: usize| (pts[(k + 1).min(n)] - pts[k.saturating_sub(1)]).normalize_or_zero();
     for k in 0..n {
         let (ua, ub) = (k as f32 / n as f32, (k + 1) as f32 / n as f32);
-        let (a, b) = (along.points[k], along.points[k + 1]);
-        let tangent = (b - a).normalize_or_zero();
         let (v0, v1) = (along.velocities[k], along.velocities[k + 1]);
         out.push(Piece {
-            a,
-            b,
+            a: pts[k],
+            b: pts[k + 1],
             ra: radius(ua),
             rb: radius(ub),
             ua,
             ub,
-            va: fire_velocity(p, v0, tangent, ua),
-            vb: fire_velocity(p, v1, tangent, ub),
+            va: fire_velocity(p, v0, tangent(k), ua),
+            vb: fire_velocity(p, v1, tangent(k + 1), ub),
             strength: 1.0,
-            noise: noise_id(p.seed, index, k),
+            noise: noise_id(p.seed, index, k * noises / n),
         });
     }
 }

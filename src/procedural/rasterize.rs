@@ -19,12 +19,22 @@
 //!         hair, sliding tip-ward
 //! temperature = max over pieces of temperature · temperature_ramp(u) · c
 //! heat, density: the same with their own scale and ramp
-//! vel = Σ w·v(t) / Σ w                               (cell-centred)
 //! ```
 //!
-//! A voxel is active where some piece reaches it (`Σ w > 0`). So every
-//! active voxel lies within `r + 2·noise_amplitude` of a piece's axis
-//! ([`reach`]). Pieces are binned by tile ([`TileBins`]) and each tile is
+//! The velocity follows the hair where the voxel itself is, not its
+//! displaced sample point (a flicker moves the flame, not the flow): with
+//! `t₀`, `d₀` the nearest axis parameter and distance of `x` and `R = r_max
+//! + 2·noise_amplitude` the piece's [`reach`],
+//!
+//! ```text
+//! w_v = (1 − (d₀/R)²)² · strength                    (0 for d₀ ≥ R)
+//! vel = Σ w_v·v(t₀) / Σ w_v                          (cell-centred)
+//! ```
+//!
+//! A voxel is active where some piece reaches it (`Σ w_v > 0`), so every
+//! active voxel lies within its [`reach`] of a piece's axis, and a sample
+//! point displaced into a piece (at most 2·noise_amplitude) always comes
+//! from one. Pieces are binned by tile ([`TileBins`]) and each tile is
 //! filled by one thread in piece order, so the result is bit-identical for
 //! any thread count.
 //!
@@ -75,8 +85,8 @@ pub struct FireTile {
     pub vel: Box<[Vec3; TILE_VOXELS]>,
 }
 
-/// How far from a piece's axis it can reach a voxel centre (m): its radius
-/// plus the longest displacement, 2 × `noise_amplitude`.
+/// How far from a piece's axis it can reach a voxel centre (m): its largest
+/// radius plus the longest displacement, 2 × `noise_amplitude`.
 pub fn reach(piece: &Piece, p: &ProceduralParameters) -> f32 {
     piece.radius() + 2.0 * p.noise_amplitude
 }
@@ -179,7 +189,7 @@ fn fill_tile(
         density: Box::new([0.0; TILE_VOXELS]),
         vel: Box::new([Vec3::ZERO; TILE_VOXELS]),
     };
-    let mut wsum = [0.0f32; TILE_VOXELS];
+    let mut wsum = [0.0f32; TILE_VOXELS]; // Σ w_v
     let top = IVec3::splat(TILE_DIM - 1);
     for &i in items {
         let c = &pieces[i as usize];
@@ -190,29 +200,36 @@ fn fill_tile(
         let hi = (hi.ceil().as_ivec3() - origin).min(top);
         let ab = c.b - c.a;
         let len2 = ab.length_squared();
+        let reach = reach(c, p);
+        let nearest = |c: &Piece, x: Vec3| match len2 > 0.0 {
+            true => ((x - c.a).dot(ab) / len2).clamp(0.0, 1.0),
+            false => 0.0,
+        };
         for x in lo.x..=hi.x {
             for y in lo.y..=hi.y {
                 for z in lo.z..=hi.z {
                     let l = IVec3::new(x, y, z);
                     let o = voxel_offset(l);
+                    // The velocity, from the voxel itself over the widened tube.
+                    let x0 = transform.index_to_world(origin + l);
+                    let t0 = nearest(c, x0);
+                    let s2 = x0.distance_squared(c.a + ab * t0) / (reach * reach);
+                    if !(s2 < 1.0) {
+                        // Nothing displaced into the piece either.
+                        continue;
+                    }
+                    let wv = (1.0 - s2) * (1.0 - s2) * c.strength;
+                    wsum[o] += wv;
+                    out.vel[o] += c.va.lerp(c.vb, t0) * wv;
+                    // The fields, at the displaced sample point.
                     let q = sample_at(o, l);
-                    let t = if len2 > 0.0 {
-                        ((q - c.a).dot(ab) / len2).clamp(0.0, 1.0)
-                    } else {
-                        0.0
-                    };
+                    let t = nearest(c, q);
                     let radius = c.ra + (c.rb - c.ra) * t;
                     let d2 = q.distance_squared(c.a + ab * t);
                     if !(d2 < radius * radius) {
                         continue;
                     }
-                    let d = d2.sqrt();
-                    let w = p.falloff.eval(d / radius).max(0.0) * c.strength;
-                    if w <= 0.0 {
-                        continue;
-                    }
-                    wsum[o] += w;
-                    out.vel[o] += c.va.lerp(c.vb, t) * w;
+                    let w = p.falloff.eval(d2.sqrt() / radius).max(0.0) * c.strength;
                     let e = w * breakup(c, q);
                     if e > 0.0 {
                         let u = c.ua + (c.ub - c.ua) * t;
