@@ -41,7 +41,8 @@ def simulate(look, out, procedural):
 
 
 def log_rows(out):
-    rows = [json.loads(l) for l in (out / "firehair.log.jsonl").read_text().splitlines()]
+    (log,) = out.glob("*.log.jsonl")
+    rows = [json.loads(l) for l in log.read_text().splitlines()]
     return [r for r in rows if r["frame"] >= 12]
 
 

@@ -1,6 +1,9 @@
 //! The whole shot, frame by frame: hair → control field and fuel source →
 //! pyro → cache (and optionally preview renders). This is what
-//! `firehair simulate` runs; data flows one way through the stages.
+//! `firehair simulate` runs; data flows one way through the stages. With
+//! `[procedural] enabled` ([`crate::procedural`]) the hair side builds each
+//! frame's fire straight from the strands instead, and the fire side takes
+//! that state as it would a simulated one.
 //!
 //! Per frame it writes, atomically, `<out>/<name>.<frame:04>.vdb` (the grids
 //! `output.grids` names), `<out>/<name>_hair.<frame:04>.obj` with its

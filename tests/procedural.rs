@@ -325,3 +325,52 @@ fn a_procedural_shot_writes_the_simulated_shots_cache_and_reads_as_hair() {
     assert!(mean("cover") >= 0.9 && mean("along") >= 0.8, "{doc}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The run's frame files (cache, hair OBJ, sidecar) by name.
+fn frame_files(dir: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".vdb") || n.ends_with(".obj") || n.ends_with(".json"))
+        .map(|n| (n.clone(), std::fs::read(dir.join(&n)).unwrap()))
+        .collect()
+}
+
+#[test]
+fn a_killed_procedural_run_resumes_to_the_same_files() {
+    use std::os::unix::process::ExitStatusExt;
+    let scratch = |tag: &str| {
+        let d =
+            std::env::temp_dir().join(format!("firehair_procedural_{tag}_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    };
+    let run = |out: &std::path::Path, extra: &[&str], abort: Option<&str>| {
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_firehair"));
+        cmd.args(["-q", "simulate", "--procedural", "--frames", "1-10", "-o"])
+            .arg(out);
+        cmd.args(["--set", "groom.strands=12"]).args(extra);
+        cmd.env_remove("FIREHAIR_TEST_ABORT_AT");
+        if let Some(a) = abort {
+            cmd.env("FIREHAIR_TEST_ABORT_AT", a);
+        }
+        cmd.output().unwrap()
+    };
+    let whole = scratch("whole");
+    assert!(run(&whole, &[], None).status.success());
+    let killed = scratch("killed");
+    // Killed after frame 6's fire is built (the point the pyro step would be).
+    let o = run(&killed, &[], Some("pyro:6"));
+    assert_eq!(o.status.signal(), Some(9), "{:?}", o.status);
+    let o = run(&killed, &["--resume"], None);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (a, b) = (frame_files(&whole), frame_files(&killed));
+    assert_eq!(a.len(), 30);
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, bytes) in &a {
+        assert!(b[name] == *bytes, "{name} differs after the resume");
+    }
+    let _ = std::fs::remove_dir_all(&whole);
+    let _ = std::fs::remove_dir_all(&killed);
+}

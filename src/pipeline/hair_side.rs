@@ -7,6 +7,8 @@
 //! hair_side(job, hair, tx):  for frame in first_frame..=frame_end:
 //!     strands = hair.advance_to(frame_time(frame))
 //!     control, fuel = build(strands);  sources = pyro_sources(scene, control, fuel)
+//!     (procedural: fire = ProceduralBuilder::build(strands); control, fuel empty
+//!      unless the cache lists them)
 //!     tx.send(FrameInputs { frame, strands, sources, colliders, … })
 //! ```
 
