@@ -214,7 +214,7 @@ fn fill_tile(
                     let x0 = transform.index_to_world(origin + l);
                     let t0 = nearest(c, x0);
                     let s2 = x0.distance_squared(c.a + ab * t0) / (reach * reach);
-                    if !(s2 < 1.0) {
+                    if s2.is_nan() || s2 >= 1.0 {
                         // Nothing displaced into the piece either.
                         continue;
                     }
@@ -226,7 +226,7 @@ fn fill_tile(
                     let t = nearest(c, q);
                     let radius = c.ra + (c.rb - c.ra) * t;
                     let d2 = q.distance_squared(c.a + ab * t);
-                    if !(d2 < radius * radius) {
+                    if d2.is_nan() || d2 >= radius * radius {
                         continue;
                     }
                     let w = p.falloff.eval(d2.sqrt() / radius).max(0.0) * c.strength;
@@ -244,10 +244,10 @@ fn fill_tile(
             }
         }
     }
-    for o in 0..TILE_VOXELS {
-        if wsum[o] > 0.0 {
+    for (o, &w) in wsum.iter().enumerate() {
+        if w > 0.0 {
             out.mask.set(o, true);
-            out.vel[o] /= wsum[o];
+            out.vel[o] /= w;
         }
     }
     (!out.mask.is_empty()).then_some(out)
