@@ -234,7 +234,7 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     // A mesh head is drawn as its mesh, read and prepared once.
     let head_mesh = match (opts.render, render::character::head_mesh_file(&scene.groom)) {
         (true, Some(_)) => Some(
-            render::character::FigureAtFrames::new(scene.hair_sections())
+            render::character::FigureAtFrames::new(scene.hair_sections(), &scene.crowd)
                 .map_err(HairError::Setup)?,
         ),
         _ => None,
@@ -496,7 +496,7 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                                     .filter(|c| !c.is_body())
                                     .map(|c| c.shape)
                                     .collect(),
-                                head: None,
+                                heads: Vec::new(),
                                 body: fire.colliders.iter().find_map(|c| {
                                     let b = c.surface.as_ref()?;
                                     render::character::traced_body(
@@ -506,8 +506,8 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                                 }),
                             };
                             if let Some(f) = &head_mesh {
-                                figure.shapes.remove(0);
-                                figure.head = f.figure(frame).head;
+                                // The same poses, each head sphere drawn as the mesh.
+                                figure = f.figure(frame);
                             }
                             let volume = preview_volume(&state, &vel);
                             let params = cameras.params_at(&scene.render, frame);

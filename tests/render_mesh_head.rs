@@ -63,7 +63,7 @@ fn scene(mesh: Option<&Path>) -> Scene {
 
 /// The character layer of frame `frame`.
 fn render(s: &Scene, frame: u32) -> Image {
-    let figures = FigureAtFrames::new(s.hair_sections()).unwrap();
+    let figures = FigureAtFrames::new(s.hair_sections(), &s.crowd).unwrap();
     let volume = Volume::new(Topology::new(Transform::new(0.05, Vec3::ZERO)));
     render_with_figure(&volume, &s.render, &figures.figure(frame)).unwrap()
 }

@@ -122,7 +122,9 @@ fn every_scene_runs_two_coarse_frames() {
                         .len()
                 }
             };
-            let want = strands * scene.hair.divisions as usize;
+            // A crowd has every instance's strands.
+            let heads = scene.crowd.instances.len().max(1);
+            let want = heads * strands * scene.hair.divisions as usize;
             assert_eq!(vertices, want, "{stem} frame {frame}: hair OBJ vertices");
         }
         println!(

@@ -113,7 +113,7 @@ impl Looks<'_> {
             }
             let character = match scene.render.character {
                 true => Some(
-                    FigureAtFrames::new(scene.hair_sections())
+                    FigureAtFrames::new(scene.hair_sections(), &scene.crowd)
                         .map_err(|e| input(format!("{}: the character: {e}", key.display())))?,
                 ),
                 false => None,

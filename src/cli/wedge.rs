@@ -426,7 +426,7 @@ pub fn write_sheet(dir: &Path) -> Result<PathBuf, String> {
         let scene_file = folder.join(format!("{}.scene.toml", m.name));
         let scene = Scene::load(&scene_file).map_err(|e| e.to_string())?;
         let character = match scene.render.character {
-            true => Some(FigureAtFrames::new(scene.hair_sections())?),
+            true => Some(FigureAtFrames::new(scene.hair_sections(), &scene.crowd)?),
             false => None,
         };
         let mut row = Vec::new();

@@ -26,6 +26,7 @@ use glam::{EulerRot, Quat, Vec3};
 
 use super::bvh::Bvh;
 use super::mesh_sdf::MeshSdf;
+pub use super::parameters::Placement;
 use super::parameters::{CharacterParameters, HairSections, Motion};
 use crate::body::{Body, SweptSurface};
 
@@ -42,6 +43,19 @@ impl Pose {
     /// Maps a character-space point to world.
     pub fn point(&self, p: Vec3) -> Vec3 {
         self.translation + self.rotation * p
+    }
+}
+
+/// `pose` placed by a crowd: `world = position + turn · pose(local)`; the
+/// unplaced default leaves it exactly as it is.
+pub fn place(placement: Placement, pose: Pose) -> Pose {
+    if placement.is_identity() {
+        return pose;
+    }
+    let turn = Quat::from_rotation_y(placement.heading);
+    Pose {
+        rotation: (turn * pose.rotation).normalize(),
+        translation: placement.position + turn * pose.translation,
     }
 }
 
@@ -199,6 +213,7 @@ pub struct Character {
     bvh: Option<Bvh>,
     head_mesh: Option<Arc<MeshSdf>>,
     body: Option<Arc<Body>>,
+    placement: Placement,
 }
 
 /// The body of a scene's `[shot]`, read, when it brings one.
@@ -272,6 +287,7 @@ impl Character {
             bvh,
             head_mesh: None,
             body: None,
+            placement: Placement::default(),
         })
     }
 
@@ -280,6 +296,18 @@ impl Character {
     pub fn with_body(mut self, body: Arc<Body>) -> Self {
         self.body = Some(body);
         self
+    }
+
+    /// The character placed by a crowd (the studio's body is not placed:
+    /// it is in shot space).
+    pub fn with_placement(mut self, placement: Placement) -> Self {
+        self.placement = placement;
+        self
+    }
+
+    /// Where a crowd placed the character.
+    pub fn placement(&self) -> Placement {
+        self.placement
     }
 
     /// The studio's body, if the shot brings one.
@@ -378,8 +406,18 @@ impl Character {
         (hermite(&|j| k[j].1), deg(hermite(&|j| k[j].2)))
     }
 
-    /// The rigid transform at `t` (s): rotation about the pivot, then translation.
+    /// The rigid transform at `t` (s): rotation about the pivot, then
+    /// translation, then the crowd's [`Placement`].
     pub fn pose(&self, t: f32) -> Pose {
+        let pose = self.own_pose(t);
+        match self.body {
+            Some(_) => pose,
+            None => place(self.placement, pose),
+        }
+    }
+
+    /// The motion's own transform at `t`, unplaced.
+    fn own_pose(&self, t: f32) -> Pose {
         if let Some(body) = &self.body {
             let (rotation, translation) = body.pose(t);
             return Pose {

@@ -31,6 +31,14 @@ pub enum HairError {
         /// Requested time.
         to: f32,
     },
+    /// Instance `instance` (1-based, `crowd.instances` item) of a crowd failed.
+    #[error("crowd.instances item {instance}: {source}")]
+    Instance {
+        /// Item number.
+        instance: usize,
+        /// What failed.
+        source: Box<HairError>,
+    },
     /// A strand blew up: non-finite state or a runaway vertex.
     #[error(
         "hair: strand {strand} became unstable at {time:.4} s (frame {frame}): {reason}; \

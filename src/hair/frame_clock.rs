@@ -26,6 +26,7 @@
 //!     frame_start: 1,
 //!     frame_end: 2,
 //!     shot: &Default::default(),
+//!     placement: Default::default(),
 //! };
 //! let at = CharacterAtFrames::new(sections).unwrap();
 //! assert!((at.time(2) - 0.04).abs() < 1e-6);
@@ -49,6 +50,7 @@ pub struct CharacterAtFrames {
     character: Character,
     frame_start: u32,
     fps: f32,
+    time_offset: f32,
 }
 
 impl CharacterAtFrames {
@@ -56,7 +58,9 @@ impl CharacterAtFrames {
     pub fn new(sections: HairSections) -> Result<Self, String> {
         Ok(Self {
             character: {
-                let c = Character::new(sections.character).map_err(|e| format!("hair: {e}"))?;
+                let c = Character::new(sections.character)
+                    .map_err(|e| format!("hair: {e}"))?
+                    .with_placement(sections.placement);
                 match super::character::body_of(&sections).map_err(|e| format!("hair: {e}"))? {
                     Some(body) => c.with_body(body),
                     None => c,
@@ -64,12 +68,21 @@ impl CharacterAtFrames {
             },
             frame_start: sections.frame_start,
             fps: sections.fps,
+            time_offset: 0.0,
         })
     }
 
-    /// The time (s) of frame `frame`'s state.
+    /// The character `offset` seconds ahead in its motion (a crowd's
+    /// instance, [`super::crowd`]).
+    pub fn with_time_offset(mut self, offset: f32) -> Self {
+        self.time_offset = offset;
+        self
+    }
+
+    /// The character's own time (s) at frame `frame`'s state: the frame's
+    /// time plus the instance's offset.
     pub fn time(&self, frame: u32) -> f32 {
-        frame_time(self.frame_start, self.fps, frame)
+        frame_time(self.frame_start, self.fps, frame) + self.time_offset
     }
 
     /// The character.
@@ -110,6 +123,7 @@ mod tests {
             frame_start: 5,
             frame_end: 40,
             shot: &Default::default(),
+            placement: Default::default(),
         };
         let c = CharacterAtFrames::new(sections).unwrap();
         // Frame 5 is the start, t = 0; frame 30 is one second later.

@@ -12,10 +12,13 @@
 //! - [`kugelstadt2016_cosserat`]: the rod solver;
 //! - [`provot1995_strain_limit`]: the strain-limiting pass after it;
 //! - [`simulation`]: [`HairSimulation`], the driver and per-frame output;
+//! - [`crowd`]: [`Crowd`], several placed, time-shifted characters
+//!   (`[crowd]`), their strands one frame;
 //! - [`frame_files`]: reading the per-frame output back.
 
 pub mod bvh;
 pub mod character;
+pub mod crowd;
 pub mod deul2018_direct_rod;
 pub mod error;
 pub mod frame_clock;
@@ -33,7 +36,8 @@ pub mod rod_health;
 pub mod simulation;
 pub mod strand;
 
-pub use character::{Character, Collider};
+pub use character::{Character, Collider, Placement};
+pub use crowd::{Crowd, CrowdParameters};
 pub use frame_clock::CharacterAtFrames;
 pub use frame_files::write_hair_frame;
 pub use parameters::{CharacterParameters, GroomParameters, HairParameters, HairSections};

@@ -205,6 +205,24 @@ parameters! {
     }
 }
 
+/// Where a crowd puts a character ([`super::crowd`]): its whole motion
+/// turned by `heading` about +y, then moved by `position`. The default (no
+/// turn, no move) leaves every pose exactly as it is.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Placement {
+    /// Where the character's origin goes, m.
+    pub position: Vec3,
+    /// Turn about +y, rad (0 faces +z).
+    pub heading: f32,
+}
+
+impl Placement {
+    /// Whether it moves nothing.
+    pub fn is_identity(&self) -> bool {
+        self.position == Vec3::ZERO && self.heading == 0.0
+    }
+}
+
 /// What the hair stage reads of a scene: its three sections and, of
 /// `[output]`, the cache name and the frame clock (the hair stage sits below
 /// `io`, which owns `[output]`).
@@ -226,4 +244,7 @@ pub struct HairSections<'a> {
     pub frame_end: u32,
     /// `[shot]`: the studio's body, when it brings one.
     pub shot: &'a crate::body::ShotParameters,
+    /// Where a crowd puts this character ([`super::crowd`]); the default
+    /// leaves it where `[character]` has it.
+    pub placement: Placement,
 }

@@ -31,6 +31,7 @@
 //!     frame_start: 1,
 //!     frame_end: 2,
 //!     shot: &Default::default(),
+//!     placement: Default::default(),
 //! };
 //! let mut sim = HairSimulation::new(sections).unwrap();
 //! let t = sim.frame_time(2);
@@ -88,7 +89,9 @@ pub const HEAD_MESH_CELLS: u32 = 64;
 /// `groom.mesh_collider`) its head collides as the mesh's signed-distance
 /// grid instead of the head sphere.
 pub fn character_of(sections: &HairSections) -> Result<Character, HairError> {
-    let character = Character::new(sections.character).map_err(HairError::Setup)?;
+    let character = Character::new(sections.character)
+        .map_err(HairError::Setup)?
+        .with_placement(sections.placement);
     if let Some(body) = super::character::body_of(sections).map_err(HairError::Setup)? {
         if sections.groom.scalp == Scalp::Mesh {
             return Err(HairError::Setup(

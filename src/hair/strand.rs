@@ -32,7 +32,7 @@ impl Strand {
 }
 
 /// Every strand at one instant.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct HairFrame {
     /// Time of this state (s from the start of the shot).
     pub time: f32,

@@ -20,7 +20,7 @@ use super::PipelineError;
 use crate::control::{ControlField, ControlFieldBuilder};
 use crate::grid::{Topology, Transform};
 use crate::hair::character::Collider as CharacterCollider;
-use crate::hair::{HairError, HairFrame, HairSimulation};
+use crate::hair::{Crowd, HairError, HairFrame};
 use crate::io::output::CacheGrid;
 use crate::params::source_mode::SourceMode;
 use crate::procedural::{ProceduralBuilder, ProceduralFire};
@@ -167,11 +167,11 @@ pub(super) struct HairJob<'a> {
 /// The hair side of the shot, in frame order: steps the hair to the end of
 /// each frame and builds that frame's sources from the strands. Stops after
 /// the first error (which it hands on) or when the fire side hangs up.
-/// Frame `f` is the state at [`HairSimulation::frame_time`]`(f)`, the start
+/// Frame `f` is the state at [`Crowd::frame_time`]`(f)`, the start
 /// frame the groom at t = 0. Stops early on SIGINT/SIGTERM.
 pub(super) fn hair_side(
     job: HairJob<'_>,
-    mut hair: HairSimulation,
+    mut hair: Crowd,
     to_fire: std::sync::mpsc::SyncSender<Result<FrameInputs, PipelineError>>,
 ) {
     let HairJob {
@@ -194,7 +194,7 @@ pub(super) fn hair_side(
             let hair_seconds = clock.elapsed().as_secs_f64();
             let fire = (!hair_only).then(|| builders.build(scene, &strands, transform, t));
             let fire = fire.map(|mut f| {
-                f.colliders = hair.character().colliders(t);
+                f.colliders = hair.colliders(t);
                 f
             });
             if crate::signals::stop_requested() {
@@ -202,7 +202,7 @@ pub(super) fn hair_side(
                 return Err(HairError::Stopped.into());
             }
             let hair_state = checkpoints
-                .then(|| crate::io::checkpoint::state::encode_hair(&hair.checkpoint_state()));
+                .then(|| crate::io::checkpoint::state::encode_crowd(&hair.checkpoint_state()));
             Ok(FrameInputs {
                 frame,
                 hair: strands,

@@ -30,7 +30,7 @@ use std::path::{Path, PathBuf};
 
 use crate::files::atomic::temp_path;
 use crate::grid::Transform;
-use crate::hair::HairSimulation;
+use crate::hair::Crowd;
 use crate::io::checkpoint::{self, state, Header};
 use crate::io::vdb::{self, PreparedFile};
 use crate::io::write_behind::Written;
@@ -75,7 +75,7 @@ pub fn program_version() -> String {
 pub(super) struct Start {
     /// First frame to simulate.
     pub first_frame: u32,
-    pub hair: HairSimulation,
+    pub hair: Crowd,
     pub state: PyroState,
     /// The checkpoint's frame, when resumed.
     pub resumed_from: Option<u32>,
@@ -130,7 +130,7 @@ pub(super) fn start(
         if let Some((frame, path, ck)) = readable.into_iter().find(|c| c.0 < before) {
             let frame = &frame;
             let bad = |e: String| PipelineError::Resume(format!("{}: {e}", path.display()));
-            let hair = state::decode_hair(&ck.hair).map_err(bad)?;
+            let hair = state::decode_crowd(&ck.hair).map_err(bad)?;
             let state = state::decode_pyro(&ck.pyro).map_err(bad)?;
             let grid = state.topo.transform;
             if grid != transform {
@@ -139,7 +139,7 @@ pub(super) fn start(
                     grid.voxel_size, grid.origin, transform.voxel_size, transform.origin
                 )));
             }
-            let hair = HairSimulation::from_checkpoint(scene.hair_sections(), hair)?;
+            let hair = Crowd::from_checkpoint(scene.hair_sections(), &scene.crowd, hair)?;
             notes.push(match (&damaged, newest) {
                 (Some((bad, why)), Some(last)) => format!(
                     "resuming after frame {frame}: frames {}–{last} are simulated again, as \
@@ -178,7 +178,7 @@ pub(super) fn start(
 fn fresh(scene: &Scene, transform: Transform, notes: Vec<String>) -> Result<Start, PipelineError> {
     Ok(Start {
         first_frame: scene.output.frame_start,
-        hair: HairSimulation::new(scene.hair_sections())?,
+        hair: Crowd::new(scene.hair_sections(), &scene.crowd)?,
         state: PyroState::new(transform),
         resumed_from: None,
         notes,

@@ -36,8 +36,9 @@ use super::RenderParameters;
 use crate::body::mesh::Topology;
 use crate::files::obj::ObjData;
 use crate::hair::character::{Pose, Shape};
+use crate::hair::crowd::characters_at_frames;
 use crate::hair::parameters::Scalp;
-use crate::hair::{CharacterAtFrames, GroomParameters, HairSections};
+use crate::hair::{CharacterAtFrames, CrowdParameters, GroomParameters, HairSections};
 
 /// Where a ray first meets the character.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -134,8 +135,9 @@ pub fn first_hit(shapes: &[Shape], o: Vec3, d: Vec3) -> Option<Hit> {
 pub struct Figure<'a> {
     /// Spheres and capsules (world space).
     pub shapes: Vec<Shape>,
-    /// The head mesh (character space) and the pose that puts it in the world.
-    pub head: Option<(&'a MeshHead, Pose)>,
+    /// The head mesh (character space) and the pose that puts it in the
+    /// world, once per character (a crowd has several).
+    pub heads: Vec<(&'a MeshHead, Pose)>,
     /// The studio's body at this frame (shot space).
     pub body: Option<MeshHead>,
 }
@@ -145,20 +147,20 @@ impl Figure<'_> {
     pub fn of_shapes(shapes: &[Shape]) -> Figure<'static> {
         Figure {
             shapes: shapes.to_vec(),
-            head: None,
+            heads: Vec::new(),
             body: None,
         }
     }
 
     /// Whether there is nothing to draw.
     pub fn is_empty(&self) -> bool {
-        self.shapes.is_empty() && self.head.is_none() && self.body.is_none()
+        self.shapes.is_empty() && self.heads.is_empty() && self.body.is_none()
     }
 
     /// The nearest hit of the ray `o + t d` (`d` unit) with the shapes or the mesh.
     pub fn first_hit(&self, o: Vec3, d: Vec3) -> Option<Hit> {
         let mut best = first_hit(&self.shapes, o, d);
-        if let Some((mesh, pose)) = &self.head {
+        for (mesh, pose) in &self.heads {
             if let Some((t, normal)) = mesh.hit(pose, o, d) {
                 if best.map_or(true, |b| t < b.t) {
                     best = Some(Hit { t, normal });
@@ -184,17 +186,18 @@ pub fn head_mesh_file(groom: &GroomParameters) -> Option<&Path> {
 }
 
 /// The character of a scene at the frames of its cache, as the render draws
-/// it: [`CharacterAtFrames`] and, for a mesh head, the traced mesh.
+/// it: [`CharacterAtFrames`] (one per instance of a crowd) and, for a mesh
+/// head, the traced mesh.
 #[derive(Debug)]
 pub struct FigureAtFrames {
-    at: CharacterAtFrames,
+    at: Vec<CharacterAtFrames>,
     head: Option<MeshHead>,
 }
 
 impl FigureAtFrames {
-    /// The character of a scene's hair `sections`, its head mesh read and
-    /// prepared once.
-    pub fn new(sections: HairSections) -> Result<Self, String> {
+    /// The character (or every character of `crowd`) of a scene's hair
+    /// `sections`, its head mesh read and prepared once.
+    pub fn new(sections: HairSections, crowd: &CrowdParameters) -> Result<Self, String> {
         let head = match head_mesh_file(sections.groom) {
             Some(path) => {
                 let bad = |e: String| format!("groom.mesh: {e}");
@@ -207,14 +210,14 @@ impl FigureAtFrames {
             None => None,
         };
         Ok(Self {
-            at: CharacterAtFrames::new(sections)?,
+            at: characters_at_frames(sections, crowd)?,
             head,
         })
     }
 
-    /// The character and its clock.
+    /// The (first) character and its clock.
     pub fn character(&self) -> &CharacterAtFrames {
-        &self.at
+        &self.at[0]
     }
 
     /// The head mesh, when the head is one.
@@ -222,27 +225,27 @@ impl FigureAtFrames {
         self.head.as_ref()
     }
 
-    /// What frame `frame` draws: the head sphere (or the mesh at the
-    /// frame's pose), the neck and the torso.
+    /// What frame `frame` draws: each character's head sphere (or the mesh
+    /// at the frame's pose), neck and torso.
     pub fn figure(&self, frame: u32) -> Figure<'_> {
-        if let Some(body) = self.at.character().body() {
+        if let Some(body) = self.at[0].character().body() {
             return Figure {
                 shapes: Vec::new(),
-                head: None,
+                heads: Vec::new(),
                 body: traced_body(&body.frame_points(frame as i64), body.topology()),
             };
         }
-        let mut shapes = self.at.shapes(frame);
-        let head = self.head.as_ref().map(|m| {
-            // The colliders list the head sphere first.
-            shapes.remove(0);
-            (m, self.at.character().pose(self.at.time(frame)))
-        });
-        Figure {
-            shapes,
-            head,
-            body: None,
+        let mut figure = Figure::default();
+        for at in &self.at {
+            let mut shapes = at.shapes(frame);
+            if let Some(m) = &self.head {
+                // The colliders list the head sphere first.
+                shapes.remove(0);
+                figure.heads.push((m, at.character().pose(at.time(frame))));
+            }
+            figure.shapes.extend(shapes);
         }
+        figure
     }
 }
 

@@ -35,7 +35,9 @@ use toml::Spanned;
 
 use crate::body::ShotParameters;
 use crate::control::ControlParameters;
-use crate::hair::{CharacterParameters, GroomParameters, HairParameters, HairSections};
+use crate::hair::{
+    CharacterParameters, CrowdParameters, GroomParameters, HairParameters, HairSections,
+};
 use crate::io::OutputParameters;
 use crate::params::{ParamSpec, Section, SetError};
 use crate::procedural::ProceduralParameters;
@@ -149,6 +151,7 @@ const fn same_name(a: &str, b: &str) -> bool {
 scene_sections! {
     output: OutputParameters,
     character: CharacterParameters,
+    crowd: CrowdParameters,
     shot: ShotParameters,
     groom: GroomParameters,
     hair: HairParameters,
@@ -338,6 +341,7 @@ impl Scene {
             frame_start: self.output.frame_start,
             frame_end: self.output.frame_end,
             shot: &self.shot,
+            placement: Default::default(),
         }
     }
 

@@ -135,6 +135,7 @@ impl Scene {
                     None => Ok(()),
                 }
             }
+            ("crowd", "instances") => self.crowd.check(),
             _ => Ok(()),
         }
     }
@@ -183,6 +184,11 @@ impl Scene {
                     fmt_vec(p.bbox_max)
                 ),
             );
+        }
+        if self.crowd.is_crowd() {
+            if let Err(e) = crate::hair::crowd::refuse_shot(&self.hair_sections()) {
+                fail("crowd.instances", e);
+            }
         }
         if let Err(e) = Camera::new(&self.render) {
             errors.push(SceneError {
@@ -261,7 +267,11 @@ impl Scene {
         let p = &self.pyro;
         let nearest = head.clamp(p.bbox_min, p.bbox_max);
         let gap = nearest.distance(head);
-        if gap.is_nan() || gap > reach {
+        self.check_crowd_in_box(&character, reach)
+            .map_err(|(key, e)| err(Some(key), e))?;
+        // A crowd's instances were checked instead of the unplaced character.
+        let crowd = self.crowd.is_crowd();
+        if !crowd && (gap.is_nan() || gap > reach) {
             return Err(err(
                 Some("pyro.bbox_min"),
                 format!(
@@ -275,7 +285,11 @@ impl Scene {
             ));
         }
         // The hair is near the box, but the box must hold some of its fuel.
-        if let Some((lo, hi)) = super::fuel_box::fuel_outside_box(self).map_err(|e| err(None, e))? {
+        let outside = match crowd {
+            true => None,
+            false => super::fuel_box::fuel_outside_box(self).map_err(|e| err(None, e))?,
+        };
+        if let Some((lo, hi)) = outside {
             return Err(err(
                 Some("pyro.bbox_min"),
                 format!(
@@ -291,6 +305,41 @@ impl Scene {
             ));
         }
         Ok(warnings)
+    }
+}
+
+impl Scene {
+    /// Every crowd instance's head within `reach` of the world box at the
+    /// first frame (the single character is checked by the caller).
+    fn check_crowd_in_box(
+        &self,
+        character: &Character,
+        reach: f32,
+    ) -> Result<(), (&'static str, String)> {
+        let p = &self.pyro;
+        let instances = self.crowd.instances().map_err(|e| ("crowd.instances", e))?;
+        if !self.crowd.is_crowd() {
+            return Ok(());
+        }
+        for (k, i) in instances.iter().enumerate() {
+            let placed = character.clone().with_placement(i.placement);
+            let head = placed.pose(i.time_offset).point(self.character.head_centre);
+            let gap = head.clamp(p.bbox_min, p.bbox_max).distance(head);
+            if gap.is_nan() || gap > reach {
+                return Err((
+                    "crowd.instances",
+                    format!(
+                        "item {}: its head is at {} at the first frame, outside the box {} to {} \
+                         (pyro.bbox_min to pyro.bbox_max; allowed: within {reach:.2} m of it)",
+                        k + 1,
+                        fmt_vec(head),
+                        fmt_vec(p.bbox_min),
+                        fmt_vec(p.bbox_max),
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 

@@ -19,6 +19,7 @@ use crate::body::{Body, BodySource};
 use crate::files::atomic::{write_bytes, WriteError};
 use crate::files::obj::ObjData;
 use crate::hair::character::{Pose, Shape};
+use crate::hair::crowd::characters_at_frames;
 use crate::hair::frame_files::{obj_path, read_sidecar, read_strands};
 use crate::hair::CharacterAtFrames;
 use crate::io::output::CacheGrid;
@@ -110,7 +111,8 @@ pub fn write_stage(dir: &Path, scene: &Scene) -> Result<StageReport, UsdError> {
     clip_bytes += manifest.len() as u64;
     write_bytes(&clips.join(format!("{name}_hair.manifest.usda")), &manifest)?;
 
-    let character = CharacterAtFrames::new(scene.hair_sections()).map_err(UsdError::Input)?;
+    let characters =
+        characters_at_frames(scene.hair_sections(), &scene.crowd).map_err(UsdError::Input)?;
     let head = head_mesh_file(&scene.groom)
         .map(ObjData::load)
         .transpose()
@@ -126,7 +128,7 @@ pub fn write_stage(dir: &Path, scene: &Scene) -> Result<StageReport, UsdError> {
         &fire_frames,
         &counts.unwrap_or_default(),
         &widths.concat(),
-        (&character, head.as_ref()),
+        (&characters, head.as_ref()),
         &frames,
     );
     let stage = dir.join(format!("{name}.usda"));
@@ -238,7 +240,7 @@ fn top_layer(
     fire_frames: &[u32],
     counts: &[i64],
     widths: &[f32],
-    (character, head): (&CharacterAtFrames, Option<&ObjData>),
+    (characters, head): (&[CharacterAtFrames], Option<&ObjData>),
     frames: &[u32],
 ) -> String {
     let o = &scene.output;
@@ -346,10 +348,50 @@ fn top_layer(
     l.close();
 
     // The character: the colliders, posed on the pipeline's clock, or the
-    // studio's body.
-    l.open("def Xform", "Character", &[]);
+    // studio's body; a crowd's characters one by one under `Crowd`.
+    match characters {
+        [one] => character_prims(&mut l, "Character", one, head, frames),
+        many => {
+            l.open("def Xform", "Crowd", &[]);
+            for (k, c) in many.iter().enumerate() {
+                character_prims(&mut l, &format!("Character_{:02}", k + 1), c, head, frames);
+            }
+            l.close();
+        }
+    }
+
+    // The render camera.
+    let r = &scene.render;
+    let focal = 50.0f32;
+    let vertical = 2.0 * focal * (0.5 * r.fov.to_radians()).tan();
+    l.open("def Camera", "Camera", &[]);
+    l.attribute("token", "projection", &Value::token("perspective"));
+    l.attribute("float", "focalLength", &Value::Float(focal));
+    l.attribute("float", "verticalAperture", &Value::Float(vertical));
+    l.attribute(
+        "float",
+        "horizontalAperture",
+        &Value::Float(vertical * r.width as f32 / r.height.max(1) as f32),
+    );
+    l.attribute("float2", "clippingRange", &Value::Float2([0.01, 1000.0]));
+    let cam = camera_matrix(r.camera_position, r.camera_look_at, r.camera_up);
+    transform_op(&mut l, Transform::Constant(Value::Matrix(cam)));
+    l.close();
+    l.finish()
+}
+
+/// One character's prims under `name`: its colliders posed on its clock
+/// (the head as `head`'s mesh when it has one), or the studio's body.
+fn character_prims(
+    l: &mut Layer,
+    name: &str,
+    character: &CharacterAtFrames,
+    head: Option<&ObjData>,
+    frames: &[u32],
+) {
+    l.open("def Xform", name, &[]);
     if let Some(body) = character.character().body() {
-        body_prim(&mut l, body, frames);
+        body_prim(l, body, frames);
     }
     let poses: Vec<Vec<Shape>> = frames.iter().map(|f| character.shapes(*f)).collect();
     for (i, part) in ["Head", "Neck", "Torso"].iter().enumerate() {
@@ -358,7 +400,7 @@ fn top_layer(
         };
         if let (0, Some(obj)) = (i, head) {
             let pose = |f: u32| character.character().pose(character.time(f));
-            head_mesh(&mut l, obj, frames, &pose);
+            head_mesh(l, obj, frames, &pose);
             continue;
         }
         let (kind, radius, height) = match *shape {
@@ -384,29 +426,10 @@ fn top_layer(
                     .map(|s| (*f as f64, Value::Matrix(shape_matrix(s))))
             })
             .collect();
-        transform_op(&mut l, Transform::Samples(&samples));
+        transform_op(l, Transform::Samples(&samples));
         l.close();
     }
     l.close();
-
-    // The render camera.
-    let r = &scene.render;
-    let focal = 50.0f32;
-    let vertical = 2.0 * focal * (0.5 * r.fov.to_radians()).tan();
-    l.open("def Camera", "Camera", &[]);
-    l.attribute("token", "projection", &Value::token("perspective"));
-    l.attribute("float", "focalLength", &Value::Float(focal));
-    l.attribute("float", "verticalAperture", &Value::Float(vertical));
-    l.attribute(
-        "float",
-        "horizontalAperture",
-        &Value::Float(vertical * r.width as f32 / r.height.max(1) as f32),
-    );
-    l.attribute("float2", "clippingRange", &Value::Float2([0.01, 1000.0]));
-    let cam = camera_matrix(r.camera_position, r.camera_look_at, r.camera_up);
-    transform_op(&mut l, Transform::Constant(Value::Matrix(cam)));
-    l.close();
-    l.finish()
 }
 
 /// The transform of a prim: one matrix, or one per time code.

@@ -1,7 +1,7 @@
 //! The `ckpt` target: checkpoints a small real run wrote ([`super::resume::RunFolder`])
 //! mutated and decoded in-process exactly as `--resume` decodes them
-//! ([`checkpoint::read`], [`state::decode_hair`], [`state::decode_pyro`],
-//! [`HairSimulation::from_checkpoint`]).
+//! ([`checkpoint::read`], [`state::decode_crowd`], [`state::decode_pyro`],
+//! [`Crowd::from_checkpoint`]).
 //!
 //! Mutations: the byte-level ones ([`mutate_binary`]: bit flips, interesting
 //! integers, inserts, deletes, truncations, splices from the other seeds),
@@ -24,7 +24,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use firehair::hair::HairSimulation;
+use firehair::hair::Crowd;
 use firehair::io::checkpoint::{self, state, Checksum, MAGIC};
 use firehair::pipeline::resume_point;
 use firehair::scene::Scene;
@@ -308,7 +308,7 @@ enum Decoded {
     /// An error, as `--resume` would report (skipping it or refusing).
     Refused,
     /// A state `--resume` may continue from.
-    State(Box<HairSimulation>),
+    State(Box<Crowd>),
     /// A state whose fire grid is not the scene's (resume must refuse it).
     Foreign(String),
 }
@@ -318,10 +318,10 @@ fn decode(scene: &Scene, path: &std::path::Path) -> Decoded {
     let Ok(ck) = checkpoint::read(path) else {
         return Decoded::Refused;
     };
-    let (Ok(hair), Ok(fire)) = (state::decode_hair(&ck.hair), state::decode_pyro(&ck.pyro)) else {
+    let (Ok(hair), Ok(fire)) = (state::decode_crowd(&ck.hair), state::decode_pyro(&ck.pyro)) else {
         return Decoded::Refused;
     };
-    let Ok(hair) = HairSimulation::from_checkpoint(scene.hair_sections(), hair) else {
+    let Ok(hair) = Crowd::from_checkpoint(scene.hair_sections(), &scene.crowd, hair) else {
         return Decoded::Refused;
     };
     let t = fire.topo.transform;

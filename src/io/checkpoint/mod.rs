@@ -14,7 +14,7 @@
 //! | 8 | scene hash ([`crate::scene::Scene::hash`]) |
 //! | 4 + n | program version (UTF-8) |
 //! | 4 + n | the effective scene as JSON (to name what differs on a refused resume) |
-//! | 8 + n | the hair section ([`state::encode_hair`]) |
+//! | 8 + n | the hair section ([`state::encode_crowd`]) |
 //! | 8 + n | the pyro section ([`state::encode_pyro`]) |
 //! | 8 | checksum of every byte before it ([`Checksum`]) |
 //!
@@ -67,7 +67,7 @@ pub struct Header {
 pub struct Checkpoint {
     /// The header.
     pub header: Header,
-    /// The hair section ([`state::decode_hair`]).
+    /// The hair section ([`state::decode_crowd`]).
     pub hair: Vec<u8>,
     /// The pyro section ([`state::decode_pyro`]).
     pub pyro: Vec<u8>,

@@ -210,6 +210,35 @@ pub fn decode_hair(bytes: &[u8]) -> Result<HairCheckpoint, String> {
     })
 }
 
+/// The hair section of a run ([`crate::hair::Crowd`]): the number of
+/// characters (u64), then each one's [`encode_hair`] after its byte length
+/// (u64), in instance order.
+pub fn encode_crowd(hair: &[HairCheckpoint]) -> Vec<u8> {
+    let mut o = Out::default();
+    o.len(hair.len());
+    for one in hair {
+        let bytes = encode_hair(one);
+        o.len(bytes.len());
+        o.0.extend_from_slice(&bytes);
+    }
+    o.0
+}
+
+/// Reads [`encode_crowd`]'s section.
+pub fn decode_crowd(bytes: &[u8]) -> Result<Vec<HairCheckpoint>, String> {
+    let mut i = In(bytes);
+    let n = i.len(8)?;
+    let mut out = Vec::with_capacity(n);
+    for _ in 0..n {
+        let len = i.len(1)?;
+        let (one, rest) = i.0.split_at(len);
+        out.push(decode_hair(one)?);
+        i.0 = rest;
+    }
+    i.end()?;
+    Ok(out)
+}
+
 fn put_field<T: GridValue>(o: &mut Out, f: &Field<T>, put: fn(&mut Out, T)) {
     put(o, f.background);
     for t in f.tiles() {
@@ -369,6 +398,7 @@ mod tests {
             frame_start: 1,
             frame_end: 4,
             shot: &Default::default(),
+            placement: Default::default(),
         };
         let mut a = HairSimulation::new(sections).unwrap();
         a.advance_to(a.frame_time(2)).unwrap();
