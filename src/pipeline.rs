@@ -43,6 +43,7 @@ use glam::Vec3;
 use serde::Serialize;
 
 use crate::grid::Transform;
+use crate::hair::crowd::characters_at_frames;
 use crate::hair::{write_hair_frame, HairError};
 use crate::io::vdb::{self, FileOptions, VdbError};
 use crate::io::write_behind::{WriteBehind, Written};
@@ -231,6 +232,15 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
         )?,
         false => render::shot_camera::FrameCameras::still(),
     };
+    let o = &scene.output;
+    let cameras = cameras
+        .followed(
+            &scene.render,
+            || characters_at_frames(scene.hair_sections(), &scene.crowd),
+            scene.character.head_centre,
+            o.frame_start..=o.frame_end + 1,
+        )
+        .map_err(HairError::Setup)?;
     // A mesh head is drawn as its mesh, read and prepared once.
     let head_mesh = match (opts.render, render::character::head_mesh_file(&scene.groom)) {
         (true, Some(_)) => Some(

@@ -46,6 +46,10 @@ parameters! {
         camera_up: Vec3 = Vec3::Y, "", -1000.0 => 1000.0;
         /// Vertical field of view.
         fov: f32 = 40.0, "deg", 1.0 => 170.0;
+        /// How far the camera moves with the character over the ground: 0 a fixed camera, 1 a
+        /// tracking shot that keeps the head where it was at the start frame (its x and z followed,
+        /// not its bob; a crowd's mean head). It moves the shot's camera too.
+        camera_follow: f32 = 0.0, "", 0.0 => 1.0;
         /// Primary ray step, in voxels.
         step: f32 = 0.5, "voxels", 0.05 => 8.0;
         /// Step of the rays toward the light that precompute smoke shadows, in voxels.
