@@ -324,3 +324,76 @@ fn frames_with_fire_are_frames_whose_cache_burns() {
     assert!(err.contains("3 frames (1 with fire)"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A tracking camera (`render.camera_follow`) is time-sampled on the stage
+/// where the renders put it at every frame.
+#[test]
+fn a_tracking_camera_is_sampled_where_the_renders_put_it() {
+    use firehair::hair::crowd::characters_at_frames;
+    use firehair::render::shot_camera::FrameCameras;
+    let dir = temp("tracking");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scene_file = root.join("scenes/stiff_short_walk.toml");
+    let (d, s) = (dir.to_str().unwrap(), scene_file.to_str().unwrap());
+    let mut args = vec!["simulate", s, "-q", "-o", d, "--frames", "1-6"];
+    args.extend(COARSE);
+    let out = Command::new(env!("CARGO_BIN_EXE_firehair"))
+        .args(&args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let read = Command::new(usd_python())
+        .arg("-c")
+        .arg(
+            "import sys\nfrom pxr import Usd, UsdGeom\n\
+             s = Usd.Stage.Open(sys.argv[1])\n\
+             c = UsdGeom.Xformable(s.GetPrimAtPath('/Shot/Camera'))\n\
+             for f in range(1, 7):\n    print(*c.ComputeLocalToWorldTransform(f).ExtractTranslation())\n",
+        )
+        .arg(dir.join("stiff_short_walk.usda"))
+        .output()
+        .unwrap();
+    assert!(
+        read.status.success(),
+        "{}",
+        String::from_utf8_lossy(&read.stderr)
+    );
+    let scene = firehair::scene::Scene::load(&scene_file).unwrap();
+    assert_eq!(scene.render.camera_follow, 1.0);
+    let o = &scene.output;
+    let cams = FrameCameras::still()
+        .followed(
+            &scene.render,
+            || characters_at_frames(scene.hair_sections(), &scene.crowd),
+            scene.character.head_centre,
+            o.frame_start..=o.frame_end + 1,
+        )
+        .unwrap();
+    let text = String::from_utf8_lossy(&read.stdout).into_owned();
+    let staged: Vec<glam::Vec3> = text
+        .lines()
+        .map(|l| {
+            let v: Vec<f32> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            glam::Vec3::new(v[0], v[1], v[2])
+        })
+        .collect();
+    assert_eq!(staged.len(), 6, "{text}");
+    for (k, p) in staged.iter().enumerate() {
+        let want = cams.params_at(&scene.render, k as u32 + 1).camera_position;
+        assert!(
+            p.distance(want) < 1e-4,
+            "frame {}: stage {p}, renders {want}",
+            k + 1
+        );
+    }
+    // The walk moved it (0.8 m/s for 5 frames at 24 fps).
+    assert!(
+        (staged[5].z - staged[0].z - 0.8 * 5.0 / 24.0).abs() < 0.02,
+        "{text}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -24,6 +24,7 @@ use crate::hair::frame_files::{obj_path, read_sidecar, read_strands};
 use crate::hair::CharacterAtFrames;
 use crate::io::output::CacheGrid;
 use crate::render::character::head_mesh_file;
+use crate::render::shot_camera::follow_offsets;
 use crate::scene::Scene;
 
 /// The root prim (the stage's default prim).
@@ -374,8 +375,26 @@ fn top_layer(
         &Value::Float(vertical * r.width as f32 / r.height.max(1) as f32),
     );
     l.attribute("float2", "clippingRange", &Value::Float2([0.01, 1000.0]));
-    let cam = camera_matrix(r.camera_position, r.camera_look_at, r.camera_up);
-    transform_op(&mut l, Transform::Constant(Value::Matrix(cam)));
+    let cam = |d: Vec3| camera_matrix(r.camera_position + d, r.camera_look_at + d, r.camera_up);
+    match (r.camera_follow > 0.0, frames.last()) {
+        // A tracking camera (`render.camera_follow`): sampled where the renders put it.
+        (true, Some(&end)) => {
+            let start = o.frame_start;
+            let moves = follow_offsets(
+                characters,
+                scene.character.head_centre,
+                r.camera_follow,
+                start..=end.max(start),
+            );
+            let at = |f: u32| moves[(f.saturating_sub(start) as usize).min(moves.len() - 1)];
+            let samples: Vec<(f64, Value)> = frames
+                .iter()
+                .map(|&f| (f as f64, Value::Matrix(cam(at(f)))))
+                .collect();
+            transform_op(&mut l, Transform::Samples(&samples));
+        }
+        _ => transform_op(&mut l, Transform::Constant(Value::Matrix(cam(Vec3::ZERO)))),
+    }
     l.close();
     l.finish()
 }
