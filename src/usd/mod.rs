@@ -18,12 +18,15 @@
 //!     layer; points, velocities and extent per frame in value clips,
 //!     `DIR/<name>_usd/<name>_hair.<frame:04>.usda` (a template clip set
 //!     with a manifest), so the top layer stays small on long shots.
-//!   - `Character` (`Xform`): `Head` (`Sphere`), `Neck` and `Torso`
+//!   - `Character` (`Xform`; a crowd's are `Crowd/Character_01`, … in
+//!     instance order, [`crate::hair::crowd`]): `Head` (`Sphere`), `Neck` and `Torso`
 //!     (`Capsule`), the pyro colliders, with time-sampled transforms on the
 //!     pipeline's clock. With `groom.scalp = "mesh"` the head is an `Xform`
 //!     moved by the head's pose holding the OBJ as a static `Mesh` in
 //!     character space (points, triangles, `subdivisionScheme = "none"`).
-//!   - `Camera` (`Camera`): the render camera and its vertical field of view.
+//!   - `Camera` (`Camera`): the render camera and its vertical field of view,
+//!     time-sampled where the renders put it for a tracking shot
+//!     (`render.camera_follow`).
 //!
 //! The `.usda` text comes from [`usda`], a small writer of our own (see its doc).
 //!
@@ -34,9 +37,9 @@
 //! assert!(report.stage.ends_with("firehair.usda"));
 //! ```
 
+mod prims;
 mod stage;
 pub mod usda;
 
-pub use stage::{
-    camera_matrix, clip_folder, pose_matrix, shape_matrix, write_stage, StageReport, UsdError, ROOT,
-};
+pub use prims::{camera_matrix, pose_matrix, shape_matrix};
+pub use stage::{clip_folder, write_stage, StageReport, UsdError, ROOT};
