@@ -43,7 +43,6 @@ use glam::Vec3;
 use serde::Serialize;
 
 use crate::grid::Transform;
-use crate::hair::crowd::characters_at_frames;
 use crate::hair::{write_hair_frame, HairError};
 use crate::io::vdb::{self, FileOptions, VdbError};
 use crate::io::write_behind::{WriteBehind, Written};
@@ -60,6 +59,7 @@ mod resume;
 mod resume_point;
 mod run_log;
 
+pub use frame_outputs::render_cameras;
 use frame_outputs::{cache_grids, frame_score, preview_volume, vel_clip_masks, write_scene};
 pub use hair_side::pyro_sources;
 use hair_side::{hair_side, HairJob};
@@ -222,25 +222,11 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     if opts.render {
         std::fs::create_dir_all(&render_dir).map_err(|e| io_err(&render_dir, e))?;
     }
-    // The renders' camera: the scene's, or the shot's at every frame.
+    // The renders' camera: the scene's, or the shot's, at every frame.
     let cameras = match opts.render {
-        true => render::shot_camera::FrameCameras::of_shot(
-            &scene.shot,
-            scene.output.fps,
-            scene.output.frame_start,
-            scene.output.frame_end,
-        )?,
+        true => render_cameras(scene)?,
         false => render::shot_camera::FrameCameras::still(),
     };
-    let o = &scene.output;
-    let cameras = cameras
-        .followed(
-            &scene.render,
-            || characters_at_frames(scene.hair_sections(), &scene.crowd),
-            scene.character.head_centre,
-            o.frame_start..=o.frame_end + 1,
-        )
-        .map_err(HairError::Setup)?;
     // A mesh head is drawn as its mesh, read and prepared once.
     let head_mesh = match (opts.render, render::character::head_mesh_file(&scene.groom)) {
         (true, Some(_)) => Some(

@@ -9,7 +9,7 @@
 use std::collections::{BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
-use firehair::hair::crowd::characters_at_frames;
+use firehair::pipeline::render_cameras;
 use firehair::progress::{Progress, ProgressMode};
 use firehair::render::cache::{self, cache_name, frame_of, scene_file_for, CacheRenderError};
 use firehair::render::character::{Figure, FigureAtFrames};
@@ -122,15 +122,8 @@ impl Looks<'_> {
             MotionParameters::at_fps(scene.output.fps)
                 .map_err(|e| input(format!("{}: {e}", key.display())))?;
             let o = &scene.output;
-            let cameras = FrameCameras::of_shot(&scene.shot, o.fps, o.frame_start, o.frame_end)
-                .map_err(|e| input(format!("{}: {e}", key.display())))?
-                .followed(
-                    &scene.render,
-                    || characters_at_frames(scene.hair_sections(), &scene.crowd),
-                    scene.character.head_centre,
-                    o.frame_start..=o.frame_end + 1,
-                )
-                .map_err(|e| input(format!("{}: the camera: {e}", key.display())))?;
+            let cameras =
+                render_cameras(&scene).map_err(|e| input(format!("{}: {e}", key.display())))?;
             let look = Look {
                 fps: o.fps,
                 cameras,

@@ -1,7 +1,8 @@
 //! What the pipeline makes of one simulated frame besides the fire
 //! itself: the cache grids in the order the scene lists them (with the
 //! `vel` clip masks), the fire-follows-hair score of the frame, the preview
-//! volume, and the effective scene file written before the first frame.
+//! volume, the effective scene file written before the first frame, and
+//! the renders' camera at every frame ([`render_cameras`]).
 //!
 //! ```no_run
 //! // Inside the pipeline, per frame:
@@ -15,14 +16,33 @@ use glam::Vec3;
 use super::{io_err, PipelineError};
 use crate::control::ControlField;
 use crate::grid::{Field, Mask};
-use crate::hair::HairFrame;
+use crate::hair::crowd::characters_at_frames;
+use crate::hair::{HairError, HairFrame};
 use crate::io::output::CacheGrid;
 use crate::io::vdb::{self, GridToWrite};
 use crate::pyro::PyroState;
+use crate::render::shot_camera::FrameCameras;
 use crate::render::Volume;
 use crate::scene::Scene;
 use crate::score::{self, FireHairScore};
 use crate::source::FuelSource;
+
+/// The renders' camera at every frame: the scene's, or the shot's
+/// (`shot.camera_prim`), moved with the character as `render.camera_follow`
+/// asks (after every instance of a crowd). `simulate --render` and
+/// `firehair render` look through the same one.
+pub fn render_cameras(scene: &Scene) -> Result<FrameCameras, PipelineError> {
+    let o = &scene.output;
+    let cameras = FrameCameras::of_shot(&scene.shot, o.fps, o.frame_start, o.frame_end)?;
+    cameras
+        .followed(
+            &scene.render,
+            || characters_at_frames(scene.hair_sections(), &scene.crowd),
+            scene.character.head_centre,
+            o.frame_start..=o.frame_end + 1,
+        )
+        .map_err(|e| HairError::Setup(e).into())
+}
 
 /// The cache grids of one frame, in the order the scene lists them.
 pub(super) fn cache_grids<'a>(
