@@ -8,6 +8,8 @@
 
 #[allow(dead_code)]
 mod common;
+#[allow(dead_code)]
+mod pipeline_common;
 
 use std::path::{Path, PathBuf};
 
@@ -16,6 +18,7 @@ use firehair::hair::crowd::{Crowd, CrowdParameters};
 use firehair::hair::parameters::Motion;
 use firehair::hair::{CharacterParameters, GroomParameters, HairParameters, HairSections};
 use glam::{Quat, Vec3};
+use pipeline_common::frame_files;
 
 fn scratch(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("firehair_crowd_{tag}_{}", std::process::id()));
@@ -162,17 +165,6 @@ fn spreading_the_crowd_does_not_grow_the_grid_beyond_the_fire() {
             "{mode}: spread 1 {near:?}, spread 2 {far:?} (bytes, active voxels)"
         );
     }
-}
-
-/// The run's frame files (cache, hair OBJ, sidecar) by name.
-fn frame_files(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".vdb") || n.ends_with(".obj") || n.ends_with(".json"))
-        .map(|n| (n.clone(), std::fs::read(dir.join(&n)).unwrap()))
-        .collect()
 }
 
 #[test]

@@ -13,6 +13,7 @@ use std::sync::OnceLock;
 
 #[allow(dead_code)]
 mod pipeline_common;
+use pipeline_common::frame_files;
 
 const FRAMES: u32 = 6;
 
@@ -42,17 +43,6 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Every file of a folder by name (the run's outputs, not the log).
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".vdb") || n.ends_with(".obj") || n.ends_with(".json"))
-        .map(|n| (n.clone(), std::fs::read(dir.join(&n)).unwrap()))
-        .collect()
-}
-
 fn names(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
@@ -70,7 +60,7 @@ fn reference() -> &'static BTreeMap<String, Vec<u8>> {
         let out = scratch("reference");
         let o = simulate(&out, &[], None);
         assert!(o.status.success(), "{}", stderr(&o));
-        let f = files(&out);
+        let f = frame_files(&out);
         assert_eq!(f.len(), 3 * FRAMES as usize);
         std::fs::remove_dir_all(&out).unwrap();
         f
@@ -112,7 +102,7 @@ fn kill_and_resume(tag: &str, kills: &[&str]) -> Vec<Vec<String>> {
     }
     let o = simulate(&out, &["--resume"], None);
     assert!(o.status.success(), "{}", stderr(&o));
-    let got = files(&out);
+    let got = frame_files(&out);
     let want = reference();
     assert_eq!(
         got.keys().collect::<Vec<_>>(),
@@ -148,7 +138,7 @@ fn two_identical_runs_give_byte_identical_files() {
     let out = scratch("twice");
     let o = simulate(&out, &[], None);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(files(&out) == *reference(), "a second run differs");
+    assert!(frame_files(&out) == *reference(), "a second run differs");
     std::fs::remove_dir_all(&out).unwrap();
 }
 
@@ -268,14 +258,14 @@ fn resume_without_a_checkpoint_starts_over_and_hair_only_is_refused() {
     let out = scratch("none");
     let o = simulate(&out, &["--resume"], None);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(files(&out) == *reference());
+    assert!(frame_files(&out) == *reference());
     let o = simulate(&out, &["--resume", "--hair-only"], None);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--hair-only"), "{}", stderr(&o));
     // A finished run resumed has nothing left to do and leaves it alone.
     let o = simulate(&out, &["--resume"], None);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(files(&out) == *reference());
+    assert!(frame_files(&out) == *reference());
     assert_eq!(log_frames(&out), (1..=FRAMES as u64).collect::<Vec<_>>());
     std::fs::remove_dir_all(&out).unwrap();
 }

@@ -13,6 +13,7 @@ use std::sync::OnceLock;
 
 #[allow(dead_code)]
 mod pipeline_common;
+use pipeline_common::frame_files;
 
 const FRAMES: u32 = 5;
 
@@ -43,17 +44,6 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Every cache, hair and sidecar file of a folder by name.
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".vdb") || n.ends_with(".obj") || n.ends_with(".json"))
-        .map(|n| (n.clone(), std::fs::read(dir.join(&n)).unwrap()))
-        .collect()
-}
-
 /// The uninterrupted run, made once.
 fn reference() -> &'static BTreeMap<String, Vec<u8>> {
     static REF: OnceLock<BTreeMap<String, Vec<u8>>> = OnceLock::new();
@@ -61,7 +51,7 @@ fn reference() -> &'static BTreeMap<String, Vec<u8>> {
         let out = scratch("reference");
         let o = simulate(&out, &[], None);
         assert!(o.status.success(), "{}", stderr(&o));
-        let f = files(&out);
+        let f = frame_files(&out);
         assert_eq!(f.len(), 3 * FRAMES as usize);
         std::fs::remove_dir_all(&out).unwrap();
         f
@@ -90,7 +80,7 @@ fn resume_and_compare(out: &Path, says: &[&str]) {
     for s in says {
         assert!(err.contains(s), "expected {s:?} in:\n{err}");
     }
-    let got = files(out);
+    let got = frame_files(out);
     let want = reference();
     assert_eq!(
         got.keys().collect::<Vec<_>>(),

@@ -8,6 +8,8 @@
 
 #[allow(dead_code)]
 mod common;
+#[allow(dead_code)]
+mod pipeline_common;
 
 use firehair::grid::{offset_to_local, tile_origin, Field, Topology, Transform};
 use firehair::hair::strand::{HairFrame, Strand};
@@ -17,6 +19,7 @@ use firehair::procedural::pieces::{strand_pieces, AlongStrand, Piece};
 use firehair::procedural::{ProceduralBuilder, ProceduralFire, ProceduralParameters};
 use firehair::tools::activate::segment_distance;
 use glam::{IVec3, Vec3};
+use pipeline_common::frame_files;
 
 /// A small head of moving strands: curved, swinging, some crossing.
 fn head(time: f32) -> HairFrame {
@@ -324,17 +327,6 @@ fn a_procedural_shot_writes_the_simulated_shots_cache_and_reads_as_hair() {
     assert!(mean("follow") >= 0.9 && mean("near") >= 0.99, "{doc}");
     assert!(mean("cover") >= 0.9 && mean("along") >= 0.8, "{doc}");
     let _ = std::fs::remove_dir_all(&out);
-}
-
-/// The run's frame files (cache, hair OBJ, sidecar) by name.
-fn frame_files(dir: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>> {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".vdb") || n.ends_with(".obj") || n.ends_with(".json"))
-        .map(|n| (n.clone(), std::fs::read(dir.join(&n)).unwrap()))
-        .collect()
 }
 
 #[test]
