@@ -42,7 +42,7 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::character::{Character, Collider, Placement};
+use super::character::{Collider, Placement};
 use super::frame_clock::{frame_time, CharacterAtFrames};
 use super::parameters::{GroomParameters, HairSections};
 use super::simulation::{HairCheckpoint, HairError, HairSimulation};
@@ -201,13 +201,15 @@ pub struct Crowd {
     members: Vec<Member>,
     frame_start: u32,
     fps: f32,
+    /// With several characters, their strands together (one character's
+    /// frame is its simulation's).
     frame: HairFrame,
 }
 
 impl Crowd {
     /// Grooms every instance of `crowd` (the single character when it lists none).
     pub fn new(sections: HairSections, crowd: &CrowdParameters) -> Result<Self, HairError> {
-        Self::build(sections, crowd, |s, _| HairSimulation::new(s))
+        Self::build(sections, crowd, HairSimulation::new)
     }
 
     /// The crowd of `states` (one per instance, from [`Self::checkpoint_state`]).
@@ -224,7 +226,7 @@ impl Crowd {
             )));
         }
         let mut states = states.into_iter();
-        Self::build(sections, crowd, |s, _| {
+        Self::build(sections, crowd, |s| {
             // `build` asks once per instance, and there are as many states.
             let state = states.next().ok_or(HairError::Setup("no state".into()))?;
             HairSimulation::from_checkpoint(s, state)
@@ -234,40 +236,30 @@ impl Crowd {
     fn build(
         sections: HairSections,
         crowd: &CrowdParameters,
-        mut make: impl FnMut(HairSections, usize) -> Result<HairSimulation, HairError>,
+        mut make: impl FnMut(HairSections) -> Result<HairSimulation, HairError>,
     ) -> Result<Self, HairError> {
         if crowd.is_crowd() {
             refuse_shot(&sections).map_err(HairError::Setup)?;
         }
         let mut members = Vec::new();
-        for (k, instance) in crowd
-            .instances()
-            .map_err(HairError::Setup)?
-            .iter()
-            .enumerate()
-        {
-            let groom = groom_of(sections.groom, instance);
-            let hair = make(
-                HairSections {
-                    groom: &groom,
-                    placement: instance.placement,
-                    ..sections
-                },
-                k,
-            )?;
+        for instance in crowd.instances().map_err(HairError::Setup)? {
+            let groom = groom_of(sections.groom, &instance);
+            let hair = make(HairSections {
+                groom: &groom,
+                placement: instance.placement,
+                ..sections
+            })?;
             members.push(Member {
                 hair,
                 time_offset: instance.time_offset,
             });
         }
-        let mut crowd = Self {
+        Ok(Self {
             members,
             frame_start: sections.frame_start,
             fps: sections.fps,
             frame: HairFrame::default(),
-        };
-        crowd.gather();
-        Ok(crowd)
+        })
     }
 
     /// Time (s) of a frame number on the shot's clock: the start frame is t = 0.
@@ -275,57 +267,33 @@ impl Crowd {
         frame_time(self.frame_start, self.fps, frame)
     }
 
-    /// The characters, one per instance.
-    pub fn len(&self) -> usize {
-        self.members.len()
-    }
-
-    /// Always false: a crowd has at least its one character.
-    pub fn is_empty(&self) -> bool {
-        self.members.is_empty()
-    }
-
-    /// Instance `k`'s hair simulation.
-    pub fn member(&self, k: usize) -> &HairSimulation {
-        &self.members[k].hair
-    }
-
-    /// The first instance's character (the single character of a shot
-    /// without a crowd).
-    pub fn character(&self) -> &Character {
-        self.members[0].hair.character()
-    }
-
     /// Steps every character's hair to shot time `time` (each on its own
     /// clock, in parallel) and returns every strand there, instance by
-    /// instance. A failure names the first failing instance in order.
+    /// instance. A failure names the first failing instance in order. A
+    /// single character's frame is its simulation's own, uncopied.
     pub fn advance_to(&mut self, time: f32) -> Result<&HairFrame, HairError> {
+        if self.members.len() == 1 {
+            let one = &mut self.members[0];
+            return one.hair.advance_to(time + one.time_offset);
+        }
         let results: Vec<Result<(), HairError>> = self
             .members
             .par_iter_mut()
             .map(|m| m.hair.advance_to(time + m.time_offset).map(|_| ()))
             .collect();
-        let many = self.members.len() > 1;
         for (k, r) in results.into_iter().enumerate() {
-            r.map_err(|e| match many {
-                true => HairError::Instance {
-                    instance: k + 1,
-                    source: Box::new(e),
-                },
-                false => e,
+            r.map_err(|e| HairError::Instance {
+                instance: k + 1,
+                source: Box::new(e),
             })?;
         }
         self.gather();
         Ok(&self.frame)
     }
 
-    /// The frame held: every member's strands, at the first member's time
-    /// on the shot's clock (a single character's frame as it is).
+    /// The crowd's frame: every member's strands, at the first member's
+    /// time on the shot's clock.
     fn gather(&mut self) {
-        if let [one] = &self.members[..] {
-            self.frame = one.hair.frame();
-            return;
-        }
         self.frame.strands.clear();
         for (k, m) in self.members.iter().enumerate() {
             let f = m.hair.frame();

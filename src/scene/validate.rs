@@ -316,11 +316,11 @@ impl Scene {
         character: &Character,
         reach: f32,
     ) -> Result<(), (&'static str, String)> {
-        let p = &self.pyro;
-        let instances = self.crowd.instances().map_err(|e| ("crowd.instances", e))?;
         if !self.crowd.is_crowd() {
             return Ok(());
         }
+        let p = &self.pyro;
+        let instances = self.crowd.instances().map_err(|e| ("crowd.instances", e))?;
         for (k, i) in instances.iter().enumerate() {
             let placed = character.clone().with_placement(i.placement);
             let head = placed.pose(i.time_offset).point(self.character.head_centre);

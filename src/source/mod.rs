@@ -68,7 +68,11 @@ pub struct FuelSource {
 impl FuelSource {
     /// A source with no tiles (no strands) on the lattice of `transform`.
     pub fn empty(transform: Transform) -> Self {
-        let topo = Topology::new(transform);
+        Self::zeros(Topology::new(transform))
+    }
+
+    /// Every field zero over `topo`.
+    fn zeros(topo: Topology) -> Self {
         Self {
             fuel: Field::new(&topo, 0.0),
             temperature: Field::new(&topo, 0.0),
@@ -128,14 +132,7 @@ impl FuelSourceBuilder {
         let tiles = aa_capsule::rasterize(&self.cylinders, transform, &mut self.bins, noise);
         let mut topo = Topology::new(transform);
         topo.insert_tiles_masked(tiles.iter().map(|t| (t.tile, t.mask)));
-        let mut out = FuelSource {
-            fuel: Field::new(&topo, 0.0),
-            temperature: Field::new(&topo, 0.0),
-            density: Field::new(&topo, 0.0),
-            vel: Field::new(&topo, Vec3::ZERO),
-            emission: Field::new(&topo, 0.0),
-            topo,
-        };
+        let mut out = FuelSource::zeros(topo);
         for t in &tiles {
             let s = out.topo.slot(t.tile).expect("tile was just inserted");
             for (o, &e) in t.emission.iter().enumerate() {
