@@ -44,13 +44,14 @@ use serde::Serialize;
 
 use crate::grid::Transform;
 use crate::hair::{write_hair_frame, HairError};
-use crate::io::vdb::{self, FileOptions, VdbError};
+use crate::io::vdb::{self, FileOptions, MetaValue, VdbError};
 use crate::io::write_behind::{WriteBehind, Written};
 use crate::progress::{Progress, ProgressMode};
 use crate::pyro::{self, PyroError, PyroSolver};
 use crate::render::{self, RenderError};
 use crate::scene::Scene;
 
+pub mod crowd_parts;
 mod frame_check;
 mod frame_outputs;
 mod hair_side;
@@ -381,9 +382,11 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                         // The start frame is the initial state at t = 0: the fire
                         // has not been stepped (it is empty); every later frame
                         // steps it one frame, from the previous frame's time to its own.
+                        let mut part_tiles = Vec::new();
                         let report = if let Some(built) = fire.procedural {
                             // Procedural fire: the frame's state is built, not stepped.
                             state = built.state;
+                            part_tiles = built.tiles;
                             line.procedural = Some(built.report);
                             solver.state_report(&state, frame)
                         } else if frame == o.frame_start {
@@ -416,19 +419,31 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                         line.score = Some(frame_score(scene, &state, &vel, &inputs.hair));
                         line.score_seconds = score_clock.elapsed().as_secs_f64();
                         let vel_within = vel_clip_masks(scene, &state);
-                        let grids = cache_grids(
-                            scene,
-                            &state,
-                            &vel,
-                            vel_within.as_deref(),
-                            &fire.control,
-                            &fire.fuel,
-                        );
-                        let path = out.join(o.frame_file(frame));
                         let mut options = FileOptions::new(frame, o.fps, &hash);
                         options.compression = o.compression;
+                        // A part of a crowd keeps what the merge needs.
+                        let part = (scene.crowd.is_part())
+                            .then(|| crowd_parts::PartFlow::new(&state, &part_tiles));
+                        let grids = match &part {
+                            Some(flow) => {
+                                let label = crowd_parts::part_label(scene);
+                                let meta = (crowd_parts::PART_META.into(), MetaValue::Str(label));
+                                options.metadata.push(meta);
+                                crowd_parts::part_grids(&state, flow)
+                            }
+                            None => cache_grids(
+                                scene,
+                                &state,
+                                &vel,
+                                vel_within.as_deref(),
+                                &fire.control,
+                                &fire.fuel,
+                            ),
+                        };
+                        let path = out.join(o.frame_file(frame));
                         let file = vdb::prepare(&path, &grids, &options)?;
                         drop(grids);
+                        drop(part);
                         let checkpoint_clock = Instant::now();
                         let checkpoint = match inputs.hair_state {
                             Some(h) if checkpointer.due(frame) => {

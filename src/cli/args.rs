@@ -179,6 +179,25 @@ pub enum Command {
         #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Merge the parts of a procedural crowd, each run apart, into the whole crowd's caches.
+    ///
+    /// A part is a simulate folder of the crowd's scene with crowd.only = [first, last] (rows
+    /// from 1) in procedural mode: its caches hold density, temperature and heat as drawn and
+    /// the flow with its weight and instance (part_vel, part_weight, part_owner). Given every
+    /// part, each covering the rows after the one before, the merge writes OUT/<name>.<frame>.vdb
+    /// for every frame of the shot, bit for bit the cache one run of the whole crowd writes
+    /// (each field the largest, each voxel's flow its strongest instance's, then the grids,
+    /// clip and half floats of [output]), and OUT/<name>.scene.toml, the whole crowd's scene.
+    /// The parts' hair files stay in their folders. Parts that are not of one scene, overlap,
+    /// leave rows out or miss a frame are refused (exit 2).
+    Merge {
+        /// The parts' folders, in any order.
+        #[arg(required = true, value_name = "PART_DIR")]
+        parts: Vec<PathBuf>,
+        /// Folder of the merged caches.
+        #[arg(long, short, value_name = "DIR")]
+        out: PathBuf,
+    },
     /// Write the shot of a cache folder as a USD stage, DIR/<name>.usda.
     ///
     /// The stage (Y up, metres, time code = frame) holds the fire as a Volume with one

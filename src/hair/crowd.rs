@@ -61,6 +61,10 @@ parameters! {
         instances: Vec<Vec<f32>> = Vec::new(), "m, m, deg, s, -";
         /// Scale of every instance's x and z: 2 spreads the crowd over four times the area.
         spread: f32 = 1.0, "", 0.0 => 100.0;
+        /// `[first, last]`: run only the instances in rows `first` to `last` (from 1), a part of
+        /// the crowd that `firehair merge` joins with the other parts (procedural mode: their
+        /// fire is independent). Their caches hold the sums the merge needs. Empty: every row.
+        only: Vec<u32> = Vec::new(), "rows";
     }
 }
 
@@ -113,6 +117,48 @@ impl CrowdParameters {
     /// Every row checked ([`Self::check_row`]).
     pub fn check(&self) -> Result<(), String> {
         (self.instances.iter().enumerate()).try_for_each(|(i, r)| Self::check_row(r, i))
+    }
+
+    /// `only` checked against the rows: empty, or `[first, last]` with
+    /// 1 ≤ first ≤ last ≤ the number of rows.
+    pub fn check_only(&self) -> Result<(), String> {
+        let n = self.instances.len();
+        match self.only[..] {
+            [] => Ok(()),
+            _ if n == 0 => {
+                Err("needs crowd.instances: a part of a crowd is some of its rows".into())
+            }
+            [first, last] if 1 <= first && first <= last && last as usize <= n => Ok(()),
+            [first, last] => Err(format!(
+                "[{first}, {last}] is not a range of the rows (allowed: 1 <= first <= last <= {n})"
+            )),
+            _ => Err(format!(
+                "needs 2 numbers [first, last], found {} (allowed: rows 1 to {n})",
+                self.only.len()
+            )),
+        }
+    }
+
+    /// Whether this run is a part of a crowd (`only` set).
+    pub fn is_part(&self) -> bool {
+        !self.only.is_empty()
+    }
+
+    /// The instances this run simulates, with their index in the rows
+    /// (from 0): every one, or those `only` names.
+    pub fn selected(&self) -> Result<Vec<(u32, Instance)>, String> {
+        self.check_only()?;
+        let all = self.instances()?;
+        let range = match self.only[..] {
+            [first, last] => (first - 1) as usize..last as usize,
+            _ => 0..all.len(),
+        };
+        Ok(all
+            .into_iter()
+            .enumerate()
+            .filter(|(k, _)| range.contains(k))
+            .map(|(k, i)| (k as u32, i))
+            .collect())
     }
 
     /// Whether the shot is a crowd (any row), not the single character.
@@ -176,9 +222,9 @@ pub fn characters_at_frames(
         refuse_shot(&sections)?;
     }
     crowd
-        .instances()?
+        .selected()?
         .iter()
-        .map(|i| {
+        .map(|(_, i)| {
             let c = CharacterAtFrames::new(HairSections {
                 placement: i.placement,
                 ..sections
@@ -193,6 +239,8 @@ pub fn characters_at_frames(
 struct Member {
     hair: HairSimulation,
     time_offset: f32,
+    /// Its row in `crowd.instances` (from 0).
+    index: u32,
 }
 
 /// The hair of every character of a shot, stepped together.
@@ -204,6 +252,10 @@ pub struct Crowd {
     /// With several characters, their strands together (one character's
     /// frame is its simulation's).
     frame: HairFrame,
+    /// Whether the shot lists instances (a crowd, or a part of one, even of
+    /// one row): its frame then takes the shot's time, whatever the
+    /// members' clocks.
+    rows: bool,
 }
 
 impl Crowd {
@@ -218,7 +270,7 @@ impl Crowd {
         crowd: &CrowdParameters,
         states: Vec<HairCheckpoint>,
     ) -> Result<Self, HairError> {
-        let n = crowd.instances().map_err(HairError::Setup)?.len();
+        let n = crowd.selected().map_err(HairError::Setup)?.len();
         if states.len() != n {
             return Err(HairError::Setup(format!(
                 "the checkpoint holds {} characters' hair, the scene has {n}",
@@ -242,7 +294,7 @@ impl Crowd {
             refuse_shot(&sections).map_err(HairError::Setup)?;
         }
         let mut members = Vec::new();
-        for instance in crowd.instances().map_err(HairError::Setup)? {
+        for (index, instance) in crowd.selected().map_err(HairError::Setup)? {
             let groom = groom_of(sections.groom, &instance);
             let hair = make(HairSections {
                 groom: &groom,
@@ -252,6 +304,7 @@ impl Crowd {
             members.push(Member {
                 hair,
                 time_offset: instance.time_offset,
+                index,
             });
         }
         Ok(Self {
@@ -259,6 +312,7 @@ impl Crowd {
             frame_start: sections.frame_start,
             fps: sections.fps,
             frame: HairFrame::default(),
+            rows: crowd.is_crowd(),
         })
     }
 
@@ -269,10 +323,12 @@ impl Crowd {
 
     /// Steps every character's hair to shot time `time` (each on its own
     /// clock, in parallel) and returns every strand there, instance by
-    /// instance. A failure names the first failing instance in order. A
-    /// single character's frame is its simulation's own, uncopied.
+    /// instance, at time `time`: exactly, so every part of a crowd draws its
+    /// fire at the same instant. A failure names the first failing instance
+    /// in order. The single character's frame is its simulation's own,
+    /// uncopied.
     pub fn advance_to(&mut self, time: f32) -> Result<&HairFrame, HairError> {
-        if self.members.len() == 1 {
+        if !self.rows && self.members.len() == 1 {
             let one = &mut self.members[0];
             return one.hair.advance_to(time + one.time_offset);
         }
@@ -283,25 +339,29 @@ impl Crowd {
             .collect();
         for (k, r) in results.into_iter().enumerate() {
             r.map_err(|e| HairError::Instance {
-                instance: k + 1,
+                instance: self.members[k].index as usize + 1,
                 source: Box::new(e),
             })?;
         }
-        self.gather();
+        self.gather(time);
         Ok(&self.frame)
     }
 
-    /// The crowd's frame: every member's strands, at the first member's
-    /// time on the shot's clock.
-    fn gather(&mut self) {
+    /// The crowd's frame at shot time `time`: every member's strands.
+    fn gather(&mut self, time: f32) {
         self.frame.strands.clear();
-        for (k, m) in self.members.iter().enumerate() {
-            let f = m.hair.frame();
-            if k == 0 {
-                self.frame.time = f.time - m.time_offset;
-            }
-            self.frame.strands.extend(f.strands);
+        self.frame.time = time;
+        for m in &self.members {
+            self.frame.strands.extend(m.hair.frame().strands);
         }
+    }
+
+    /// Whose strands the frame holds, in its order: each member's row in
+    /// `crowd.instances` (from 0) and its number of strands.
+    pub fn layout(&self) -> Vec<(u32, usize)> {
+        (self.members.iter())
+            .map(|m| (m.index, m.hair.strand_count()))
+            .collect()
     }
 
     /// Every character's colliders at shot time `t`, instance by instance.

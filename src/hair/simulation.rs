@@ -405,6 +405,11 @@ impl HairSimulation {
         self.steps_done as f64 * self.h
     }
 
+    /// Strands in the current state.
+    pub fn strand_count(&self) -> usize {
+        self.frame.strands.len()
+    }
+
     /// The current state.
     pub fn frame(&self) -> HairFrame {
         self.frame.clone()

@@ -116,11 +116,13 @@ struct Builders {
 
 impl Builders {
     /// The fire side's inputs of the strands `strands` at time `t` (the
-    /// colliders are the caller's).
+    /// colliders are the caller's); `layout` says whose strands they are
+    /// ([`Crowd::layout`]).
     fn build(
         &mut self,
         scene: &Scene,
         strands: &HairFrame,
+        layout: &[(u32, usize)],
         transform: Transform,
         t: f32,
     ) -> FireInputs {
@@ -143,8 +145,9 @@ impl Builders {
                 false => pyro_sources(scene, &control, &fuel),
                 true => Sources::empty(transform),
             },
-            procedural: procedural
-                .then(|| self.procedural.build(strands, &scene.procedural, transform)),
+            procedural: procedural.then(|| {
+                (self.procedural).build_crowd(strands, layout, &scene.procedural, transform)
+            }),
             colliders: Vec::new(),
             control,
             fuel,
@@ -192,7 +195,8 @@ pub(super) fn hair_side(
             let clock = Instant::now();
             let strands = hair.advance_to(t)?.clone();
             let hair_seconds = clock.elapsed().as_secs_f64();
-            let fire = (!hair_only).then(|| builders.build(scene, &strands, transform, t));
+            let layout = hair.layout();
+            let fire = (!hair_only).then(|| builders.build(scene, &strands, &layout, transform, t));
             let fire = fire.map(|mut f| {
                 f.colliders = hair.colliders(t);
                 f

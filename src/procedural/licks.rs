@@ -105,6 +105,7 @@ pub fn strand_licks(
             vb: vel,
             strength: f * f,
             noise: noise_id(p.seed ^ LICK_SALT, index, n as usize),
+            instance: 0,
         });
     }
 }

@@ -57,6 +57,7 @@ use crate::hair::strand::HairFrame;
 use crate::pyro::PyroState;
 use crate::tools::tile_bins::TileBins;
 use pieces::{AlongStrand, Piece};
+use rasterize::FireTile;
 
 /// What one procedural frame did (the run log's `procedural`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
@@ -78,9 +79,17 @@ pub struct ProceduralReport {
 pub struct ProceduralFire {
     /// The fire, in the simulation's state layout.
     pub state: PyroState,
+    /// The tiles it was made from, with the flow's weights and instances
+    /// (what a part of a crowd keeps for the merge).
+    pub tiles: Vec<FireTile>,
     /// What the build did.
     pub report: ProceduralReport,
 }
+
+/// Noise ids a crowd instance's strands take: instance `k`'s strand `j` is
+/// `k · STRAND_IDS_PER_INSTANCE + j` (as many as `groom.strands` allows),
+/// so a part of a crowd draws the noise the whole crowd does.
+pub const STRAND_IDS_PER_INSTANCE: usize = 10_000;
 
 /// Builds procedural fire, owning the scratch memory reused between calls.
 #[derive(Debug, Default)]
@@ -96,75 +105,123 @@ impl ProceduralBuilder {
         Self::default()
     }
 
-    /// The fire of `frame`'s strands at the frame's time on the lattice of
-    /// `transform`. Degenerate strands contribute nothing.
+    /// The fire of `frame`'s strands (one character's) at the frame's time
+    /// on the lattice of `transform`. Degenerate strands contribute nothing.
     pub fn build(
         &mut self,
         frame: &HairFrame,
         p: &ProceduralParameters,
         transform: Transform,
     ) -> ProceduralFire {
+        self.build_crowd(frame, &[(0, frame.strands.len())], p, transform)
+    }
+
+    /// The fire of a crowd's frame: `layout` says whose strands `frame`
+    /// holds, in order (each instance's row from 0 and its strand count, as
+    /// [`crate::hair::crowd::Crowd::layout`] gives). Each instance's pieces
+    /// follow one another, tubes then licks.
+    pub fn build_crowd(
+        &mut self,
+        frame: &HairFrame,
+        layout: &[(u32, usize)],
+        p: &ProceduralParameters,
+        transform: Transform,
+    ) -> ProceduralFire {
         let clock = Instant::now();
         let time = frame.time;
-        self.per_strand
-            .resize_with(frame.strands.len(), Default::default);
+        let n = frame.strands.len();
+        // Each strand's instance and noise id.
+        let ids: Vec<(u32, usize)> = (layout.iter())
+            .flat_map(|&(k, count)| {
+                (0..count).map(move |j| (k, k as usize * STRAND_IDS_PER_INSTANCE + j))
+            })
+            .chain((layout.iter().map(|l| l.1).sum::<usize>()..n).map(|j| (0, j)))
+            .take(n)
+            .collect();
+        self.per_strand.resize_with(n, Default::default);
         self.per_strand
             .par_iter_mut()
-            .zip(frame.strands.par_iter().enumerate())
-            .for_each(|((along, tubes, licks), (i, s))| {
+            .zip(frame.strands.par_iter().zip(&ids))
+            .for_each(|((along, tubes, licks), (s, &(k, id)))| {
                 tubes.clear();
                 licks.clear();
-                pieces::strand_pieces(s, i, p, along, tubes);
-                licks::strand_licks(along, i, p, time, licks);
+                pieces::strand_pieces(s, id, p, along, tubes);
+                licks::strand_licks(along, id, p, time, licks);
+                for piece in tubes.iter_mut().chain(licks.iter_mut()) {
+                    piece.instance = k;
+                }
             });
         self.pieces.clear();
         let mut report = ProceduralReport::default();
-        for (_, tubes, _) in &self.per_strand[..frame.strands.len()] {
-            self.pieces.extend_from_slice(tubes);
-            report.pieces += tubes.len();
-        }
-        for (_, _, licks) in &self.per_strand[..frame.strands.len()] {
-            self.pieces.extend_from_slice(licks);
-            report.licks += licks.len();
+        let mut first = 0;
+        for &(_, count) in layout {
+            let strands = &self.per_strand[first..(first + count).min(n)];
+            for (_, tubes, _) in strands {
+                self.pieces.extend_from_slice(tubes);
+                report.pieces += tubes.len();
+            }
+            for (_, _, licks) in strands {
+                self.pieces.extend_from_slice(licks);
+                report.licks += licks.len();
+            }
+            first += count;
         }
         let tiles = rasterize::rasterize(&self.pieces, p, transform, time, &mut self.bins);
-        let mut state = PyroState::new(transform);
-        state.time = time;
-        state
-            .topo
-            .insert_tiles_masked(tiles.iter().map(|t| (t.tile, t.mask)));
-        let topo = &state.topo;
-        let fill = |f: &mut Field<f32>, of: &dyn Fn(&rasterize::FireTile) -> &[f32; 512]| {
-            *f = Field::new(topo, 0.0);
-            for t in &tiles {
-                let s = topo.slot(t.tile).expect("tile was just inserted");
-                f.tiles_mut()[s] = *of(t);
-            }
-        };
-        fill(&mut state.temperature, &|t| &t.temperature);
-        fill(&mut state.heat, &|t| &t.heat);
-        fill(&mut state.density, &|t| &t.density);
-        let mut flame = state.heat.clone();
-        for tile in flame.tiles_mut() {
-            for v in tile.iter_mut() {
-                *v *= p.flame;
-            }
-        }
-        state.flame = flame;
-        for f in [&mut state.fuel, &mut state.divergence, &mut state.pressure] {
-            *f = Field::new(topo, 0.0);
-        }
-        let mut centred = Field::new(topo, Vec3::ZERO);
-        for t in &tiles {
-            let s = topo.slot(t.tile).expect("tile was just inserted");
-            centred.tiles_mut()[s] = *t.vel;
-        }
-        state.vel = faces_from_centres(topo, &centred);
+        let state = state_from_tiles(&tiles, p, transform, time);
         report.active_tiles = state.topo.len();
         report.active_voxels = state.topo.active_voxels();
         report.seconds = clock.elapsed().as_secs_f64();
-        ProceduralFire { state, report }
+        ProceduralFire {
+            state,
+            tiles,
+            report,
+        }
     }
+}
+
+/// The simulation's state of procedural fire `tiles` at `time`:
+/// temperature, heat and density as drawn, `flame` = `flame` × heat, fuel,
+/// divergence and pressure 0, the velocity on the MAC faces
+/// ([`faces_from_centres`]). The merge of a crowd's parts calls it too.
+pub fn state_from_tiles(
+    tiles: &[FireTile],
+    p: &ProceduralParameters,
+    transform: Transform,
+    time: f32,
+) -> PyroState {
+    let mut state = PyroState::new(transform);
+    state.time = time;
+    state
+        .topo
+        .insert_tiles_masked(tiles.iter().map(|t| (t.tile, t.mask)));
+    let topo = &state.topo;
+    let fill = |f: &mut Field<f32>, of: &dyn Fn(&rasterize::FireTile) -> &[f32; 512]| {
+        *f = Field::new(topo, 0.0);
+        for t in tiles {
+            let s = topo.slot(t.tile).expect("tile was just inserted");
+            f.tiles_mut()[s] = *of(t);
+        }
+    };
+    fill(&mut state.temperature, &|t| &t.temperature);
+    fill(&mut state.heat, &|t| &t.heat);
+    fill(&mut state.density, &|t| &t.density);
+    let mut flame = state.heat.clone();
+    for tile in flame.tiles_mut() {
+        for v in tile.iter_mut() {
+            *v *= p.flame;
+        }
+    }
+    state.flame = flame;
+    for f in [&mut state.fuel, &mut state.divergence, &mut state.pressure] {
+        *f = Field::new(topo, 0.0);
+    }
+    let mut centred = Field::new(topo, Vec3::ZERO);
+    for t in tiles {
+        let s = topo.slot(t.tile).expect("tile was just inserted");
+        centred.tiles_mut()[s] = *t.vel;
+    }
+    state.vel = faces_from_centres(topo, &centred);
+    state
 }
 
 /// MAC face velocities from cell-centred ones: component `a` of voxel `ijk`

@@ -53,6 +53,9 @@ pub struct Piece {
     pub strength: f32,
     /// Its breakup noise.
     pub noise: NoiseId,
+    /// The crowd instance whose strand it is (its row, from 0): where
+    /// instances meet, a voxel's flow is the strongest one's.
+    pub instance: u32,
 }
 
 impl Piece {
@@ -161,6 +164,7 @@ pub fn strand_pieces(
             vb: fire_velocity(p, v1, tangent(k + 1), ub),
             strength: 1.0,
             noise: noise_id(p.seed, index, k * noises / n),
+            instance: 0,
         });
     }
 }

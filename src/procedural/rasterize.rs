@@ -31,6 +31,15 @@
 //! vel = Σ w_v·v(t₀) / Σ w_v                          (cell-centred)
 //! ```
 //!
+//! with the sums over one crowd instance's pieces ([`Piece::instance`]):
+//! where several instances reach a voxel, the one with the largest `Σ w_v`
+//! gives it its velocity (the lower row on a tie). The fields take the
+//! largest value and the flow its strongest instance's, so a voxel does not
+//! depend on how the instances are grouped: the parts of a crowd run apart
+//! merge into the whole bit for bit (`firehair merge`). Each tile keeps
+//! that `Σ w_v` ([`FireTile::weight`]) and its instance ([`FireTile::owner`])
+//! for the merge.
+//!
 //! A voxel is active where some piece reaches it (`Σ w_v > 0`), so every
 //! active voxel lies within its [`reach`] of a piece's axis, and a sample
 //! point displaced into a piece (at most 2·noise_amplitude) always comes
@@ -49,7 +58,7 @@
 //! let p = ProceduralParameters { noise_amplitude: 0.0, breakup: 0.0, ..Default::default() };
 //! let noise = NoiseId { offset: Vec3::ZERO, drift: Vec3::X };
 //! let piece = Piece { a: Vec3::ZERO, b: Vec3::X * 0.1, ra: 0.02, rb: 0.02, ua: 0.0, ub: 0.0,
-//!     va: Vec3::Y, vb: Vec3::Y, strength: 1.0, noise };
+//!     va: Vec3::Y, vb: Vec3::Y, strength: 1.0, noise, instance: 0 };
 //! let tiles = rasterize(&[piece], &p, Transform::new(0.01, Vec3::ZERO), 0.0, &mut TileBins::new());
 //! let hottest = tiles.iter().flat_map(|t| t.temperature.iter()).fold(0.0f32, |m, &v| m.max(v));
 //! // On the axis: temperature × temperature_ramp(0) × falloff(0).
@@ -70,6 +79,7 @@ use crate::tools::tile_bins::TileBins;
 const DISPLACEMENT_SALT: u64 = 0x6469_7370;
 
 /// One filled tile of the procedural fire.
+#[derive(Debug, Clone, PartialEq)]
 pub struct FireTile {
     /// Tile coordinate.
     pub tile: IVec3,
@@ -83,6 +93,54 @@ pub struct FireTile {
     pub density: Box<[f32; TILE_VOXELS]>,
     /// Cell-centred fire velocity (m/s).
     pub vel: Box<[Vec3; TILE_VOXELS]>,
+    /// `Σ w_v` of the instance that gives the velocity (0 outside `mask`).
+    pub weight: Box<[f32; TILE_VOXELS]>,
+    /// That instance (its row, from 0).
+    pub owner: Box<[u32; TILE_VOXELS]>,
+}
+
+impl FireTile {
+    /// An empty tile at `tile`.
+    pub fn empty(tile: IVec3) -> Self {
+        Self {
+            tile,
+            mask: Mask::EMPTY,
+            temperature: Box::new([0.0; TILE_VOXELS]),
+            heat: Box::new([0.0; TILE_VOXELS]),
+            density: Box::new([0.0; TILE_VOXELS]),
+            vel: Box::new([Vec3::ZERO; TILE_VOXELS]),
+            weight: Box::new([0.0; TILE_VOXELS]),
+            owner: Box::new([0; TILE_VOXELS]),
+        }
+    }
+
+    /// Voxel `o`'s flow from `instance`, of weight `w` and velocity `vel`,
+    /// if it is stronger than the one the voxel has (ties go to the lower
+    /// instance): the rule that makes the result independent of grouping.
+    #[inline]
+    pub fn offer_flow(&mut self, o: usize, w: f32, vel: Vec3, instance: u32) {
+        let (held, by) = (self.weight[o], self.owner[o]);
+        let stronger = w > held || (w == held && instance < by);
+        if w > 0.0 && (!self.mask.get(o) || stronger) {
+            self.mask.set(o, true);
+            self.weight[o] = w;
+            self.vel[o] = vel;
+            self.owner[o] = instance;
+        }
+    }
+
+    /// Takes `other` (the same tile) in: the largest of each field, the
+    /// stronger flow per voxel.
+    pub fn merge(&mut self, other: &FireTile) {
+        for o in 0..TILE_VOXELS {
+            self.temperature[o] = self.temperature[o].max(other.temperature[o]);
+            self.heat[o] = self.heat[o].max(other.heat[o]);
+            self.density[o] = self.density[o].max(other.density[o]);
+            if other.mask.get(o) {
+                self.offer_flow(o, other.weight[o], other.vel[o], other.owner[o]);
+            }
+        }
+    }
 }
 
 /// How far from a piece's axis it can reach a voxel centre (m): its largest
@@ -181,18 +239,18 @@ fn fill_tile(
         let q = (q + axis * (slid - along)) * p.breakup_frequency + c.noise.offset;
         (1.0 + 2.0 * p.breakup * fbm(q, bseed, 2)).max(0.0)
     };
-    let mut out = FireTile {
-        tile,
-        mask: Mask::EMPTY,
-        temperature: Box::new([0.0; TILE_VOXELS]),
-        heat: Box::new([0.0; TILE_VOXELS]),
-        density: Box::new([0.0; TILE_VOXELS]),
-        vel: Box::new([Vec3::ZERO; TILE_VOXELS]),
-    };
-    let mut wsum = [0.0f32; TILE_VOXELS]; // Σ w_v
+    let mut out = FireTile::empty(tile);
+    // Σ w_v and Σ w_v·v over the pieces of one instance so far.
+    let mut wsum = [0.0f32; TILE_VOXELS];
+    let mut vsum = [Vec3::ZERO; TILE_VOXELS];
+    let mut instance = items.first().map(|&i| pieces[i as usize].instance);
     let top = IVec3::splat(TILE_DIM - 1);
     for &i in items {
         let c = &pieces[i as usize];
+        if instance != Some(c.instance) {
+            offer_flows(&mut out, &mut wsum, &mut vsum, instance);
+            instance = Some(c.instance);
+        }
         let r = reach(c, p);
         let lo = transform.world_to_index(c.a.min(c.b) - Vec3::splat(r));
         let hi = transform.world_to_index(c.a.max(c.b) + Vec3::splat(r));
@@ -220,7 +278,7 @@ fn fill_tile(
                     }
                     let wv = (1.0 - s2) * (1.0 - s2) * c.strength;
                     wsum[o] += wv;
-                    out.vel[o] += c.va.lerp(c.vb, t0) * wv;
+                    vsum[o] += c.va.lerp(c.vb, t0) * wv;
                     // The fields, at the displaced sample point.
                     let q = sample_at(o, l);
                     let t = nearest(c, q);
@@ -244,11 +302,118 @@ fn fill_tile(
             }
         }
     }
-    for (o, &w) in wsum.iter().enumerate() {
+    offer_flows(&mut out, &mut wsum, &mut vsum, instance);
+    (!out.mask.is_empty()).then_some(out)
+}
+
+/// One instance's flow (its sums `wsum`, `vsum`, then cleared) offered to
+/// every voxel of `out`.
+fn offer_flows(
+    out: &mut FireTile,
+    wsum: &mut [f32; TILE_VOXELS],
+    vsum: &mut [Vec3; TILE_VOXELS],
+    instance: Option<u32>,
+) {
+    let Some(instance) = instance else { return };
+    for o in 0..TILE_VOXELS {
+        let w = std::mem::take(&mut wsum[o]);
+        let v = std::mem::take(&mut vsum[o]);
         if w > 0.0 {
-            out.mask.set(o, true);
-            out.vel[o] /= w;
+            out.offer_flow(o, w, v / w, instance);
         }
     }
-    (!out.mask.is_empty()).then_some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::source::cylinders::NoiseId;
+    use std::collections::BTreeMap;
+
+    /// Three instances' pieces crossing one another (voxels reached by
+    /// two or three of them), each instance's pieces together.
+    fn crossing() -> Vec<Piece> {
+        let mut out = Vec::new();
+        for k in 0..3u32 {
+            let turn = k as f32 * 0.9;
+            for j in 0..4 {
+                let a = Vec3::new(turn.cos(), 0.3 * j as f32, turn.sin()) * 0.04;
+                let b = a + Vec3::new(-turn.sin(), 1.0, turn.cos()) * 0.03;
+                out.push(Piece {
+                    a,
+                    b,
+                    ra: 0.015,
+                    rb: 0.01,
+                    ua: j as f32 / 4.0,
+                    ub: (j + 1) as f32 / 4.0,
+                    va: Vec3::new(k as f32, 1.0, 0.3),
+                    vb: Vec3::new(-(k as f32), 0.5, 0.1),
+                    strength: 1.0 - 0.2 * j as f32,
+                    noise: NoiseId {
+                        offset: Vec3::splat(k as f32 * 10.0 + j as f32),
+                        drift: Vec3::Y,
+                    },
+                    instance: k,
+                });
+            }
+        }
+        out
+    }
+
+    fn by_tile(tiles: Vec<FireTile>) -> BTreeMap<[i32; 3], FireTile> {
+        tiles.into_iter().map(|t| (t.tile.to_array(), t)).collect()
+    }
+
+    #[test]
+    fn any_grouping_of_the_instances_merges_into_the_whole_bit_for_bit() {
+        let p = ProceduralParameters::default();
+        let transform = Transform::new(0.004, Vec3::ZERO);
+        let pieces = crossing();
+        let whole = rasterize(&pieces, &p, transform, 0.3, &mut TileBins::new());
+        // The instances meet: some voxels are reached by more than one.
+        let reached = |k: u32| {
+            let own: Vec<Piece> = pieces.iter().copied().filter(|c| c.instance == k).collect();
+            by_tile(rasterize(&own, &p, transform, 0.3, &mut TileBins::new()))
+        };
+        let (a, b) = (reached(0), reached(1));
+        let shared = (a.iter())
+            .filter_map(|(c, t)| b.get(c).map(|u| (t, u)))
+            .map(|(t, u)| {
+                (0..TILE_VOXELS)
+                    .filter(|&o| t.mask.get(o) && u.mask.get(o))
+                    .count()
+            })
+            .sum::<usize>();
+        assert!(shared > 100, "{shared} voxels shared");
+        // Parts {0}, {1, 2}, and {2}, {0, 1} in either order of merging.
+        for parts in [
+            vec![vec![0], vec![1, 2]],
+            vec![vec![2], vec![0, 1]],
+            vec![vec![1], vec![2], vec![0]],
+        ] {
+            let mut merged: BTreeMap<[i32; 3], FireTile> = BTreeMap::new();
+            for part in &parts {
+                let own: Vec<Piece> = (pieces.iter().copied())
+                    .filter(|c| part.contains(&c.instance))
+                    .collect();
+                for t in rasterize(&own, &p, transform, 0.3, &mut TileBins::new()) {
+                    match merged.get_mut(&t.tile.to_array()) {
+                        Some(m) => m.merge(&t),
+                        None => {
+                            merged.insert(t.tile.to_array(), t);
+                        }
+                    }
+                }
+            }
+            let merged: Vec<FireTile> = merged.into_values().collect();
+            assert_eq!(merged.len(), whole.len(), "{parts:?}");
+            for (m, w) in merged.iter().zip(&whole) {
+                assert!(m == w, "{parts:?}: tile {} differs", w.tile);
+            }
+        }
+        // Each voxel's flow is its strongest instance's.
+        let owners: std::collections::BTreeSet<u32> =
+            whole.iter().flat_map(|t| t.owner.iter().copied()).collect();
+        assert_eq!(owners.len(), 3);
+    }
 }

@@ -136,6 +136,7 @@ impl Scene {
                 }
             }
             ("crowd", "instances") => self.crowd.check(),
+            ("crowd", "only") => self.crowd.check_only(),
             _ => Ok(()),
         }
     }
@@ -188,6 +189,11 @@ impl Scene {
         if self.crowd.is_crowd() {
             if let Err(e) = crate::hair::crowd::refuse_shot(&self.hair_sections()) {
                 fail("crowd.instances", e);
+            }
+        }
+        if self.crowd.is_part() {
+            if let Some(e) = self.refuse_part() {
+                fail("crowd.only", e);
             }
         }
         if let Err(e) = Camera::new(&self.render) {
@@ -309,6 +315,31 @@ impl Scene {
 }
 
 impl Scene {
+    /// Why this scene cannot run as a part of its crowd (`crowd.only`): only
+    /// a procedural crowd's instances are independent, and only its fire
+    /// grids can be merged.
+    fn refuse_part(&self) -> Option<String> {
+        use crate::io::output::CacheGrid;
+        if !self.procedural.enabled {
+            return Some(
+                "a part of a crowd is procedural (set procedural.enabled = true or pass \
+                 --procedural): simulated, the instances' fire is one flow and cannot be split"
+                    .into(),
+            );
+        }
+        let unmergeable = [CacheGrid::ControlVel, CacheGrid::FuelSource];
+        (self.output.grids.iter())
+            .find(|g| unmergeable.contains(g))
+            .map(|g| {
+                format!(
+                    "a part of a crowd cannot write the grid \"{}\": it is a weighted mean \
+                     over every instance's strands, which the merge cannot rebuild; leave it \
+                     out of output.grids",
+                    g.as_str()
+                )
+            })
+    }
+
     /// Every crowd instance's head within `reach` of the world box at the
     /// first frame (the single character is checked by the caller).
     fn check_crowd_in_box(
