@@ -43,25 +43,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             cli::inspect::print(&text).map_err(Failure::run)
         }
         Command::Simulate(args) => cli::simulate::run(args, cli.quiet),
-        Command::Merge { parts, out } => {
-            let report =
-                firehair::pipeline::crowd_parts::merge(&parts, &out).map_err(|e| {
-                    match e.is_input() {
-                        true => Failure::input(e),
-                        false => Failure::run(e),
-                    }
-                })?;
-            if !cli.quiet {
-                out::err_line!(
-                    "merged {} parts: {} frames in {} ({} active voxels in the last)",
-                    report.parts,
-                    report.frames,
-                    out.display(),
-                    report.active_voxels
-                );
-            }
-            Ok(())
-        }
+        Command::Merge { parts, out } => cli::merge::run(&parts, &out, cli.quiet),
         Command::Usd { dir, name } => {
             let scene = cli::usd::cache_scene(&dir, name.as_deref()).map_err(Failure::input)?;
             let report = firehair::usd::write_stage(&dir, &scene).map_err(|e| match e {

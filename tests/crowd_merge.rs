@@ -1,6 +1,7 @@
 //! A procedural crowd split into parts (`crowd.only`) and merged back
-//! (`firehair merge`): the merged caches are byte for byte the caches of
-//! one run of the whole crowd, where the instances' fire meets too; parts
+//! (`firehair merge`): the merged caches and hair files are byte for byte
+//! those of one run of the whole crowd, where the instances' fire meets
+//! too; parts
 //! that are not one crowd, and a part of a simulated crowd, are user errors.
 //!
 //! `cargo test --release --test crowd_merge`
@@ -14,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 use common::firehair;
 use firehair::io::vdb::{self, Leaves};
-use pipeline_common::vdbs;
+use pipeline_common::frame_files;
 
 fn scratch(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("firehair_merge_{tag}_{}", std::process::id()));
@@ -89,14 +90,12 @@ fn the_merged_parts_are_the_whole_crowds_caches_byte_for_byte() {
         merged.to_str().unwrap(),
     ]);
     ok(&o);
-    let (a, b) = (vdbs(&whole), vdbs(&merged));
-    assert_eq!(a.len(), 4);
-    assert_eq!(
-        a.iter().map(|x| &x.0).collect::<Vec<_>>(),
-        b.iter().map(|x| &x.0).collect::<Vec<_>>()
-    );
-    for ((name, x), (_, y)) in a.iter().zip(&b) {
-        assert!(x == y, "{name} differs from the whole crowd's");
+    // Every cache, hair OBJ and sidecar.
+    let (a, b) = (frame_files(&whole), frame_files(&merged));
+    assert_eq!(a.len(), 12);
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, bytes) in &a {
+        assert!(b[name] == *bytes, "{name} differs from the whole crowd's");
     }
     // The merged folder names the whole crowd's scene: it renders and
     // scores as a run does.

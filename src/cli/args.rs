@@ -187,8 +187,9 @@ pub enum Command {
     /// part, each covering the rows after the one before, the merge writes OUT/<name>.<frame>.vdb
     /// for every frame of the shot, bit for bit the cache one run of the whole crowd writes
     /// (each field the largest, each voxel's flow its strongest instance's, then the grids,
-    /// clip and half floats of [output]), and OUT/<name>.scene.toml, the whole crowd's scene.
-    /// The parts' hair files stay in their folders. Parts that are not of one scene, overlap,
+    /// clip and half floats of [output]), the parts' strands in row order as its hair files
+    /// OUT/<name>_hair.<frame>.obj and .json, and OUT/<name>.scene.toml, the whole crowd's scene:
+    /// render and score take the folder as a run's. Parts that are not of one scene, overlap,
     /// leave rows out or miss a frame are refused (exit 2).
     Merge {
         /// The parts' folders, in any order.

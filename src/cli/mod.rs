@@ -7,6 +7,7 @@ pub mod child;
 pub mod farm;
 pub mod frames;
 pub mod inspect;
+pub mod merge;
 pub mod out;
 pub mod render;
 pub mod score;

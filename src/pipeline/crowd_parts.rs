@@ -12,7 +12,8 @@
 //! field and, per voxel, the strongest instance's flow: the rule the whole
 //! crowd's rasterizer follows, so no sum is regrouped. It then writes each
 //! frame through the same steps a run does (the MAC faces, `flame`, the
-//! clip and the grids of `[output]`), with the whole crowd's scene hash.
+//! clip and the grids of `[output]`), with the whole crowd's scene hash,
+//! and the parts' strands, in row order, as the whole crowd's hair files.
 //!
 //! ```no_run
 //! use firehair::pipeline::crowd_parts::merge;
@@ -31,6 +32,8 @@ use glam::{IVec3, Vec3};
 use super::frame_outputs::{cache_grids, vel_clip_masks, write_scene};
 use crate::control::ControlField;
 use crate::grid::{Field, Mask, Transform, TILE_VOXELS};
+use crate::hair::frame_files::{obj_path, read_sidecar, read_strands, write_hair_frame};
+use crate::hair::{HairFrame, Strand};
 use crate::io::vdb::{self, FileOptions, GridToWrite, MetaValue, VdbError};
 use crate::io::vdb::{Leaf, Leaves, VdbFile, VdbGrid};
 use crate::procedural::rasterize::FireTile;
@@ -73,8 +76,10 @@ impl MergeError {
 }
 
 /// What a merge did.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct MergeReport {
+    /// The whole crowd's scene (the merged folder's).
+    pub scene: Scene,
     /// Parts joined.
     pub parts: usize,
     /// Frames written.
@@ -245,8 +250,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, MergeError> {
     let hash = format!("{:016x}", whole.hash());
     let transform = Transform::new(whole.pyro.voxel_size, Vec3::ZERO);
     let mut report = MergeReport {
+        scene: whole.clone(),
         parts: parts.len(),
-        ..Default::default()
+        frames: 0,
+        active_voxels: 0,
     };
     for frame in o.frame_start..=o.frame_end {
         let mut tiles = BTreeMap::new();
@@ -263,6 +270,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, MergeError> {
         }
         let tiles: Vec<FireTile> = tiles.into_values().collect();
         let time = frame_time(&whole, frame);
+        merge_hair(&parts, out, &o.name, frame, time)?;
         let state = state_from_tiles(&tiles, &whole.procedural, transform, time);
         let vel = state.cell_centred_vel();
         let within = vel_clip_masks(&whole, &state);
@@ -281,6 +289,52 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, MergeError> {
     let scene_path = out.join(format!("{}.scene.toml", o.name));
     write_scene(&whole, &scene_path).map_err(|e| write_err(&scene_path, e.to_string()))?;
     Ok(report)
+}
+
+/// Writes the strands of every part's hair files at `frame`, in row
+/// order, as the whole crowd's (its OBJ and sidecar, as a run writes them).
+fn merge_hair(
+    parts: &[Part],
+    out: &Path,
+    name: &str,
+    frame: u32,
+    time: f32,
+) -> Result<(), MergeError> {
+    let mut all = HairFrame {
+        time,
+        strands: Vec::new(),
+    };
+    for p in parts {
+        let obj = obj_path(&p.dir, name, frame);
+        let bad = |reason: String| MergeError::Cache {
+            path: obj.clone(),
+            reason,
+        };
+        let points =
+            read_strands(&obj).map_err(|e| bad(e.replace(&format!("{}: ", obj.display()), "")))?;
+        let side = read_sidecar(&obj)
+            .map_err(bad)?
+            .ok_or_else(|| bad("no sidecar (.json) beside it: not a run's hair".into()))?;
+        if side.radii.len() != points.len() {
+            return Err(bad(format!(
+                "{} strands, its sidecar {}",
+                points.len(),
+                side.radii.len()
+            )));
+        }
+        let strands = (points.into_iter().zip(side.radii).zip(side.velocities)).map(
+            |((points, radius), velocities)| Strand {
+                points,
+                velocities,
+                radius,
+            },
+        );
+        all.strands.extend(strands);
+    }
+    write_hair_frame(out, name, frame, &all).map_err(|e| MergeError::Write {
+        path: obj_path(out, name, frame),
+        reason: e.to_string(),
+    })
 }
 
 /// Shot time of `frame` (the start frame is 0), as the hair side takes it.
