@@ -170,6 +170,27 @@ fn parts_that_are_not_one_crowd_and_a_simulated_part_are_user_errors() {
         err.contains("crowd.only") && err.contains("procedural"),
         "{err}"
     );
+    // The farm refuses to split a simulated crowd, before it needs Slurm.
+    let farm_dir = dir.join("farm");
+    let o = firehair(&[
+        "farm",
+        "submit",
+        "--vary",
+        "procedural.seed=1,2",
+        "--parts",
+        "2",
+        "--set",
+        CROWD,
+        "--out",
+        farm_dir.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--parts 2: variant procedural.seed=1 is not procedural"),
+        "{err}"
+    );
+    assert!(!farm_dir.join("farm.json").exists());
     // Rows out of range name the key and the range.
     let o = run(&dir.join("bad"), &["--set", "crowd.only=[2, 5]"]);
     let err = String::from_utf8_lossy(&o.stderr);

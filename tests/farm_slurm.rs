@@ -261,3 +261,123 @@ fn a_task_stopped_by_sigterm_is_resumed_by_farm_retry_to_identical_caches() {
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&whole);
 }
+
+/// A procedural crowd split by instance (`--parts 2`): each variant's rows
+/// run as two tasks, a merge job per variant joins them before its renders.
+/// The first submission's tasks are all killed at frame 2; `farm retry`
+/// resumes the parts and runs the merges and renders, and every merged
+/// cache and hair file is byte for byte a single local run's of the whole
+/// crowd.
+#[test]
+fn a_crowd_split_by_instance_merges_on_the_cluster_to_the_single_runs_files() {
+    assert!(
+        slurm_answers(),
+        "no Slurm cluster answers `sinfo`: run .ci/slurm-up.sh first (CI's .ci/run starts it)"
+    );
+    let dir = work_dir("crowd");
+    let d = dir.to_str().unwrap();
+    let crowd =
+        "crowd.instances=[[-0.1, 0, 10, 0, 1], [0.1, 0, -5, 0.35, 2], [0, 0.2, 40, 0.7, 3]]";
+    let mut args = vec!["--quiet", "farm", "submit", "--vary", "procedural.seed=1,2"];
+    args.extend(["--parts", "2", "--out", d, "--frames", "1-3", "--render"]);
+    for s in [
+        crowd,
+        "procedural.enabled=true",
+        "groom.strands=6",
+        "render.width=160",
+        "render.height=120",
+    ] {
+        args.extend(["--set", s]);
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_firehair"))
+        .args(&args)
+        .env(firehair::pipeline::ABORT_AT, "pyro:2")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "submit: {}", text(&out.stderr));
+    let printed = text(&out.stdout);
+    let names: Vec<&str> = printed
+        .lines()
+        .map(|l| l.split(' ').next().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "simulate",
+            "merge-v0",
+            "merge-v1",
+            "render-v0",
+            "render-v1",
+            "sheet"
+        ],
+        "{printed}"
+    );
+    let farm: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("farm.json")).unwrap()).unwrap();
+    let jobs = farm["jobs"].as_array().unwrap();
+    let sim = jobs[0]["id"].as_str().unwrap();
+    assert_eq!(jobs[0]["tasks"].as_array().unwrap().len(), 4);
+    // Variant 1's merge waits for its two parts, its renders for the merge.
+    let after = |j: usize| -> Vec<String> {
+        (jobs[j]["after"].as_array().unwrap().iter())
+            .map(|a| a.as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(after(2), [format!("{sim}_2"), format!("{sim}_3")]);
+    assert_eq!(after(4), [format!("{}_0", jobs[2]["id"].as_str().unwrap())]);
+
+    let wait = firehair(&["--quiet", "farm", "wait", d]);
+    assert_eq!(wait.status.code(), Some(1), "{}", text(&wait.stderr));
+    let retry = firehair(&["farm", "retry", d]);
+    assert!(retry.status.success(), "retry: {}", text(&retry.stderr));
+    let again = text(&retry.stdout);
+    for name in [
+        "simulate",
+        "merge-v0",
+        "merge-v1",
+        "render-v0",
+        "render-v1",
+        "sheet",
+    ] {
+        assert!(again.contains(name), "{again}");
+    }
+    let wait = firehair(&["--quiet", "farm", "wait", d]);
+    assert!(wait.status.success(), "wait: {}", text(&wait.stderr));
+    assert!(is_png(&dir.join("wedge_sheet.png")));
+
+    for variant in ["procedural.seed-1", "procedural.seed-2"] {
+        let merged = dir.join(variant);
+        let local = dir.join(format!("{variant}-local"));
+        let scene = merged.join("firehair.scene.toml");
+        let o = firehair(&[
+            "--quiet",
+            "simulate",
+            scene.to_str().unwrap(),
+            "-o",
+            local.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let files = |d: &Path| -> Vec<(String, Vec<u8>)> {
+            let mut v: Vec<_> = std::fs::read_dir(d)
+                .unwrap()
+                .flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| [".vdb", ".obj", ".json"].iter().any(|x| n.ends_with(x)))
+                .map(|n| (n.clone(), std::fs::read(d.join(&n)).unwrap()))
+                .collect();
+            v.sort();
+            v
+        };
+        let (a, b) = (files(&local), files(&merged));
+        assert_eq!(a.len(), 9, "{variant}");
+        assert_eq!(
+            a.iter().map(|f| &f.0).collect::<Vec<_>>(),
+            b.iter().map(|f| &f.0).collect::<Vec<_>>()
+        );
+        for ((name, x), (_, y)) in a.iter().zip(&b) {
+            assert!(x == y, "{variant}/{name} differs from the single run's");
+        }
+        assert!(is_png(&merged.join("render/firehair.0003.png")));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

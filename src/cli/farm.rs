@@ -1,6 +1,9 @@
 //! `firehair farm submit|status|wait|retry`: a wedge ([`super::wedge`]) run
 //! as Slurm jobs ([`firehair::farm`]): a job array of simulations, per
 //! variant a render array after its simulation, and the sheet after all.
+//! With `--parts N` each variant's procedural crowd runs as N tasks of
+//! consecutive rows (`crowd.only`, in `VARIANT/parts/A-B/`), and a merge
+//! job per variant joins them into the variant's folder before its renders.
 //! Everything a job reads or writes is under DIR, which every node must see
 //! at the same path (a shared filesystem); logs go to `DIR/logs/`, batch
 //! scripts to `DIR/jobs/`, the record of jobs to `DIR/farm.json`.
@@ -69,6 +72,46 @@ pub struct SubmitArgs {
     /// Frames per render task.
     #[arg(long, default_value_t = 10)]
     pub chunk: u32,
+    /// Split each variant's crowd into N tasks of consecutive rows (crowd.only), merged per
+    /// variant (firehair merge) before its renders: a procedural crowd of at least N rows.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub parts: u32,
+}
+
+/// The rows of each variant's parts (`[(1, rows)]` each when not split).
+fn part_ranges(plan: &wedge::Plan, parts: u32) -> Result<Vec<Vec<(u32, u32)>>, Failure> {
+    plan.scenes
+        .iter()
+        .enumerate()
+        .map(|(k, scene)| {
+            let rows = scene.crowd.instances.len() as u32;
+            if parts <= 1 {
+                return Ok(vec![(1, rows.max(1))]);
+            }
+            let label = &plan.manifest.variants[k].label();
+            let why = if !scene.procedural.enabled {
+                Some("is not procedural (--set procedural.enabled=true)".to_string())
+            } else if rows < parts {
+                Some(format!("has {rows} crowd rows, fewer than the parts"))
+            } else if scene.crowd.is_part() {
+                Some("is already a part of a crowd (crowd.only)".to_string())
+            } else {
+                None
+            };
+            match why {
+                Some(why) => Err(input(format!(
+                    "--parts {parts}: variant {label} {why}; only a procedural crowd splits by \
+                     instance"
+                ))),
+                None => Ok(firehair::farm::crowd_ranges(rows, parts)),
+            }
+        })
+        .collect()
+}
+
+/// The folder of a part of rows `a..=b` of a variant in `folder`.
+fn part_folder(folder: &Path, (a, b): (u32, u32)) -> PathBuf {
+    folder.join("parts").join(format!("{a}-{b}"))
 }
 
 /// A failure and its exit code.
@@ -117,6 +160,8 @@ fn submit(mut args: SubmitArgs) -> Result<(), Failure> {
         args.wedge.scene = Some(absolute(s)?);
     }
     let plan = wedge::plan(&args.wedge).map_err(input)?;
+    let ranges = part_ranges(&plan, args.parts)?;
+    let parts = args.parts.max(1) as usize;
     slurm::available().map_err(input)?;
     let dir = args.wedge.out.clone();
     if FarmFile::path(&dir).exists() {
@@ -146,22 +191,54 @@ fn submit(mut args: SubmitArgs) -> Result<(), Failure> {
             cpus: args.cpus,
         },
         jobs: Vec::new(),
+        parts,
     };
-    let n = plan.folders.len();
     let with_exe = |rest: Vec<String>| std::iter::once(exe.clone()).chain(rest).collect();
-    let sims = (0..n)
-        .map(|k| {
+    let mut sims = Vec::new();
+    for (k, rows) in ranges.iter().enumerate() {
+        for &range in rows {
             // A resubmitted task continues from its last complete frame
             // (`--resume` starts over when there is no checkpoint yet).
             let mut a = wedge::simulate_args(&plan, k, false);
+            if parts > 1 {
+                let out = a.iter().position(|w| w == "--out").expect("--out") + 1;
+                a[out] = part_folder(&plan.folders[k], range).display().to_string();
+                a.extend([
+                    "--set".into(),
+                    format!("crowd.only=[{}, {}]", range.0, range.1),
+                ]);
+            }
             a.push("--resume".into());
-            with_exe(a)
-        })
-        .collect();
+            sims.push(with_exe(a));
+        }
+    }
     let sim = Job::new("simulate", JobKind::Simulate, None, sims, &logs);
     let outcome = (|| {
         let sim = submit_job(&mut farm, &dir, sim, None, Vec::new())?;
         let mut all = vec![sim.id.clone()];
+        // What each variant's renders wait for: its simulation, or its merge.
+        let mut done: Vec<String> = (0..plan.folders.len()).map(|k| sim.task_id(k)).collect();
+        if parts > 1 {
+            for (k, rows) in ranges.iter().enumerate() {
+                let mut a = vec!["--quiet".to_string(), "merge".into()];
+                a.extend(
+                    rows.iter()
+                        .map(|&r| part_folder(&plan.folders[k], r).display().to_string()),
+                );
+                a.extend(["--out".into(), plan.folders[k].display().to_string()]);
+                let job = Job::new(
+                    &format!("merge-v{k}"),
+                    JobKind::Merge,
+                    Some(k),
+                    vec![with_exe(a)],
+                    &logs,
+                );
+                let after = (0..parts).map(|p| sim.task_id(k * parts + p)).collect();
+                let job = submit_job(&mut farm, &dir, job, None, after)?;
+                done[k] = job.task_id(0);
+                all.push(job.id);
+            }
+        }
         if args.wedge.render {
             let (first, last) = plan.manifest.frames;
             for (k, folder) in plan.folders.iter().enumerate() {
@@ -185,7 +262,7 @@ fn submit(mut args: SubmitArgs) -> Result<(), Failure> {
                     chunks,
                     &logs,
                 );
-                let job = submit_job(&mut farm, &dir, job, None, vec![sim.task_id(k)])?;
+                let job = submit_job(&mut farm, &dir, job, None, vec![done[k].clone()])?;
                 all.push(job.id);
             }
         }
@@ -260,8 +337,15 @@ fn rows(farm: &FarmFile) -> Vec<Row> {
 
 fn describe(farm: &FarmFile, r: &Row) -> String {
     let j = &farm.jobs[r.job];
+    let parts = farm.parts.max(1);
     let what = match (j.kind, j.variant) {
+        (JobKind::Simulate, _) if parts > 1 => format!(
+            "{} part {} of {parts}",
+            farm.variants[r.task / parts],
+            r.task % parts + 1
+        ),
         (JobKind::Simulate, _) => farm.variants[r.task].clone(),
+        (JobKind::Merge, Some(v)) => format!("{} merge of {parts} parts", farm.variants[v]),
         (JobKind::Render, Some(v)) => {
             format!("{} frames {}", farm.variants[v], j.commands[r.task][5])
         }
@@ -350,12 +434,27 @@ fn retry(dir: &Path) -> Result<(), Failure> {
             .collect()
     };
     let latest = |name: &str| farm.jobs.iter().rev().find(|j| j.name == name).cloned();
+    let parts = farm.parts.max(1);
     let sims = failed("simulate");
+    // A variant whose simulation (any of its parts) runs again.
+    let sim_failed = |v: usize| sims.iter().any(|&t| t / parts == v);
+    let variants = farm.folders.len();
+    let merges: Vec<(Job, Vec<usize>)> = (0..variants)
+        .filter_map(|v| latest(&format!("merge-v{v}")).map(|j| (j, v)))
+        .map(|(j, v)| {
+            let tasks = match sim_failed(v) {
+                true => vec![0],
+                false => failed(&j.name),
+            };
+            (j, tasks)
+        })
+        .collect();
+    let remerged = |v: usize| (merges.iter()).any(|(j, t)| j.variant == Some(v) && !t.is_empty());
     let sheet_failed = !failed("sheet").is_empty();
-    let renders: Vec<(Job, Vec<usize>)> = (0..farm.folders.len())
+    let renders: Vec<(Job, Vec<usize>)> = (0..variants)
         .filter_map(|v| latest(&format!("render-v{v}")).map(|j| (j, v)))
         .map(|(j, v)| {
-            let tasks = match sims.contains(&v) {
+            let tasks = match (parts == 1 && sim_failed(v)) || remerged(v) {
                 true => (0..j.commands.len()).collect(),
                 false => failed(&j.name),
             };
@@ -378,14 +477,37 @@ fn retry(dir: &Path) -> Result<(), Failure> {
             )?),
         };
         new_ids.extend(sim.iter().map(|s| s.id.clone()));
+        // What each variant's renders wait for, where it runs again.
+        let mut done: Vec<Option<String>> = (0..variants)
+            .map(|v| match (&sim, parts) {
+                (Some(s), 1) if sim_failed(v) => Some(s.task_id(v)),
+                _ => None,
+            })
+            .collect();
+        for (job, tasks) in merges {
+            let Some(v) = job.variant.filter(|_| !tasks.is_empty()) else {
+                continue;
+            };
+            let after = match &sim {
+                Some(s) => (sims.iter())
+                    .filter(|&&t| t / parts == v)
+                    .map(|&t| s.task_id(t))
+                    .collect(),
+                None => Vec::new(),
+            };
+            let job = submit_job(&mut farm, dir, job, Some(tasks), after)?;
+            done[v] = Some(job.task_id(0));
+            new_ids.push(job.id);
+        }
         for (job, tasks) in renders {
             if tasks.is_empty() {
                 continue;
             }
-            let after = match (&sim, job.variant) {
-                (Some(s), Some(v)) if sims.contains(&v) => vec![s.task_id(v)],
-                _ => Vec::new(),
-            };
+            let after = job
+                .variant
+                .and_then(|v| done[v].clone())
+                .into_iter()
+                .collect();
             new_ids.push(submit_job(&mut farm, dir, job, Some(tasks), after)?.id);
         }
         if sheet_failed || !new_ids.is_empty() {

@@ -10,9 +10,16 @@
 //! id, the tasks it ran, each task's command and log file. A retry appends
 //! jobs; a task's current job is the last one that ran it.
 //!
+//! A procedural crowd can be split by instance ([`FarmFile::parts`] > 1):
+//! the simulation array then has a task per part of each variant (task
+//! `k · parts + p` runs rows [`crowd_ranges`]`[p]` of variant `k` with
+//! `crowd.only`), and per variant a merge job joins its parts
+//! (`firehair merge`) before its renders.
+//!
 //! ```
-//! use firehair::farm::render_chunks;
+//! use firehair::farm::{crowd_ranges, render_chunks};
 //! assert_eq!(render_chunks(1, 5, 2), vec![(1, 2), (3, 4), (5, 5)]);
+//! assert_eq!(crowd_ranges(10, 3), vec![(1, 4), (5, 7), (8, 10)]);
 //! ```
 
 pub mod script;
@@ -25,8 +32,10 @@ use serde::{Deserialize, Serialize};
 /// What a job does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum JobKind {
-    /// One simulation per variant.
+    /// One simulation per variant (per part of it when a crowd is split).
     Simulate,
+    /// The merge of one variant's parts.
+    Merge,
     /// Chunks of one variant's frames.
     Render,
     /// The wedge sheet.
@@ -126,6 +135,13 @@ pub struct FarmFile {
     pub slurm: SlurmOptions,
     /// Submitted jobs, oldest first (retries appended).
     pub jobs: Vec<Job>,
+    /// Parts each variant's crowd is split into (1: not split).
+    #[serde(default = "one_part")]
+    pub parts: usize,
+}
+
+fn one_part() -> usize {
+    1
 }
 
 impl FarmFile {
@@ -158,6 +174,22 @@ impl FarmFile {
     }
 }
 
+/// Rows `1..=rows` of a crowd in `parts` runs of consecutive rows, as even
+/// as they go (the first ones one longer), inclusive, from 1.
+pub fn crowd_ranges(rows: u32, parts: u32) -> Vec<(u32, u32)> {
+    let parts = parts.clamp(1, rows.max(1));
+    let (each, extra) = (rows / parts, rows % parts);
+    let mut first = 1;
+    (0..parts)
+        .map(|p| {
+            let n = each + u32::from(p < extra);
+            let range = (first, first + n - 1);
+            first += n;
+            range
+        })
+        .collect()
+}
+
 /// Inclusive frame chunks of at most `size` frames covering `first..=last`.
 pub fn render_chunks(first: u32, last: u32, size: u32) -> Vec<(u32, u32)> {
     let size = size.max(1);
@@ -174,6 +206,21 @@ pub fn render_chunks(first: u32, last: u32, size: u32) -> Vec<(u32, u32)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn crowd_ranges_cover_the_rows_in_order() {
+        for rows in 1..30 {
+            for parts in 1..=rows {
+                let r = crowd_ranges(rows, parts);
+                assert_eq!(r.len(), parts as usize);
+                assert_eq!(r[0].0, 1);
+                assert_eq!(r[r.len() - 1].1, rows);
+                assert!(r.windows(2).all(|w| w[1].0 == w[0].1 + 1));
+                let sizes: Vec<u32> = r.iter().map(|(a, b)| b - a + 1).collect();
+                assert!(sizes.iter().max().unwrap() - sizes.iter().min().unwrap() <= 1);
+            }
+        }
+    }
 
     #[test]
     fn chunks_cover_the_range() {
@@ -197,6 +244,7 @@ mod tests {
             folders: vec![],
             slurm: SlurmOptions::default(),
             jobs: vec![sim, again],
+            parts: 1,
         };
         assert_eq!(f.current_tasks(), vec![(0, 0), (0, 2), (1, 1)]);
     }
