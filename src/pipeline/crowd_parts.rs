@@ -24,10 +24,12 @@
 //! assert_eq!(report.parts, 2);
 //! ```
 
+use std::collections::btree_map::Entry;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use glam::{IVec3, Vec3};
+use rayon::prelude::*;
 
 use super::frame_outputs::{cache_grids, vel_clip_masks, write_scene};
 use crate::control::ControlField;
@@ -255,40 +257,85 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, MergeError> {
         frames: 0,
         active_voxels: 0,
     };
+    // Every part's every frame is there before anything is written.
     for frame in o.frame_start..=o.frame_end {
-        let mut tiles = BTreeMap::new();
         for p in &parts {
             let path = p.dir.join(o.frame_file(frame));
-            for t in read_part_tiles(&path, &part_label(&p.scene), transform)? {
-                match tiles.entry(t.tile.to_array()) {
-                    std::collections::btree_map::Entry::Vacant(e) => {
-                        e.insert(t);
-                    }
-                    std::collections::btree_map::Entry::Occupied(mut e) => e.get_mut().merge(&t),
-                }
+            if !path.is_file() {
+                return Err(MergeError::Cache {
+                    path,
+                    reason: "missing: the part has not written this frame".into(),
+                });
             }
         }
-        let tiles: Vec<FireTile> = tiles.into_values().collect();
-        let time = frame_time(&whole, frame);
-        merge_hair(&parts, out, &o.name, frame, time)?;
-        let state = state_from_tiles(&tiles, &whole.procedural, transform, time);
-        let vel = state.cell_centred_vel();
-        let within = vel_clip_masks(&whole, &state);
-        let (control, fuel) = (ControlField::empty(transform), FuelSource::empty(transform));
-        let grids = cache_grids(&whole, &state, &vel, within.as_deref(), &control, &fuel);
-        let mut options = FileOptions::new(frame, o.fps, &hash);
-        options.compression = o.compression;
-        let path = out.join(o.frame_file(frame));
-        let file = vdb::prepare(&path, &grids, &options)?;
-        // As a run writes it: the same UUID, atomically, the folder synced.
-        super::resume::commit_cache(file, whole.hash(), frame)
-            .map_err(|e| write_err(&path, e.to_string()))?;
+    }
+    // Frames are independent: merged in parallel, the first failure in
+    // frame order reported.
+    let job = FrameJob {
+        parts: &parts,
+        whole: &whole,
+        out,
+        transform,
+        hash: &hash,
+    };
+    let frames: Vec<u32> = (o.frame_start..=o.frame_end).collect();
+    let merged: Vec<Result<u64, MergeError>> =
+        frames.par_iter().map(|&f| job.merge_frame(f)).collect();
+    for r in merged {
+        report.active_voxels = r?;
         report.frames += 1;
-        report.active_voxels = state.topo.active_voxels();
     }
     let scene_path = out.join(format!("{}.scene.toml", o.name));
     write_scene(&whole, &scene_path).map_err(|e| write_err(&scene_path, e.to_string()))?;
     Ok(report)
+}
+
+/// What merging one frame reads.
+struct FrameJob<'a> {
+    parts: &'a [Part],
+    whole: &'a Scene,
+    out: &'a Path,
+    transform: Transform,
+    hash: &'a str,
+}
+
+impl FrameJob<'_> {
+    /// Merges `frame` of every part into the whole crowd's cache and hair
+    /// files; returns its active voxels.
+    fn merge_frame(&self, frame: u32) -> Result<u64, MergeError> {
+        let (whole, transform) = (self.whole, self.transform);
+        let o = &whole.output;
+        let mut tiles = BTreeMap::new();
+        for p in self.parts {
+            let path = p.dir.join(o.frame_file(frame));
+            for t in read_part_tiles(&path, &part_label(&p.scene), transform)? {
+                match tiles.entry(t.tile.to_array()) {
+                    Entry::Vacant(e) => {
+                        e.insert(t);
+                    }
+                    Entry::Occupied(mut e) => e.get_mut().merge(&t),
+                }
+            }
+        }
+        let tiles: Vec<FireTile> = tiles.into_values().collect();
+        let time = frame_time(whole, frame);
+        merge_hair(self.parts, self.out, &o.name, frame, time)?;
+        let state = state_from_tiles(&tiles, &whole.procedural, transform, time);
+        let vel = state.cell_centred_vel();
+        let within = vel_clip_masks(whole, &state);
+        let (control, fuel) = (ControlField::empty(transform), FuelSource::empty(transform));
+        let grids = cache_grids(whole, &state, &vel, within.as_deref(), &control, &fuel);
+        let mut options = FileOptions::new(frame, o.fps, self.hash);
+        options.compression = o.compression;
+        let path = self.out.join(o.frame_file(frame));
+        let file = vdb::prepare(&path, &grids, &options)?;
+        // As a run writes it: the same UUID, atomically, the folder synced.
+        super::resume::commit_cache(file, whole.hash(), frame).map_err(|e| MergeError::Write {
+            path: path.clone(),
+            reason: e.to_string(),
+        })?;
+        Ok(state.topo.active_voxels())
+    }
 }
 
 /// Writes the strands of every part's hair files at `frame`, in row
