@@ -44,30 +44,32 @@ use serde::Serialize;
 
 use crate::grid::Transform;
 use crate::hair::{write_hair_frame, HairError};
-use crate::io::vdb::{self, FileOptions, MetaValue, VdbError};
+use crate::io::vdb::VdbError;
 use crate::io::write_behind::{WriteBehind, Written};
+use crate::procedural::rasterize::FireTile;
 use crate::progress::{Progress, ProgressMode};
-use crate::pyro::{self, PyroError, PyroSolver};
-use crate::render::{self, RenderError};
+use crate::pyro::{self, FrameReport, PyroError, PyroSolver, PyroState};
+use crate::render::RenderError;
 use crate::scene::Scene;
 
 pub mod crowd_parts;
 mod frame_check;
 mod frame_outputs;
 mod hair_side;
+pub mod part_cache;
 mod previous;
 mod resume;
 mod resume_point;
 mod run_log;
 
 pub use frame_outputs::render_cameras;
-use frame_outputs::{cache_grids, frame_score, preview_volume, vel_clip_masks, write_scene};
+use frame_outputs::{frame_score, write_scene, FrameCaches, FrameRenderer};
 pub use hair_side::pyro_sources;
-use hair_side::{hair_side, HairJob};
+use hair_side::{hair_side, FireInputs, HairJob};
 pub use resume::{program_version, ABORT_AT};
 pub use resume_point::{resume_point, ResumePoint};
 pub use run_log::memory_usage;
-use run_log::{emit_line, LogLine};
+use run_log::{LogLine, RunLog};
 
 /// How `simulate` runs.
 #[derive(Debug, Clone)]
@@ -185,6 +187,45 @@ impl PipelineError {
     }
 }
 
+/// One frame of the fire: the start frame is the initial state at t = 0
+/// (not stepped: it is empty); every later frame steps it one frame, `dt`,
+/// from the previous frame's time to its own, or builds it (procedural).
+struct FireStep {
+    start: bool,
+    frame: u32,
+    dt: f32,
+}
+
+impl FireStep {
+    /// The fire `state` at the end of the frame from its `fire` inputs: its
+    /// report and, procedural, the tiles it was built from (the build's
+    /// report goes in `line`). `None` when a signal stopped it part-way.
+    fn advance(
+        &self,
+        solver: &mut PyroSolver,
+        state: &mut PyroState,
+        fire: &mut FireInputs,
+        line: &mut LogLine,
+    ) -> Result<Option<(FrameReport, Vec<FireTile>)>, PipelineError> {
+        if let Some(built) = fire.procedural.take() {
+            // Procedural fire: the frame's state is built, not stepped.
+            *state = built.state;
+            line.procedural = Some(built.report);
+            return Ok(Some((solver.state_report(state, self.frame), built.tiles)));
+        }
+        if self.start {
+            return Ok(Some((solver.state_report(state, self.frame), Vec::new())));
+        }
+        let refs: Vec<&dyn pyro::Collider> = (fire.colliders.iter())
+            .map(|c| c as &dyn pyro::Collider)
+            .collect();
+        match solver.advance_frame(state, &fire.sources, &refs, self.frame, self.dt) {
+            Err(PyroError::Stopped { .. }) => Ok(None),
+            report => Ok(Some((report?, Vec::new()))),
+        }
+    }
+}
+
 /// The run was stopped by `signal`; `last_frame` is the last frame
 /// whose files are complete.
 fn interrupted(out: &Path, name: &str, signal: i32, last_frame: Option<u32>) -> PipelineError {
@@ -192,16 +233,6 @@ fn interrupted(out: &Path, name: &str, signal: i32, last_frame: Option<u32>) -> 
         signal,
         last_frame,
         checkpoint: crate::io::checkpoint::list(out, name).last().map(|c| c.0),
-    }
-}
-
-/// The cache bytes of the frame a write-behind job wrote, when that frame's
-/// files are complete: written, or written with only its checkpoint failing.
-fn files_written(done: &Result<Option<Written>, PipelineError>) -> Option<u64> {
-    match done {
-        Ok(w) => w.as_ref().map(|w| w.bytes),
-        Err(PipelineError::Checkpoint { cache_bytes, .. }) => Some(*cache_bytes),
-        Err(_) => None,
     }
 }
 
@@ -219,22 +250,10 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     let out = &opts.out;
     std::fs::create_dir_all(out)
         .map_err(|e| io_err(out, format!("cannot create the output folder: {e}")))?;
-    let render_dir = out.join("render");
-    if opts.render {
-        std::fs::create_dir_all(&render_dir).map_err(|e| io_err(&render_dir, e))?;
-    }
-    // The renders' camera: the scene's, or the shot's, at every frame.
-    let cameras = match opts.render {
-        true => render_cameras(scene)?,
-        false => render::shot_camera::FrameCameras::still(),
-    };
-    // A mesh head is drawn as its mesh, read and prepared once.
-    let head_mesh = match (opts.render, render::character::head_mesh_file(&scene.groom)) {
-        (true, Some(_)) => Some(
-            render::character::FigureAtFrames::new(scene.hair_sections(), &scene.crowd)
-                .map_err(HairError::Setup)?,
-        ),
-        _ => None,
+    // The renders' camera, figure and folder, made once.
+    let renderer = match opts.render {
+        true => Some(FrameRenderer::new(scene, out)?),
+        false => None,
     };
     let name = &scene.output.name;
     // One run per folder; what killed runs left half-written goes.
@@ -282,22 +301,21 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     // The folder's old log and scene are replaced only once set-up succeeded.
     write_scene(scene, &out.join(format!("{name}.scene.toml")))?;
     let log_path = out.join(format!("{name}.log.jsonl"));
-    let mut log = resume::open_log(&log_path, start_at.resumed_from)?;
+    let log = resume::open_log(&log_path, start_at.resumed_from)?;
     let checkpointer = resume::Checkpointer::new(scene, out, opts.hair_only);
     if start_at.resumed_from.is_none() {
         crate::io::checkpoint::remove_others(out, name, None);
     }
 
     let frames = (o.frame_end + 1).saturating_sub(first_frame);
-    let mut progress = Progress::new(opts.progress, frames as u64);
+    let mut run_log = RunLog::new(log, log_path, Progress::new(opts.progress, frames as u64));
     for n in &notes {
-        progress.log(n);
+        run_log.progress.log(n);
     }
-    let hash = format!("{:016x}", scene.hash());
     let scene_hash = scene.hash();
+    let caches = FrameCaches::new(scene, out);
 
     let mut solver = PyroSolver::new(&scene.pyro);
-    let mut summary = RunSummary::default();
     // The hair state of the last finished frame when it has no checkpoint
     // yet: written if a signal stops the run before the next frame.
     let mut unsaved: Option<(u32, Vec<u8>)> = None;
@@ -306,7 +324,6 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     // while the next frame simulates (their syncs never hold up the fire);
     // its log line follows when the files are on disk.
     let mut cache = WriteBehind::<PipelineError>::default();
-    let mut pending: Option<LogLine> = None;
     // The hair side runs one frame ahead on its own thread: hair, control
     // field and fuel source of frame f + 1 are built while the fire of frame
     // f simulates (they do not depend on the fire), filling the moments the
@@ -331,7 +348,7 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
             let signal = || crate::signals::pending().unwrap_or(crate::signals::SIGTERM);
             let stopped = 'frames: {
                 for frame in first_frame..=o.frame_end {
-                    if summary.frames > 0 {
+                    if run_log.summary.frames > 0 {
                         aside.discard();
                     }
                     if crate::signals::stop_requested() {
@@ -352,62 +369,27 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                     debug_assert_eq!(inputs.frame, frame);
                     let mut line = LogLine {
                         frame,
-                        seconds: 0.0,
                         hair_seconds: inputs.hair_seconds,
-                        control_seconds: 0.0,
-                        fuel_seconds: 0.0,
-                        cache_seconds: 0.0,
-                        render_seconds: 0.0,
-                        control_voxels: 0,
-                        fuel_voxels: 0,
-                        rss_bytes: 0,
-                        cache_bytes: 0,
-                        bytes_per_active_voxel: 0.0,
-                        score_seconds: 0.0,
-                        checkpoint_seconds: 0.0,
-                        pyro: None,
-                        procedural: None,
-                        score: None,
+                        ..Default::default()
                     };
-                    if let Some(fire) = inputs.fire {
+                    if let Some(mut fire) = inputs.fire {
                         line.control_seconds = fire.control_seconds;
                         line.fuel_seconds = fire.fuel_seconds;
                         line.control_voxels = fire.control.topo.active_voxels();
                         line.fuel_voxels = fire.fuel.topo.active_voxels();
-                        let refs: Vec<&dyn pyro::Collider> = fire
-                            .colliders
-                            .iter()
-                            .map(|c| c as &dyn pyro::Collider)
-                            .collect();
-                        // The start frame is the initial state at t = 0: the fire
-                        // has not been stepped (it is empty); every later frame
-                        // steps it one frame, from the previous frame's time to its own.
-                        let mut part_tiles = Vec::new();
-                        let report = if let Some(built) = fire.procedural {
-                            // Procedural fire: the frame's state is built, not stepped.
-                            state = built.state;
-                            part_tiles = built.tiles;
-                            line.procedural = Some(built.report);
-                            solver.state_report(&state, frame)
-                        } else if frame == o.frame_start {
-                            solver.state_report(&state, frame)
-                        } else {
-                            match solver.advance_frame(
-                                &mut state,
-                                &fire.sources,
-                                &refs,
-                                frame,
-                                frame_dt,
-                            ) {
-                                Err(PyroError::Stopped { .. }) => {
-                                    // The fire is part-way through this frame: the
-                                    // last frame's state is gone, so no checkpoint
-                                    // of it (resume goes back to the newest one).
-                                    unsaved = None;
-                                    break 'frames Some(signal());
-                                }
-                                report => report?,
-                            }
+                        let step = FireStep {
+                            start: frame == o.frame_start,
+                            frame,
+                            dt: frame_dt,
+                        };
+                        let Some((report, part_tiles)) =
+                            step.advance(&mut solver, &mut state, &mut fire, &mut line)?
+                        else {
+                            // The fire is part-way through this frame: the
+                            // last frame's state is gone, so no checkpoint
+                            // of it (resume goes back to the newest one).
+                            unsaved = None;
+                            break 'frames Some(signal());
                         };
                         drop(fire.sources);
                         resume::fault("pyro", frame);
@@ -418,32 +400,14 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                         let score_clock = Instant::now();
                         line.score = Some(frame_score(scene, &state, &vel, &inputs.hair));
                         line.score_seconds = score_clock.elapsed().as_secs_f64();
-                        let vel_within = vel_clip_masks(scene, &state);
-                        let mut options = FileOptions::new(frame, o.fps, &hash);
-                        options.compression = o.compression;
-                        // A part of a crowd keeps what the merge needs.
-                        let part = (scene.crowd.is_part())
-                            .then(|| crowd_parts::PartFlow::new(&state, &part_tiles));
-                        let grids = match &part {
-                            Some(flow) => {
-                                let label = crowd_parts::part_label(scene);
-                                let meta = (crowd_parts::PART_META.into(), MetaValue::Str(label));
-                                options.metadata.push(meta);
-                                crowd_parts::part_grids(&state, flow)
-                            }
-                            None => cache_grids(
-                                scene,
-                                &state,
-                                &vel,
-                                vel_within.as_deref(),
-                                &fire.control,
-                                &fire.fuel,
-                            ),
-                        };
-                        let path = out.join(o.frame_file(frame));
-                        let file = vdb::prepare(&path, &grids, &options)?;
-                        drop(grids);
-                        drop(part);
+                        let file = caches.prepare(
+                            frame,
+                            &state,
+                            &vel,
+                            &part_tiles,
+                            &fire.control,
+                            &fire.fuel,
+                        )?;
                         let checkpoint_clock = Instant::now();
                         let checkpoint = match inputs.hair_state {
                             Some(h) if checkpointer.due(frame) => {
@@ -479,60 +443,21 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                         // The previous frame's line follows once its files are
                         // complete; a failed job's error comes first.
                         let done = cache.submit_job(job);
-                        let logged = match (pending.take(), files_written(&done)) {
-                            (Some(prev), Some(bytes)) => emit_line(
-                                &mut log,
-                                &log_path,
-                                &mut progress,
-                                &mut summary,
-                                prev,
-                                bytes,
-                            ),
-                            _ => Ok(()),
-                        };
+                        let logged = run_log.release(&done, 0.0);
                         done?;
                         logged?;
                         line.cache_seconds = clock.elapsed().as_secs_f64()
                             - line.score_seconds
                             - line.checkpoint_seconds;
 
-                        if opts.render {
+                        if let Some(r) = &renderer {
                             let clock = Instant::now();
-                            // The character where the fire's colliders were this frame
-                            // (the colliders list the head first; a mesh head is the mesh).
-                            let mut figure = render::character::Figure {
-                                shapes: fire
-                                    .colliders
-                                    .iter()
-                                    .filter(|c| !c.is_body())
-                                    .map(|c| c.shape)
-                                    .collect(),
-                                heads: Vec::new(),
-                                body: fire.colliders.iter().find_map(|c| {
-                                    let b = c.surface.as_ref()?;
-                                    render::character::traced_body(
-                                        &b.surface.points(b.s),
-                                        b.surface.topology(),
-                                    )
-                                }),
-                            };
-                            if let Some(f) = &head_mesh {
-                                // The same poses, each head sphere drawn as the mesh.
-                                figure = f.figure(frame);
-                            }
-                            let volume = preview_volume(&state, &vel);
-                            let params = cameras.params_at(&scene.render, frame);
-                            let motion = cameras.motion_at(&scene.render, frame, o.fps)?;
-                            let img = render::render_with_figure_and_motion(
-                                &volume, &params, &figure, &motion,
-                            )?;
-                            let stem = format!("{name}.{frame:04}");
-                            render::cache::write_images(&img, &render_dir, &stem)?;
+                            r.render(scene, frame, &state, &vel, &fire.colliders)?;
                             line.render_seconds = clock.elapsed().as_secs_f64();
                         }
                         line.bytes_per_active_voxel = report.bytes_per_active_voxel;
-                        summary.max_active_voxels =
-                            summary.max_active_voxels.max(report.active_voxels);
+                        let most = &mut run_log.summary.max_active_voxels;
+                        *most = (*most).max(report.active_voxels);
                         line.pyro = Some(report);
                     } else {
                         let clock = Instant::now();
@@ -541,14 +466,15 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                     }
                     let (rss, peak) = memory_usage();
                     line.rss_bytes = rss;
+                    let summary = &mut run_log.summary;
                     summary.peak_rss_bytes = summary.peak_rss_bytes.max(peak);
                     line.seconds = frame_clock.elapsed().as_secs_f64();
                     frame_clock = Instant::now();
                     if line.pyro.is_some() {
                         // Logged once its cache file is on disk.
-                        pending = Some(line);
+                        run_log.hold(line);
                     } else {
-                        emit_line(&mut log, &log_path, &mut progress, &mut summary, line, 0)?;
+                        run_log.emit(line, 0)?;
                     }
                 }
                 None
@@ -560,16 +486,7 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                 // The fire is still at the end of `last`: save it once that
                 // frame's files are down.
                 let written = cache.wait();
-                if let (Some(prev), Some(bytes)) = (pending.take(), files_written(&written)) {
-                    emit_line(
-                        &mut log,
-                        &log_path,
-                        &mut progress,
-                        &mut summary,
-                        prev,
-                        bytes,
-                    )?;
-                }
+                run_log.release(&written, 0.0)?;
                 written?;
                 checkpointer.job(last, hair_state, &state).write()?;
             }
@@ -583,26 +500,13 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     // it are complete and logged, nothing is left half-written).
     let clock = Instant::now();
     let last = cache.wait();
-    if let Some(mut line) = pending.take() {
-        let wait = clock.elapsed().as_secs_f64();
-        line.cache_seconds += wait;
-        line.seconds += wait;
-        if let Some(bytes) = files_written(&last) {
-            emit_line(
-                &mut log,
-                &log_path,
-                &mut progress,
-                &mut summary,
-                line,
-                bytes,
-            )?;
-        }
-    }
+    run_log.release(&last, clock.elapsed().as_secs_f64())?;
+    let mut summary = run_log.summary;
     aside.settle(summary.frames > 0)?;
     let stopped = outcome?;
     last?;
     if let Some(signal) = stopped {
-        progress.clear();
+        run_log.progress.clear();
         let done = (summary.frames > 0).then(|| first_frame + summary.frames - 1);
         return Err(interrupted(
             out,
@@ -613,7 +517,7 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     }
     drop(lock);
     summary.seconds = start.elapsed().as_secs_f64();
-    progress.finish(&format!(
+    run_log.progress.finish(&format!(
         "simulated {} frame(s) in {:.1} s into {}; peak memory {:.0} MiB",
         summary.frames,
         summary.seconds,

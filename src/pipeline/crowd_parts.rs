@@ -4,7 +4,7 @@
 //! [`merge`] joins the parts' caches into the whole crowd's, frame by
 //! frame, bit for bit what one run of the whole crowd writes.
 //!
-//! A part's cache ([`part_grids`]) holds what the merge needs rather than
+//! A part's cache ([`super::part_cache`]) holds what the merge needs rather than
 //! what a renderer reads: `density`, `temperature` and `heat` as drawn (no
 //! clipping, full floats), the cell-centred flow `part_vel` with its weight
 //! `part_weight` and instance `part_owner` (see
@@ -31,21 +31,19 @@ use std::path::{Path, PathBuf};
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
-use super::frame_outputs::{cache_grids, vel_clip_masks, write_scene};
+use super::frame_outputs::{write_scene, FrameCaches};
+use super::part_cache::{part_label, PART_META};
+use super::PipelineError;
 use crate::control::ControlField;
-use crate::grid::{Field, Mask, Transform, TILE_VOXELS};
+use crate::grid::{Mask, Transform, TILE_VOXELS};
 use crate::hair::frame_files::{obj_path, read_sidecar, read_strands, write_hair_frame};
 use crate::hair::{HairFrame, Strand};
-use crate::io::vdb::{self, FileOptions, GridToWrite, MetaValue, VdbError};
+use crate::io::vdb::{self, MetaValue, VdbError};
 use crate::io::vdb::{Leaf, Leaves, VdbFile, VdbGrid};
 use crate::procedural::rasterize::FireTile;
 use crate::procedural::state_from_tiles;
-use crate::pyro::PyroState;
 use crate::scene::{Scene, SceneErrors};
 use crate::source::FuelSource;
-
-/// File metadata naming the part a cache is of: `"first-last of rows"`.
-pub const PART_META: &str = "firehair_crowd_part";
 
 /// Why parts cannot be merged.
 #[derive(Debug, thiserror::Error)]
@@ -88,56 +86,6 @@ pub struct MergeReport {
     pub frames: u32,
     /// Active voxels of the last frame.
     pub active_voxels: u64,
-}
-
-/// The flow of a part's fire on its state's tiles: cell-centred velocity,
-/// its weight and its instance (as a float: rows are far below 2²⁴).
-pub(super) struct PartFlow {
-    vel: Field<Vec3>,
-    weight: Field<f32>,
-    owner: Field<f32>,
-}
-
-impl PartFlow {
-    /// The flow of `tiles`, laid out on `state`'s tiles.
-    pub(super) fn new(state: &PyroState, tiles: &[FireTile]) -> Self {
-        let topo = &state.topo;
-        let mut flow = Self {
-            vel: Field::new(topo, Vec3::ZERO),
-            weight: Field::new(topo, 0.0),
-            owner: Field::new(topo, 0.0),
-        };
-        for t in tiles {
-            let s = topo.slot(t.tile).expect("the state's tile");
-            flow.vel.tiles_mut()[s] = *t.vel;
-            flow.weight.tiles_mut()[s] = *t.weight;
-            flow.owner.tiles_mut()[s] = t.owner.map(|k| k as f32);
-        }
-        flow
-    }
-}
-
-/// The grids of a part's cache (see the module doc).
-pub(super) fn part_grids<'a>(state: &'a PyroState, flow: &'a PartFlow) -> Vec<GridToWrite<'a>> {
-    let t = &state.topo;
-    // Full floats, unclipped: the merge must see what was drawn.
-    vec![
-        GridToWrite::scalar("density", t, &state.density).half(false),
-        GridToWrite::scalar("temperature", t, &state.temperature).half(false),
-        GridToWrite::scalar("heat", t, &state.heat).half(false),
-        GridToWrite::vector("part_vel", t, &flow.vel).half(false),
-        GridToWrite::scalar("part_weight", t, &flow.weight).half(false),
-        GridToWrite::scalar("part_owner", t, &flow.owner).half(false),
-    ]
-}
-
-/// The [`PART_META`] value of `scene`'s part.
-pub(super) fn part_label(scene: &Scene) -> String {
-    let rows = scene.crowd.instances.len();
-    match scene.crowd.only[..] {
-        [first, last] => format!("{first}-{last} of {rows}"),
-        _ => format!("1-{rows} of {rows}"),
-    }
 }
 
 /// One part: its folder, scene and rows (from 1).
@@ -249,7 +197,6 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, MergeError> {
     };
     std::fs::create_dir_all(out).map_err(|e| write_err(out, e.to_string()))?;
     let o = &whole.output;
-    let hash = format!("{:016x}", whole.hash());
     let transform = Transform::new(whole.pyro.voxel_size, Vec3::ZERO);
     let mut report = MergeReport {
         scene: whole.clone(),
@@ -276,7 +223,6 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, MergeError> {
         whole: &whole,
         out,
         transform,
-        hash: &hash,
     };
     let frames: Vec<u32> = (o.frame_start..=o.frame_end).collect();
     let merged: Vec<Result<u64, MergeError>> =
@@ -296,7 +242,6 @@ struct FrameJob<'a> {
     whole: &'a Scene,
     out: &'a Path,
     transform: Transform,
-    hash: &'a str,
 }
 
 impl FrameJob<'_> {
@@ -322,18 +267,17 @@ impl FrameJob<'_> {
         merge_hair(self.parts, self.out, &o.name, frame, time)?;
         let state = state_from_tiles(&tiles, &whole.procedural, transform, time);
         let vel = state.cell_centred_vel();
-        let within = vel_clip_masks(whole, &state);
         let (control, fuel) = (ControlField::empty(transform), FuelSource::empty(transform));
-        let grids = cache_grids(whole, &state, &vel, within.as_deref(), &control, &fuel);
-        let mut options = FileOptions::new(frame, o.fps, self.hash);
-        options.compression = o.compression;
+        // As a run of the whole crowd writes it.
+        let caches = FrameCaches::new(whole, self.out);
         let path = self.out.join(o.frame_file(frame));
-        let file = vdb::prepare(&path, &grids, &options)?;
-        // As a run writes it: the same UUID, atomically, the folder synced.
-        super::resume::commit_cache(file, whole.hash(), frame).map_err(|e| MergeError::Write {
+        let cannot = |e: PipelineError| MergeError::Write {
             path: path.clone(),
             reason: e.to_string(),
-        })?;
+        };
+        let file = (caches.prepare(frame, &state, &vel, &[], &control, &fuel)).map_err(cannot)?;
+        // As a run writes it: the same UUID, atomically, the folder synced.
+        super::resume::commit_cache(file, whole.hash(), frame).map_err(cannot)?;
         Ok(state.topo.active_voxels())
     }
 }

@@ -9,18 +9,21 @@
 //! // let grids = cache_grids(scene, &state, &vel, masks.as_deref(), &control, &fuel);
 //! ```
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 
+use super::part_cache::{self, PartFlow, PART_META};
 use super::{io_err, PipelineError};
 use crate::control::ControlField;
 use crate::grid::{Field, Mask};
 use crate::hair::crowd::characters_at_frames;
-use crate::hair::{HairError, HairFrame};
+use crate::hair::{Collider, HairError, HairFrame};
 use crate::io::output::CacheGrid;
-use crate::io::vdb::{self, GridToWrite};
+use crate::io::vdb::{self, FileOptions, GridToWrite, MetaValue, PreparedFile};
+use crate::procedural::rasterize::FireTile;
 use crate::pyro::PyroState;
+use crate::render::character::{head_mesh_file, traced_body, Figure, FigureAtFrames};
 use crate::render::shot_camera::FrameCameras;
 use crate::render::Volume;
 use crate::scene::Scene;
@@ -145,4 +148,119 @@ pub(super) fn preview_volume(state: &PyroState, vel: &Field<Vec3>) -> Volume {
     v.flame = Some(state.flame.clone());
     v.heat = Some(state.heat.clone());
     v
+}
+
+/// What `simulate --render` draws each frame with: the camera at every
+/// frame, the character's mesh head (read and prepared once) and the folder.
+pub(super) struct FrameRenderer {
+    cameras: FrameCameras,
+    head_mesh: Option<FigureAtFrames>,
+    dir: PathBuf,
+}
+
+impl FrameRenderer {
+    /// The renderer of `scene`'s frames into `out/render/` (made here).
+    pub(super) fn new(scene: &Scene, out: &Path) -> Result<Self, PipelineError> {
+        let dir = out.join("render");
+        std::fs::create_dir_all(&dir).map_err(|e| io_err(&dir, e))?;
+        // The renders' camera: the scene's, or the shot's, at every frame.
+        let cameras = render_cameras(scene)?;
+        // A mesh head is drawn as its mesh.
+        let head_mesh = match head_mesh_file(&scene.groom) {
+            Some(_) => Some(
+                FigureAtFrames::new(scene.hair_sections(), &scene.crowd)
+                    .map_err(HairError::Setup)?,
+            ),
+            None => None,
+        };
+        Ok(Self {
+            cameras,
+            head_mesh,
+            dir,
+        })
+    }
+
+    /// Renders `frame` of the fire `state` (cell-centred velocity `vel`,
+    /// for motion blur) with the character where the fire's `colliders`
+    /// were (they list the head first; a mesh head is drawn as the mesh)
+    /// into `render/<name>.<frame>.exr` and `.png`.
+    pub(super) fn render(
+        &self,
+        scene: &Scene,
+        frame: u32,
+        state: &PyroState,
+        vel: &Field<Vec3>,
+        colliders: &[Collider],
+    ) -> Result<(), PipelineError> {
+        let figure = match &self.head_mesh {
+            // The same poses, each head sphere drawn as the mesh.
+            Some(f) => f.figure(frame),
+            None => Figure {
+                shapes: (colliders.iter())
+                    .filter(|c| !c.is_body())
+                    .map(|c| c.shape)
+                    .collect(),
+                heads: Vec::new(),
+                body: colliders.iter().find_map(|c| {
+                    let b = c.surface.as_ref()?;
+                    traced_body(&b.surface.points(b.s), b.surface.topology())
+                }),
+            },
+        };
+        let volume = preview_volume(state, vel);
+        let params = self.cameras.params_at(&scene.render, frame);
+        let motion = self
+            .cameras
+            .motion_at(&scene.render, frame, scene.output.fps)?;
+        let img = crate::render::render_with_figure_and_motion(&volume, &params, &figure, &motion)?;
+        let stem = format!("{}.{frame:04}", scene.output.name);
+        crate::render::cache::write_images(&img, &self.dir, &stem)?;
+        Ok(())
+    }
+}
+
+/// How a run's frames become cache files: the scene's grids, clip and
+/// compression, or a crowd part's grids ([`part_cache::part_grids`]),
+/// with the scene's hash.
+pub(super) struct FrameCaches<'a> {
+    scene: &'a Scene,
+    out: &'a Path,
+    hash: String,
+}
+
+impl<'a> FrameCaches<'a> {
+    /// The caches of `scene`'s run in `out`.
+    pub(super) fn new(scene: &'a Scene, out: &'a Path) -> Self {
+        let hash = format!("{:016x}", scene.hash());
+        Self { scene, out, hash }
+    }
+
+    /// Frame `frame`'s cache of the fire `state` (cell-centred velocity
+    /// `vel`; `tiles`, the procedural fire it was built from, for a part of
+    /// a crowd), checked and converted, ready to be written.
+    pub(super) fn prepare(
+        &self,
+        frame: u32,
+        state: &PyroState,
+        vel: &Field<Vec3>,
+        tiles: &[FireTile],
+        control: &ControlField,
+        fuel: &FuelSource,
+    ) -> Result<PreparedFile, PipelineError> {
+        let (scene, o) = (self.scene, &self.scene.output);
+        let mut options = FileOptions::new(frame, o.fps, &self.hash);
+        options.compression = o.compression;
+        let path = self.out.join(o.frame_file(frame));
+        if scene.crowd.is_part() {
+            // A part of a crowd keeps what the merge needs.
+            let flow = PartFlow::new(state, tiles);
+            let label = part_cache::part_label(scene);
+            (options.metadata).push((PART_META.into(), MetaValue::Str(label)));
+            let grids = part_cache::part_grids(state, &flow);
+            return Ok(vdb::prepare(&path, &grids, &options)?);
+        }
+        let within = vel_clip_masks(scene, state);
+        let grids = cache_grids(scene, state, vel, within.as_deref(), control, fuel);
+        Ok(vdb::prepare(&path, &grids, &options)?)
+    }
 }

@@ -9,18 +9,19 @@
 //! ```
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
 use super::{io_err, PipelineError, RunSummary};
+use crate::io::write_behind::Written;
 use crate::procedural::ProceduralReport;
 use crate::progress::Progress;
 use crate::pyro::FrameReport;
 use crate::score::FireHairScore;
 
 /// One line of the run log.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize)]
 pub(super) struct LogLine {
     pub(super) frame: u32,
     /// Wall time of the frame, s: from the end of the previous frame to the
@@ -53,9 +54,77 @@ pub(super) struct LogLine {
     pub(super) score: Option<FireHairScore>,
 }
 
+/// The run's log file, its progress line and its summary, with the line of
+/// the frame whose files are still being written (logged once they are).
+pub(super) struct RunLog {
+    file: std::fs::File,
+    path: PathBuf,
+    pub(super) progress: Progress,
+    pub(super) summary: RunSummary,
+    pending: Option<LogLine>,
+}
+
+impl RunLog {
+    /// The log `file` at `path`, reporting to `progress`.
+    pub(super) fn new(file: std::fs::File, path: PathBuf, progress: Progress) -> Self {
+        Self {
+            file,
+            path,
+            progress,
+            summary: RunSummary::default(),
+            pending: None,
+        }
+    }
+
+    /// Logs `line` now, its files `bytes` long.
+    pub(super) fn emit(&mut self, line: LogLine, bytes: u64) -> Result<(), PipelineError> {
+        let (file, path) = (&mut self.file, &self.path);
+        emit_line(
+            file,
+            path,
+            &mut self.progress,
+            &mut self.summary,
+            line,
+            bytes,
+        )
+    }
+
+    /// Keeps `line` until its frame's files are written ([`Self::release`]).
+    pub(super) fn hold(&mut self, line: LogLine) {
+        self.pending = Some(line);
+    }
+
+    /// Logs the held line if `done`, its frame's write-behind job, left its
+    /// files complete; `waited` (s) is added to its cache and frame times.
+    pub(super) fn release(
+        &mut self,
+        done: &Result<Option<Written>, PipelineError>,
+        waited: f64,
+    ) -> Result<(), PipelineError> {
+        match (self.pending.take(), files_written(done)) {
+            (Some(mut line), Some(bytes)) => {
+                line.cache_seconds += waited;
+                line.seconds += waited;
+                self.emit(line, bytes)
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The cache bytes of the frame a write-behind job wrote, when that frame's
+/// files are complete: written, or written with only its checkpoint failing.
+fn files_written(done: &Result<Option<Written>, PipelineError>) -> Option<u64> {
+    match done {
+        Ok(w) => w.as_ref().map(|w| w.bytes),
+        Err(PipelineError::Checkpoint { cache_bytes, .. }) => Some(*cache_bytes),
+        Err(_) => None,
+    }
+}
+
 /// Writes a finished frame's log line (its cache file is on disk, `bytes`
 /// long) and reports it.
-pub(super) fn emit_line(
+fn emit_line(
     log: &mut std::fs::File,
     log_path: &Path,
     progress: &mut Progress,
