@@ -45,9 +45,9 @@ use serde::Serialize;
 use crate::grid::Transform;
 use crate::hair::{write_hair_frame, HairError};
 use crate::io::vdb::VdbError;
-use crate::io::write_behind::{WriteBehind, Written};
+use crate::io::write_behind::WriteBehind;
 use crate::procedural::rasterize::FireTile;
-use crate::progress::{Progress, ProgressMode};
+use crate::progress::ProgressMode;
 use crate::pyro::{self, FrameReport, PyroError, PyroSolver, PyroState};
 use crate::render::RenderError;
 use crate::scene::Scene;
@@ -61,15 +61,16 @@ mod previous;
 mod resume;
 mod resume_point;
 mod run_log;
+mod shot;
 
 pub use frame_outputs::render_cameras;
-use frame_outputs::{frame_score, write_scene, FrameCaches, FrameRenderer};
+use frame_outputs::{frame_score, FrameCaches, FrameFiles, FrameRenderer};
 pub use hair_side::pyro_sources;
 use hair_side::{hair_side, FireInputs, HairJob};
 pub use resume::{program_version, ABORT_AT};
 pub use resume_point::{resume_point, ResumePoint};
 pub use run_log::memory_usage;
-use run_log::{LogLine, RunLog};
+use run_log::LogLine;
 
 /// How `simulate` runs.
 #[derive(Debug, Clone)]
@@ -256,62 +257,17 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
         false => None,
     };
     let name = &scene.output.name;
-    // One run per folder; what killed runs left half-written goes.
-    let lock = crate::io::lock::OutputLock::acquire(out)?;
-    let mut notes: Vec<String> = lock
-        .stale_pid
-        .map(|pid| format!("took over the lock of process {pid}, which is no longer running"))
-        .into_iter()
-        .collect();
-    let removed = crate::io::lock::remove_stale_temporaries(out);
-    if !removed.is_empty() {
-        notes.push(format!(
-            "removed {} temporary file(s) left by killed runs",
-            removed.len()
-        ));
-    }
-    notes.extend(previous::recover(out, name)?);
     let o = &scene.output;
     let transform = Transform::new(scene.pyro.voxel_size, Vec3::ZERO);
     let frame_dt = 1.0 / o.fps;
-    let start_at =
-        resume::start(scene, out, opts.resume, opts.hair_only, transform).map_err(|e| {
-            match e.is_stop() {
-                // Stopped in set-up: nothing of this run is written yet.
-                true => interrupted(
-                    out,
-                    name,
-                    crate::signals::pending().unwrap_or(crate::signals::SIGTERM),
-                    crate::io::checkpoint::list(out, name).last().map(|c| c.0),
-                ),
-                false => e,
-            }
-        })?;
-    notes.extend(start_at.notes);
-    // An earlier run of the shot waits aside until this one has a frame.
-    let mut aside = match start_at.resumed_from {
-        Some(_) => previous::SetAside::none(out, name),
-        None => {
-            let (aside, note) = previous::SetAside::new(out, name)?;
-            notes.extend(note);
-            aside
-        }
-    };
+    let shot::OpenShot {
+        lock,
+        start: start_at,
+        mut aside,
+        mut run_log,
+        checkpointer,
+    } = shot::open(scene, opts, transform)?;
     let (first_frame, hair, mut state) = (start_at.first_frame, start_at.hair, start_at.state);
-    // The folder's old log and scene are replaced only once set-up succeeded.
-    write_scene(scene, &out.join(format!("{name}.scene.toml")))?;
-    let log_path = out.join(format!("{name}.log.jsonl"));
-    let log = resume::open_log(&log_path, start_at.resumed_from)?;
-    let checkpointer = resume::Checkpointer::new(scene, out, opts.hair_only);
-    if start_at.resumed_from.is_none() {
-        crate::io::checkpoint::remove_others(out, name, None);
-    }
-
-    let frames = (o.frame_end + 1).saturating_sub(first_frame);
-    let mut run_log = RunLog::new(log, log_path, Progress::new(opts.progress, frames as u64));
-    for n in &notes {
-        run_log.progress.log(n);
-    }
     let scene_hash = scene.hash();
     let caches = FrameCaches::new(scene, out);
 
@@ -423,23 +379,13 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                         // simulated; this frame's hair files, cache and
                         // checkpoint are then written (each atomically, synced,
                         // in that order) off the simulation's path.
-                        let (hair, dir, stem) = (inputs.hair, out.clone(), name.clone());
-                        let job = move || -> Result<Written, PipelineError> {
-                            let own = ["obj", "json"]
-                                .map(|x| dir.join(format!("{stem}_hair.{frame:04}.{x}")));
-                            let done = write_hair_frame(&dir, &stem, frame, &hair)
-                                .map_err(PipelineError::from)
-                                .and_then(|()| resume::commit_cache(file, scene_hash, frame));
-                            let written = crate::io::write_behind::or_remove(done, &own)?;
-                            if let Some(c) = checkpoint {
-                                c.write().map_err(|e| PipelineError::Checkpoint {
-                                    frame,
-                                    cache_bytes: written.bytes,
-                                    source: Box::new(e),
-                                })?;
-                            }
-                            Ok(written)
+                        let files = FrameFiles {
+                            dir: out.clone(),
+                            name: name.clone(),
+                            frame,
+                            scene_hash,
                         };
+                        let job = files.job(inputs.hair, file, checkpoint);
                         // The previous frame's line follows once its files are
                         // complete; a failed job's error comes first.
                         let done = cache.submit_job(job);

@@ -14,13 +14,15 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 
 use super::part_cache::{self, PartFlow, PART_META};
+use super::resume::{self, CheckpointJob};
 use super::{io_err, PipelineError};
 use crate::control::ControlField;
 use crate::grid::{Field, Mask};
 use crate::hair::crowd::characters_at_frames;
-use crate::hair::{Collider, HairError, HairFrame};
+use crate::hair::{write_hair_frame, Collider, HairError, HairFrame};
 use crate::io::output::CacheGrid;
 use crate::io::vdb::{self, FileOptions, GridToWrite, MetaValue, PreparedFile};
+use crate::io::write_behind::Written;
 use crate::procedural::rasterize::FireTile;
 use crate::pyro::PyroState;
 use crate::render::character::{head_mesh_file, traced_body, Figure, FigureAtFrames};
@@ -262,5 +264,49 @@ impl<'a> FrameCaches<'a> {
         let within = vel_clip_masks(scene, state);
         let grids = cache_grids(scene, state, vel, within.as_deref(), control, fuel);
         Ok(vdb::prepare(&path, &grids, &options)?)
+    }
+}
+
+/// Where a frame's files go: its hair OBJ and sidecar, its cache and its
+/// checkpoint, written in that order off the simulation's path.
+pub(super) struct FrameFiles {
+    pub(super) dir: PathBuf,
+    pub(super) name: String,
+    pub(super) frame: u32,
+    pub(super) scene_hash: u64,
+}
+
+impl FrameFiles {
+    /// The write-behind job of the frame's strands `hair`, its prepared
+    /// cache `file` and its `checkpoint` (when one is due): each written
+    /// atomically and synced; a failure before the cache is down removes
+    /// the frame's hair files, so a frame is all there or not at all.
+    pub(super) fn job(
+        self,
+        hair: HairFrame,
+        file: PreparedFile,
+        checkpoint: Option<CheckpointJob>,
+    ) -> impl FnOnce() -> Result<Written, PipelineError> + Send {
+        move || {
+            let Self {
+                dir,
+                name,
+                frame,
+                scene_hash,
+            } = self;
+            let own = ["obj", "json"].map(|x| dir.join(format!("{name}_hair.{frame:04}.{x}")));
+            let done = write_hair_frame(&dir, &name, frame, &hair)
+                .map_err(PipelineError::from)
+                .and_then(|()| resume::commit_cache(file, scene_hash, frame));
+            let written = crate::io::write_behind::or_remove(done, &own)?;
+            if let Some(c) = checkpoint {
+                c.write().map_err(|e| PipelineError::Checkpoint {
+                    frame,
+                    cache_bytes: written.bytes,
+                    source: Box::new(e),
+                })?;
+            }
+            Ok(written)
+        }
     }
 }
