@@ -1,6 +1,7 @@
 //! Hair: strands authored like the thesis' Helix asset (§7.1, §8.1), groomed
 //! onto an animated character (§8.5) and simulated as elastic rods (the
-//! thesis' Wire Solver, here XPBD Cosserat rods).
+//! thesis' Wire Solver, here Cosserat rods stepped as Kugelstadt & Schömer
+//! 2016 and solved directly as Deul et al. 2018).
 //!
 //! Stage 1 of the pipeline; its output (strand positions and velocities per
 //! frame, [`HairFrame`]) feeds the control field and the fuel source, and

@@ -139,8 +139,8 @@ parameters! {
 
 parameters! {
     /// The strand shape (thesis Helix asset, §7.1, §8.1) and its rod dynamics (the thesis'
-    /// Wire Solver, here XPBD Cosserat rods). Stiffness is physical: Young's and shear moduli
-    /// with the strand thickness give EA, EI and GJ.
+    /// Wire Solver, here Cosserat rods with a direct solve, Deul et al. 2018). Stiffness is
+    /// physical: Young's and shear moduli with the strand thickness give EA, EI and GJ.
     section "hair";
     pub struct HairParameters {
         /// Strand shape source.
