@@ -43,16 +43,16 @@ use glam::Vec3;
 use serde::Serialize;
 
 use crate::grid::Transform;
-use crate::hair::{write_hair_frame, HairError};
+use crate::hair::HairError;
 use crate::io::vdb::VdbError;
 use crate::io::write_behind::WriteBehind;
-use crate::procedural::rasterize::FireTile;
 use crate::progress::ProgressMode;
-use crate::pyro::{self, FrameReport, PyroError, PyroSolver, PyroState};
+use crate::pyro::{PyroError, PyroSolver};
 use crate::render::RenderError;
 use crate::scene::Scene;
 
 pub mod crowd_parts;
+mod fire_side;
 mod frame_check;
 mod frame_outputs;
 mod hair_side;
@@ -63,14 +63,14 @@ mod resume_point;
 mod run_log;
 mod shot;
 
+use fire_side::{FireSide, FrameEnd};
 pub use frame_outputs::render_cameras;
-use frame_outputs::{frame_score, FrameCaches, FrameFiles, FrameRenderer};
+use frame_outputs::{FrameCaches, FrameRenderer};
 pub use hair_side::pyro_sources;
-use hair_side::{hair_side, FireInputs, HairJob};
+use hair_side::{hair_side, HairJob};
 pub use resume::{program_version, ABORT_AT};
 pub use resume_point::{resume_point, ResumePoint};
 pub use run_log::memory_usage;
-use run_log::LogLine;
 
 /// How `simulate` runs.
 #[derive(Debug, Clone)]
@@ -188,45 +188,6 @@ impl PipelineError {
     }
 }
 
-/// One frame of the fire: the start frame is the initial state at t = 0
-/// (not stepped: it is empty); every later frame steps it one frame, `dt`,
-/// from the previous frame's time to its own, or builds it (procedural).
-struct FireStep {
-    start: bool,
-    frame: u32,
-    dt: f32,
-}
-
-impl FireStep {
-    /// The fire `state` at the end of the frame from its `fire` inputs: its
-    /// report and, procedural, the tiles it was built from (the build's
-    /// report goes in `line`). `None` when a signal stopped it part-way.
-    fn advance(
-        &self,
-        solver: &mut PyroSolver,
-        state: &mut PyroState,
-        fire: &mut FireInputs,
-        line: &mut LogLine,
-    ) -> Result<Option<(FrameReport, Vec<FireTile>)>, PipelineError> {
-        if let Some(built) = fire.procedural.take() {
-            // Procedural fire: the frame's state is built, not stepped.
-            *state = built.state;
-            line.procedural = Some(built.report);
-            return Ok(Some((solver.state_report(state, self.frame), built.tiles)));
-        }
-        if self.start {
-            return Ok(Some((solver.state_report(state, self.frame), Vec::new())));
-        }
-        let refs: Vec<&dyn pyro::Collider> = (fire.colliders.iter())
-            .map(|c| c as &dyn pyro::Collider)
-            .collect();
-        match solver.advance_frame(state, &fire.sources, &refs, self.frame, self.dt) {
-            Err(PyroError::Stopped { .. }) => Ok(None),
-            report => Ok(Some((report?, Vec::new()))),
-        }
-    }
-}
-
 /// The run was stopped by `signal`; `last_frame` is the last frame
 /// whose files are complete.
 fn interrupted(out: &Path, name: &str, signal: i32, last_frame: Option<u32>) -> PipelineError {
@@ -259,7 +220,6 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     let name = &scene.output.name;
     let o = &scene.output;
     let transform = Transform::new(scene.pyro.voxel_size, Vec3::ZERO);
-    let frame_dt = 1.0 / o.fps;
     let shot::OpenShot {
         lock,
         start: start_at,
@@ -267,19 +227,19 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
         mut run_log,
         checkpointer,
     } = shot::open(scene, opts, transform)?;
-    let (first_frame, hair, mut state) = (start_at.first_frame, start_at.hair, start_at.state);
-    let scene_hash = scene.hash();
-    let caches = FrameCaches::new(scene, out);
-
-    let mut solver = PyroSolver::new(&scene.pyro);
-    // The hair state of the last finished frame when it has no checkpoint
-    // yet: written if a signal stops the run before the next frame.
-    let mut unsaved: Option<(u32, Vec<u8>)> = None;
-
-    // Each frame's hair files and cache are written on a background thread
-    // while the next frame simulates (their syncs never hold up the fire);
-    // its log line follows when the files are on disk.
-    let mut cache = WriteBehind::<PipelineError>::default();
+    let (first_frame, hair) = (start_at.first_frame, start_at.hair);
+    let mut fire = FireSide {
+        scene,
+        out,
+        solver: PyroSolver::new(&scene.pyro),
+        state: start_at.state,
+        caches: FrameCaches::new(scene, out),
+        checkpointer: &checkpointer,
+        renderer,
+        files: WriteBehind::default(),
+        unsaved: None,
+        scene_hash: scene.hash(),
+    };
     // The hair side runs one frame ahead on its own thread: hair, control
     // field and fuel source of frame f + 1 are built while the fire of frame
     // f simulates (they do not depend on the fire), filling the moments the
@@ -323,93 +283,10 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
                         }
                     };
                     debug_assert_eq!(inputs.frame, frame);
-                    let mut line = LogLine {
-                        frame,
-                        hair_seconds: inputs.hair_seconds,
-                        ..Default::default()
+                    let mut line = match fire.frame(frame, inputs, &mut run_log)? {
+                        FrameEnd::Done(line) => *line,
+                        FrameEnd::Stopped => break 'frames Some(signal()),
                     };
-                    if let Some(mut fire) = inputs.fire {
-                        line.control_seconds = fire.control_seconds;
-                        line.fuel_seconds = fire.fuel_seconds;
-                        line.control_voxels = fire.control.topo.active_voxels();
-                        line.fuel_voxels = fire.fuel.topo.active_voxels();
-                        let step = FireStep {
-                            start: frame == o.frame_start,
-                            frame,
-                            dt: frame_dt,
-                        };
-                        let Some((report, part_tiles)) =
-                            step.advance(&mut solver, &mut state, &mut fire, &mut line)?
-                        else {
-                            // The fire is part-way through this frame: the
-                            // last frame's state is gone, so no checkpoint
-                            // of it (resume goes back to the newest one).
-                            unsaved = None;
-                            break 'frames Some(signal());
-                        };
-                        drop(fire.sources);
-                        resume::fault("pyro", frame);
-                        resume::fault("stall", frame);
-
-                        let clock = Instant::now();
-                        let vel = state.cell_centred_vel();
-                        let score_clock = Instant::now();
-                        line.score = Some(frame_score(scene, &state, &vel, &inputs.hair));
-                        line.score_seconds = score_clock.elapsed().as_secs_f64();
-                        let file = caches.prepare(
-                            frame,
-                            &state,
-                            &vel,
-                            &part_tiles,
-                            &fire.control,
-                            &fire.fuel,
-                        )?;
-                        let checkpoint_clock = Instant::now();
-                        let checkpoint = match inputs.hair_state {
-                            Some(h) if checkpointer.due(frame) => {
-                                Some(checkpointer.job(frame, h, &state))
-                            }
-                            other => {
-                                unsaved = other.map(|h| (frame, h));
-                                None
-                            }
-                        };
-                        line.checkpoint_seconds = checkpoint_clock.elapsed().as_secs_f64();
-                        // The previous frame's files finish while this one was
-                        // simulated; this frame's hair files, cache and
-                        // checkpoint are then written (each atomically, synced,
-                        // in that order) off the simulation's path.
-                        let files = FrameFiles {
-                            dir: out.clone(),
-                            name: name.clone(),
-                            frame,
-                            scene_hash,
-                        };
-                        let job = files.job(inputs.hair, file, checkpoint);
-                        // The previous frame's line follows once its files are
-                        // complete; a failed job's error comes first.
-                        let done = cache.submit_job(job);
-                        let logged = run_log.release(&done, 0.0);
-                        done?;
-                        logged?;
-                        line.cache_seconds = clock.elapsed().as_secs_f64()
-                            - line.score_seconds
-                            - line.checkpoint_seconds;
-
-                        if let Some(r) = &renderer {
-                            let clock = Instant::now();
-                            r.render(scene, frame, &state, &vel, &fire.colliders)?;
-                            line.render_seconds = clock.elapsed().as_secs_f64();
-                        }
-                        line.bytes_per_active_voxel = report.bytes_per_active_voxel;
-                        let most = &mut run_log.summary.max_active_voxels;
-                        *most = (*most).max(report.active_voxels);
-                        line.pyro = Some(report);
-                    } else {
-                        let clock = Instant::now();
-                        write_hair_frame(out, name, frame, &inputs.hair)?;
-                        line.hair_seconds += clock.elapsed().as_secs_f64();
-                    }
                     let (rss, peak) = memory_usage();
                     line.rss_bytes = rss;
                     let summary = &mut run_log.summary;
@@ -428,13 +305,13 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
             let Some(signal) = stopped else {
                 return Ok(None);
             };
-            if let Some((last, hair_state)) = unsaved.take() {
+            if let Some((last, hair_state)) = fire.unsaved.take() {
                 // The fire is still at the end of `last`: save it once that
                 // frame's files are down.
-                let written = cache.wait();
+                let written = fire.files.wait();
                 run_log.release(&written, 0.0)?;
                 written?;
-                checkpointer.job(last, hair_state, &state).write()?;
+                checkpointer.job(last, hair_state, &fire.state).write()?;
             }
             Ok(Some(signal))
         })();
@@ -445,7 +322,7 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
     // The last file in flight (also after a failed frame: the frames before
     // it are complete and logged, nothing is left half-written).
     let clock = Instant::now();
-    let last = cache.wait();
+    let last = fire.files.wait();
     run_log.release(&last, clock.elapsed().as_secs_f64())?;
     let mut summary = run_log.summary;
     aside.settle(summary.frames > 0)?;
