@@ -238,7 +238,6 @@ pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, Pip
         renderer,
         files: WriteBehind::default(),
         unsaved: None,
-        scene_hash: scene.hash(),
     };
     // The hair side runs one frame ahead on its own thread: hair, control
     // field and fuel source of frame f + 1 are built while the fire of frame

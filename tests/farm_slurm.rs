@@ -10,7 +10,10 @@ use std::process::Command;
 
 #[allow(dead_code)]
 mod common;
+#[allow(dead_code)]
+mod pipeline_common;
 use common::firehair;
+use pipeline_common::frame_files;
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
@@ -28,6 +31,18 @@ fn work_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("fh farm {}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
+}
+
+/// Simulates the effective scene a farm task wrote (`scene`) here, into `out`.
+fn simulate_locally(scene: &Path, out: &Path) {
+    let o = firehair(&[
+        "--quiet",
+        "simulate",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
 }
 
 fn is_png(p: &Path) -> bool {
@@ -241,15 +256,7 @@ fn a_task_stopped_by_sigterm_is_resumed_by_farm_retry_to_identical_caches() {
     );
 
     let whole = work_dir("preempt-whole");
-    let scene = variant.join("firehair.scene.toml");
-    let o = firehair(&[
-        "--quiet",
-        "simulate",
-        scene.to_str().unwrap(),
-        "--out",
-        whole.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", text(&o.stderr));
+    simulate_locally(&variant.join("firehair.scene.toml"), &whole);
     for f in 1..=16 {
         let name = format!("firehair.{f:04}.vdb");
         let (a, b) = (
@@ -348,34 +355,16 @@ fn a_crowd_split_by_instance_merges_on_the_cluster_to_the_single_runs_files() {
     for variant in ["procedural.seed-1", "procedural.seed-2"] {
         let merged = dir.join(variant);
         let local = dir.join(format!("{variant}-local"));
-        let scene = merged.join("firehair.scene.toml");
-        let o = firehair(&[
-            "--quiet",
-            "simulate",
-            scene.to_str().unwrap(),
-            "-o",
-            local.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", text(&o.stderr));
-        let files = |d: &Path| -> Vec<(String, Vec<u8>)> {
-            let mut v: Vec<_> = std::fs::read_dir(d)
-                .unwrap()
-                .flatten()
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| [".vdb", ".obj", ".json"].iter().any(|x| n.ends_with(x)))
-                .map(|n| (n.clone(), std::fs::read(d.join(&n)).unwrap()))
-                .collect();
-            v.sort();
-            v
-        };
-        let (a, b) = (files(&local), files(&merged));
+        simulate_locally(&merged.join("firehair.scene.toml"), &local);
+        // Every cache, hair OBJ and sidecar.
+        let (a, b) = (frame_files(&local), frame_files(&merged));
         assert_eq!(a.len(), 9, "{variant}");
-        assert_eq!(
-            a.iter().map(|f| &f.0).collect::<Vec<_>>(),
-            b.iter().map(|f| &f.0).collect::<Vec<_>>()
-        );
-        for ((name, x), (_, y)) in a.iter().zip(&b) {
-            assert!(x == y, "{variant}/{name} differs from the single run's");
+        assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+        for (name, bytes) in &a {
+            assert!(
+                b[name] == *bytes,
+                "{variant}/{name} differs from the single run's"
+            );
         }
         assert!(is_png(&merged.join("render/firehair.0003.png")));
     }

@@ -17,7 +17,7 @@ mod usd_common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use usd_common::usd_python;
+use usd_common::{run_source, usd_python};
 
 #[allow(dead_code)]
 mod common;
@@ -337,30 +337,20 @@ fn a_tracking_camera_is_sampled_where_the_renders_put_it() {
     let (d, s) = (dir.to_str().unwrap(), scene_file.to_str().unwrap());
     let mut args = vec!["simulate", s, "-q", "-o", d, "--frames", "1-6"];
     args.extend(COARSE);
-    let out = Command::new(env!("CARGO_BIN_EXE_firehair"))
-        .args(&args)
-        .output()
-        .unwrap();
+    let out = firehair(&args);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let read = Command::new(usd_python())
-        .arg("-c")
-        .arg(
-            "import sys\nfrom pxr import Usd, UsdGeom\n\
-             s = Usd.Stage.Open(sys.argv[1])\n\
-             c = UsdGeom.Xformable(s.GetPrimAtPath('/Shot/Camera'))\n\
-             for f in range(1, 7):\n    print(*c.ComputeLocalToWorldTransform(f).ExtractTranslation())\n",
-        )
-        .arg(dir.join("stiff_short_walk.usda"))
-        .output()
-        .unwrap();
-    assert!(
-        read.status.success(),
-        "{}",
-        String::from_utf8_lossy(&read.stderr)
+    let stage = dir.join("stiff_short_walk.usda");
+    let text = run_source(
+        &dir.join("read_camera"),
+        "import sys\nfrom pxr import Usd, UsdGeom\n\
+         s = Usd.Stage.Open(sys.argv[1])\n\
+         c = UsdGeom.Xformable(s.GetPrimAtPath('/Shot/Camera'))\n\
+         for f in range(1, 7):\n    print(*c.ComputeLocalToWorldTransform(f).ExtractTranslation())\n",
+        &[stage.to_str().unwrap()],
     );
     let scene = firehair::scene::Scene::load(&scene_file).unwrap();
     assert_eq!(scene.render.camera_follow, 1.0);
@@ -373,7 +363,6 @@ fn a_tracking_camera_is_sampled_where_the_renders_put_it() {
             o.frame_start..=o.frame_end + 1,
         )
         .unwrap();
-    let text = String::from_utf8_lossy(&read.stdout).into_owned();
     let staged: Vec<glam::Vec3> = text
         .lines()
         .map(|l| {

@@ -199,10 +199,11 @@ fn submit(mut args: SubmitArgs) -> Result<(), Failure> {
         for &range in rows {
             // A resubmitted task continues from its last complete frame
             // (`--resume` starts over when there is no checkpoint yet).
-            let mut a = wedge::simulate_args(&plan, k, false);
+            let folder = &plan.folders[k];
+            let part = part_folder(folder, range);
+            let out = if parts > 1 { &part } else { folder };
+            let mut a = wedge::simulate_args(&plan, k, out, false);
             if parts > 1 {
-                let out = a.iter().position(|w| w == "--out").expect("--out") + 1;
-                a[out] = part_folder(&plan.folders[k], range).display().to_string();
                 a.extend([
                     "--set".into(),
                     format!("crowd.only=[{}, {}]", range.0, range.1),

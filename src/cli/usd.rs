@@ -19,16 +19,8 @@ pub fn cache_scene(dir: &Path, name: Option<&str>) -> Result<Scene, String> {
         }
         return Scene::load(&path).map_err(|e| e.to_string());
     }
-    let entries = std::fs::read_dir(dir)
+    let names = Scene::run_names(dir)
         .map_err(|e| format!("{}: cannot read the cache folder: {e}", dir.display()))?;
-    let mut names: Vec<String> = entries
-        .filter_map(|e| e.ok())
-        .filter_map(|e| {
-            let f = e.file_name().to_string_lossy().into_owned();
-            f.strip_suffix(".scene.toml").map(str::to_string)
-        })
-        .collect();
-    names.sort();
     match names.as_slice() {
         [one] => Scene::load(&dir.join(format!("{one}.scene.toml"))).map_err(|e| e.to_string()),
         [] => Err(format!(

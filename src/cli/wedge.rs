@@ -172,14 +172,15 @@ pub fn write_plan(plan: &Plan, dir: &Path) -> Result<(), String> {
     plan.manifest.save(dir)
 }
 
-/// The arguments after `firehair` that simulate variant `k` (threads added by the caller).
-pub fn simulate_args(plan: &Plan, k: usize, render: bool) -> Vec<String> {
+/// The arguments after `firehair` that simulate variant `k` into `out`
+/// (its folder, or a part's; threads added by the caller).
+pub fn simulate_args(plan: &Plan, k: usize, out: &Path, render: bool) -> Vec<String> {
     let mut a = vec![
         "--quiet".to_string(),
         "simulate".into(),
         plan.scene_file(k).display().to_string(),
         "--out".into(),
-        plan.folders[k].display().to_string(),
+        out.display().to_string(),
     ];
     if render {
         a.push("--render".into());
@@ -293,7 +294,7 @@ fn run_variant(
         .and_then(|f| Ok((f.try_clone()?, f)))
         .and_then(|(out, err)| {
             let mut cmd = Command::new(exe);
-            cmd.args(simulate_args(plan, k, render))
+            cmd.args(simulate_args(plan, k, &plan.folders[k], render))
                 .args(["--threads", &threads.to_string()])
                 .args(resume.then_some("--resume"))
                 .stdin(Stdio::null())

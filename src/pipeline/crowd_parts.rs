@@ -28,14 +28,14 @@ use std::collections::btree_map::Entry;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use glam::{IVec3, Vec3};
+use glam::Vec3;
 use rayon::prelude::*;
 
 use super::frame_outputs::{write_scene, FrameCaches};
 use super::part_cache::{part_label, PART_META};
 use super::PipelineError;
 use crate::control::ControlField;
-use crate::grid::{Mask, Transform, TILE_VOXELS};
+use crate::grid::{tile_of, Mask, Transform, TILE_VOXELS};
 use crate::hair::frame_files::{obj_path, read_sidecar, read_strands, write_hair_frame};
 use crate::hair::{HairFrame, Strand};
 use crate::io::vdb::{self, MetaValue, VdbError};
@@ -57,9 +57,12 @@ pub enum MergeError {
     /// The parts do not make one crowd.
     #[error("{dir}: {reason}")]
     Parts { dir: PathBuf, reason: String },
-    /// A part's cache is missing or not one of a part.
+    /// A part's cache or hair file is missing or not one of a part.
     #[error("{path}: {reason}")]
     Cache { path: PathBuf, reason: String },
+    /// A part's hair file cannot be read (the message names it).
+    #[error("{0}")]
+    Hair(String),
     /// A cache cannot be read or written.
     #[error(transparent)]
     Vdb(#[from] VdbError),
@@ -102,14 +105,9 @@ fn load_part(dir: &Path) -> Result<Part, MergeError> {
         dir: dir.into(),
         reason,
     };
-    let entries = std::fs::read_dir(dir).map_err(|e| no_run(format!("cannot read: {e}")))?;
-    let mut scenes: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.to_string_lossy().ends_with(".scene.toml"))
-        .collect();
-    scenes.sort();
-    let path = match &scenes[..] {
-        [one] => one.clone(),
+    let names = Scene::run_names(dir).map_err(|e| no_run(format!("cannot read: {e}")))?;
+    let path = match &names[..] {
+        [one] => dir.join(format!("{one}.scene.toml")),
         [] => return Err(no_run("no *.scene.toml: not the folder of a run".into())),
         _ => {
             return Err(no_run(
@@ -198,12 +196,6 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, MergeError> {
     std::fs::create_dir_all(out).map_err(|e| write_err(out, e.to_string()))?;
     let o = &whole.output;
     let transform = Transform::new(whole.pyro.voxel_size, Vec3::ZERO);
-    let mut report = MergeReport {
-        scene: whole.clone(),
-        parts: parts.len(),
-        frames: 0,
-        active_voxels: 0,
-    };
     // Every part's every frame is there before anything is written.
     for frame in o.frame_start..=o.frame_end {
         for p in &parts {
@@ -221,25 +213,33 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, MergeError> {
     let job = FrameJob {
         parts: &parts,
         whole: &whole,
+        caches: FrameCaches::new(&whole, out),
         out,
         transform,
     };
     let frames: Vec<u32> = (o.frame_start..=o.frame_end).collect();
     let merged: Vec<Result<u64, MergeError>> =
         frames.par_iter().map(|&f| job.merge_frame(f)).collect();
+    let mut active_voxels = 0;
     for r in merged {
-        report.active_voxels = r?;
-        report.frames += 1;
+        active_voxels = r?;
     }
     let scene_path = out.join(format!("{}.scene.toml", o.name));
     write_scene(&whole, &scene_path).map_err(|e| write_err(&scene_path, e.to_string()))?;
-    Ok(report)
+    Ok(MergeReport {
+        parts: parts.len(),
+        frames: frames.len() as u32,
+        active_voxels,
+        scene: whole,
+    })
 }
 
 /// What merging one frame reads.
 struct FrameJob<'a> {
     parts: &'a [Part],
     whole: &'a Scene,
+    /// As a run of the whole crowd writes them.
+    caches: FrameCaches<'a>,
     out: &'a Path,
     transform: Transform,
 }
@@ -268,16 +268,15 @@ impl FrameJob<'_> {
         let state = state_from_tiles(&tiles, &whole.procedural, transform, time);
         let vel = state.cell_centred_vel();
         let (control, fuel) = (ControlField::empty(transform), FuelSource::empty(transform));
-        // As a run of the whole crowd writes it.
-        let caches = FrameCaches::new(whole, self.out);
         let path = self.out.join(o.frame_file(frame));
         let cannot = |e: PipelineError| MergeError::Write {
             path: path.clone(),
             reason: e.to_string(),
         };
+        let caches = &self.caches;
         let file = (caches.prepare(frame, &state, &vel, &[], &control, &fuel)).map_err(cannot)?;
         // As a run writes it: the same UUID, atomically, the folder synced.
-        super::resume::commit_cache(file, whole.hash(), frame).map_err(cannot)?;
+        super::resume::commit_cache(file, caches.scene_hash(), frame).map_err(cannot)?;
         Ok(state.topo.active_voxels())
     }
 }
@@ -301,10 +300,10 @@ fn merge_hair(
             path: obj.clone(),
             reason,
         };
-        let points =
-            read_strands(&obj).map_err(|e| bad(e.replace(&format!("{}: ", obj.display()), "")))?;
+        // The readers' messages name the file.
+        let points = read_strands(&obj).map_err(MergeError::Hair)?;
         let side = read_sidecar(&obj)
-            .map_err(bad)?
+            .map_err(MergeError::Hair)?
             .ok_or_else(|| bad("no sidecar (.json) beside it: not a run's hair".into()))?;
         if side.radii.len() != points.len() {
             return Err(bad(format!(
@@ -344,9 +343,6 @@ fn read_part_tiles(
         path: path.into(),
         reason,
     };
-    if !path.is_file() {
-        return Err(bad("missing: the part has not written this frame".into()));
-    }
     let file = vdb::read(path)?;
     match file.meta(PART_META) {
         Some(MetaValue::Str(s)) if s == label => {}
@@ -394,7 +390,7 @@ fn read_part_tiles(
         if !same {
             return Err(bad(format!("its grids differ at the tile at {origin}")));
         }
-        let mut t = FireTile::empty(IVec3::new(origin.x >> 3, origin.y >> 3, origin.z >> 3));
+        let mut t = FireTile::empty(tile_of(origin));
         t.mask = density[i].mask;
         *t.density = *density[i].values;
         *t.temperature = *temperature[i].values;

@@ -96,8 +96,6 @@ pub(super) struct FireSide<'a> {
     /// The hair state of the last finished frame when it has no checkpoint
     /// yet: written if a signal stops the run before the next frame.
     pub(super) unsaved: Option<(u32, Vec<u8>)>,
-    /// The scene's hash (each cache's UUID is made from it).
-    pub(super) scene_hash: u64,
 }
 
 impl FireSide<'_> {
@@ -171,7 +169,7 @@ impl FireSide<'_> {
             dir: self.out.to_path_buf(),
             name: o.name.clone(),
             frame,
-            scene_hash: self.scene_hash,
+            scene_hash: self.caches.scene_hash(),
         };
         let done = self
             .files

@@ -50,7 +50,7 @@ pub fn render_cameras(scene: &Scene) -> Result<FrameCameras, PipelineError> {
 }
 
 /// The cache grids of one frame, in the order the scene lists them.
-pub(super) fn cache_grids<'a>(
+fn cache_grids<'a>(
     scene: &Scene,
     state: &'a PyroState,
     vel: &'a Field<Vec3>,
@@ -90,7 +90,7 @@ pub(super) fn cache_grids<'a>(
 /// Where the cache's `vel` is written when it is clipped: where any of the
 /// fire's scalar fields is kept (Blender clips velocity by the smoke), so
 /// motion blur and re-advection find it wherever there is something to see.
-pub(super) fn vel_clip_masks(scene: &Scene, state: &PyroState) -> Option<Vec<Mask>> {
+fn vel_clip_masks(scene: &Scene, state: &PyroState) -> Option<Vec<Mask>> {
     let o = &scene.output;
     let clip = o
         .clip_level()
@@ -142,7 +142,7 @@ pub(super) fn write_scene(scene: &Scene, path: &Path) -> Result<(), PipelineErro
 }
 
 /// The preview volume of the current fire state.
-pub(super) fn preview_volume(state: &PyroState, vel: &Field<Vec3>) -> Volume {
+fn preview_volume(state: &PyroState, vel: &Field<Vec3>) -> Volume {
     let mut v = Volume::new(state.topo.clone());
     v.vel = Some(vel.clone());
     v.density = Some(state.density.clone());
@@ -227,14 +227,23 @@ impl FrameRenderer {
 pub(super) struct FrameCaches<'a> {
     scene: &'a Scene,
     out: &'a Path,
-    hash: String,
+    scene_hash: u64,
 }
 
 impl<'a> FrameCaches<'a> {
     /// The caches of `scene`'s run in `out`.
     pub(super) fn new(scene: &'a Scene, out: &'a Path) -> Self {
-        let hash = format!("{:016x}", scene.hash());
-        Self { scene, out, hash }
+        let scene_hash = scene.hash();
+        Self {
+            scene,
+            out,
+            scene_hash,
+        }
+    }
+
+    /// The scene's hash, written in every cache (its UUID is made from it).
+    pub(super) fn scene_hash(&self) -> u64 {
+        self.scene_hash
     }
 
     /// Frame `frame`'s cache of the fire `state` (cell-centred velocity
@@ -250,7 +259,8 @@ impl<'a> FrameCaches<'a> {
         fuel: &FuelSource,
     ) -> Result<PreparedFile, PipelineError> {
         let (scene, o) = (self.scene, &self.scene.output);
-        let mut options = FileOptions::new(frame, o.fps, &self.hash);
+        let hash = format!("{:016x}", self.scene_hash);
+        let mut options = FileOptions::new(frame, o.fps, &hash);
         options.compression = o.compression;
         let path = self.out.join(o.frame_file(frame));
         if scene.crowd.is_part() {

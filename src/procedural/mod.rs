@@ -130,13 +130,12 @@ impl ProceduralBuilder {
         let clock = Instant::now();
         let time = frame.time;
         let n = frame.strands.len();
+        debug_assert_eq!(layout.iter().map(|l| l.1).sum::<usize>(), n);
         // Each strand's instance and noise id.
         let ids: Vec<(u32, usize)> = (layout.iter())
             .flat_map(|&(k, count)| {
                 (0..count).map(move |j| (k, k as usize * STRAND_IDS_PER_INSTANCE + j))
             })
-            .chain((layout.iter().map(|l| l.1).sum::<usize>()..n).map(|j| (0, j)))
-            .take(n)
             .collect();
         self.per_strand.resize_with(n, Default::default);
         self.per_strand
@@ -155,7 +154,7 @@ impl ProceduralBuilder {
         let mut report = ProceduralReport::default();
         let mut first = 0;
         for &(_, count) in layout {
-            let strands = &self.per_strand[first..(first + count).min(n)];
+            let strands = &self.per_strand[first..first + count];
             for (_, tubes, _) in strands {
                 self.pieces.extend_from_slice(tubes);
                 report.pieces += tubes.len();

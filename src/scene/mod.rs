@@ -169,6 +169,20 @@ impl Scene {
             .expect("the embedded default scene is valid (checked by a unit test)")
     }
 
+    /// The names of the runs whose effective scene (`<name>.scene.toml`,
+    /// written by `simulate`) is in `dir`, sorted.
+    pub fn run_names(dir: &Path) -> std::io::Result<Vec<String>> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)?
+            .filter_map(|e| e.ok())
+            .filter_map(|e| {
+                let f = e.file_name().to_string_lossy().into_owned();
+                f.strip_suffix(".scene.toml").map(str::to_string)
+            })
+            .collect();
+        names.sort();
+        Ok(names)
+    }
+
     /// Reads and validates a scene file.
     pub fn load(path: &Path) -> Result<Scene, SceneErrors> {
         let name = path.display().to_string();
