@@ -38,6 +38,7 @@ use rayon::prelude::*;
 
 use super::wang2016_scatter::ControlPoint;
 use super::ControlField;
+use crate::grid::round::{ceil3, floor3};
 use crate::grid::{
     tile_of, tile_origin, voxel_offset, Field, Mask, Topology, Transform, TILE_DIM, TILE_VOXELS,
 };
@@ -76,8 +77,8 @@ pub fn splat_average(
     let h2 = h * h;
     let kernel_box = |q: Vec3| {
         (
-            (q - Vec3::splat(h)).ceil().as_ivec3(),
-            (q + Vec3::splat(h)).floor().as_ivec3(),
+            ceil3(q - Vec3::splat(h)).as_ivec3(),
+            floor3(q + Vec3::splat(h)).as_ivec3(),
         )
     };
     let index_pos: Vec<Vec3> = points

@@ -30,7 +30,7 @@
 //! use firehair::control::ControlParameters;
 //! use firehair::grid::Transform;
 //! use firehair::tools::tile_bins::TileBins;
-//! use glam::{IVec3, Vec3};
+//! use glam::{IVec3, Vec2, Vec3, Vec4};
 //! let p = ControlParameters { tube_shape: firehair::params::ramp::Ramp::constant(1.0), ..Default::default() };
 //! let strands = vec![vec![Vec3::ZERO, Vec3::Y * 0.3]];
 //! let (topo, m) = strand_mask(&strands, &p, Transform::new(0.01, Vec3::ZERO), &mut TileBins::new());
@@ -38,10 +38,11 @@
 //! assert_eq!(m.get(&topo, IVec3::new(40, 15, 0)), 1.0); // 0.4 m away
 //! ```
 
-use glam::{IVec3, Vec3};
+use glam::{IVec3, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
 use super::ControlParameters;
+use crate::grid::round::{ceil3, floor3};
 use crate::grid::{tile_origin, Field, Mask, Topology, Transform, TILE_DIM, TILE_VOXELS};
 use crate::tools::activate::capsule_tiles;
 use crate::tools::tile_bins::TileBins;
@@ -76,6 +77,34 @@ impl TubeSegment {
         let t = ((p - self.a).dot(ab) / ab.length_squared().max(1e-20)).clamp(0.0, 1.0);
         let r = self.ra + (self.rb - self.ra) * t;
         p.distance(self.a + ab * t) / r.max(1e-9)
+    }
+}
+
+impl TubeSegment {
+    /// [`Self::scaled_distance`] of the eight points `(x, y, z[k])` (the
+    /// voxels of a tile row along z, as two lanes of four), the same bits
+    /// lane by lane: each lane does the scalar operations in their order.
+    #[inline]
+    pub fn scaled_distance_row(&self, xy: Vec2, z: &[Vec4; 2]) -> [Vec4; 2] {
+        let ab = self.b - self.a;
+        let len2 = ab.length_squared().max(1e-20);
+        let (ex, ey) = (xy.x - self.a.x, xy.y - self.a.y);
+        // (p − a)·ab in glam's order, (x·x′ + y·y′) + z·z′.
+        let xy_dot = ex * ab.x + ey * ab.y;
+        z.map(|z| {
+            let q = (Vec4::splat(xy_dot) + (z - self.a.z) * ab.z) / len2;
+            // f32::clamp(0, 1), −0 kept as it is.
+            let t = Vec4::select(q.cmplt(Vec4::ZERO), Vec4::ZERO, q);
+            let t = Vec4::select(t.cmpgt(Vec4::ONE), Vec4::ONE, t);
+            let r = self.ra + (self.rb - self.ra) * t;
+            let (cx, cy, cz) = (
+                self.a.x + ab.x * t,
+                self.a.y + ab.y * t,
+                self.a.z + ab.z * t,
+            );
+            let (dx, dy, dz) = (xy.x - cx, xy.y - cy, z - cz);
+            (dx * dx + dy * dy + dz * dz).sqrt() / r.max(Vec4::splat(1e-9))
+        })
     }
 }
 
@@ -154,20 +183,31 @@ pub fn strand_mask<S: AsRef<[Vec3]>>(
             // Each segment visits only the voxels of its reach box: beyond it
             // its scaled distance is over `outer`, where the mask is 1 anyway.
             let mut nearest = [f32::INFINITY; TILE_VOXELS];
+            // World coordinates of the tile's voxel planes (index_to_world).
+            let axis = |a: usize| -> [f32; 8] {
+                std::array::from_fn(|k| transform.origin[a] + (origin[a] + k as i32) as f32 * dx)
+            };
+            let (xs, ys, z) = (axis(0), axis(1), axis(2));
+            let zs = [Vec4::from_slice(&z[..4]), Vec4::from_slice(&z[4..])];
             for &i in bins.items(b) {
                 let seg = &segments[i as usize];
                 let reach = seg.reach(outer, dx);
                 let lo = transform.world_to_index(seg.a.min(seg.b) - Vec3::splat(reach));
                 let hi = transform.world_to_index(seg.a.max(seg.b) + Vec3::splat(reach));
-                let lo = (lo.floor().as_ivec3() - origin).max(IVec3::ZERO);
-                let hi = (hi.ceil().as_ivec3() - origin).min(IVec3::splat(TILE_DIM - 1));
+                let lo = (floor3(lo).as_ivec3() - origin).max(IVec3::ZERO);
+                let hi = (ceil3(hi).as_ivec3() - origin).min(IVec3::splat(TILE_DIM - 1));
+                // Whole rows along z, eight voxels in two lanes of four: a
+                // voxel of the row outside the box gets the segment's true
+                // distance, over `outer` there, so its mask is 1 either way.
                 for x in lo.x..=hi.x {
                     for y in lo.y..=hi.y {
-                        for z in lo.z..=hi.z {
-                            let local = IVec3::new(x, y, z);
-                            let n = ((x << 6) | (y << 3) | z) as usize;
-                            let d = seg.scaled_distance(transform.index_to_world(origin + local));
-                            nearest[n] = nearest[n].min(d);
+                        let n = ((x << 6) | (y << 3)) as usize;
+                        let row =
+                            seg.scaled_distance_row(Vec2::new(xs[x as usize], ys[y as usize]), &zs);
+                        for (h, d) in row.iter().enumerate() {
+                            let m = &mut nearest[n + 4 * h..n + 4 * h + 4];
+                            let m4 = Vec4::from_slice(m).min(*d);
+                            m4.write_to_slice(m);
                         }
                     }
                 }
@@ -221,6 +261,46 @@ mod tests {
         assert_eq!(m.get(&topo, IVec3::new(0, 44, 0)), 0.0);
         assert!((m.get(&topo, IVec3::new(0, 46, 0)) - 0.5).abs() < 1e-5);
         assert_eq!(m.get(&topo, IVec3::new(0, 48, 0)), 1.0);
+    }
+
+    #[test]
+    fn row_distances_are_the_scalar_ones_bit_for_bit() {
+        let mut h = 0x2545_f491u32;
+        let mut r = || {
+            h ^= h << 13;
+            h ^= h >> 17;
+            h ^= h << 5;
+            (h >> 8) as f32 / (1u32 << 24) as f32 - 0.5
+        };
+        for i in 0..2000 {
+            let a = Vec3::new(r(), r(), r());
+            // Some segments of zero length, some along z, the rest anywhere.
+            let b = match i % 4 {
+                0 => a,
+                1 => a + Vec3::Z * r(),
+                _ => a + Vec3::new(r(), r(), r()) * 0.1,
+            };
+            let seg = TubeSegment {
+                a,
+                b,
+                ra: 0.02 + 0.01 * r(),
+                rb: if i % 3 == 0 { 0.0 } else { 0.015 },
+            };
+            let (x, y) = (r() * 0.2, r() * 0.2);
+            let z: [f32; 8] = std::array::from_fn(|k| a.z + (k as f32 - 3.5) * 0.013 * r());
+            let row = seg.scaled_distance_row(
+                Vec2::new(x, y),
+                &[Vec4::from_slice(&z[..4]), Vec4::from_slice(&z[4..])],
+            );
+            for k in 0..8 {
+                let want = seg.scaled_distance(Vec3::new(x, y, z[k]));
+                assert_eq!(
+                    row[k / 4][k % 4].to_bits(),
+                    want.to_bits(),
+                    "{seg:?} lane {k}"
+                );
+            }
+        }
     }
 
     #[test]

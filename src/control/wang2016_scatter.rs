@@ -43,6 +43,7 @@
 use glam::Vec3;
 
 use super::ControlParameters;
+use crate::grid::round::floor;
 use crate::hair::strand::Strand;
 use crate::tools::noise::{noise_seed, random01, strand_seed, CachedCurl};
 use crate::tools::resample::{resample, tangents};
@@ -111,7 +112,7 @@ pub fn scatter_strand(
         let (e1, e2) = t.any_orthonormal_pair();
         // Expected copies π r² Δs / d³: integer part + a seeded extra one.
         let expected = (std::f32::consts::PI * r * r * ds / d3).min(MAX_COPIES as f32);
-        let whole = expected.floor();
+        let whole = floor(expected);
         let extra = random01(seed, 4 * i as u64 + 0x1000_0000_0000) < expected - whole;
         let copies = ((whole as u32) + extra as u32).clamp(1, MAX_COPIES);
         for _ in 0..copies {

@@ -32,6 +32,7 @@ pub mod field;
 pub mod mask;
 pub mod neighbours;
 pub mod par;
+pub mod round;
 pub mod topology;
 pub mod transform;
 

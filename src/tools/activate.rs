@@ -12,6 +12,7 @@
 
 use glam::{IVec3, Vec3};
 
+use crate::grid::round::{ceil3, floor3};
 use crate::grid::{tile_of, Topology, TILE_DIM};
 
 /// Tiles holding any voxel centre inside the world box; returns how many were new.
@@ -21,8 +22,8 @@ pub fn activate_box(topo: &mut Topology, min: Vec3, max: Vec3) -> usize {
 }
 
 fn box_tiles(topo: &Topology, min: Vec3, max: Vec3) -> impl Iterator<Item = IVec3> {
-    let lo = tile_of(topo.transform.world_to_index(min).ceil().as_ivec3());
-    let hi = tile_of(topo.transform.world_to_index(max).floor().as_ivec3());
+    let lo = tile_of(ceil3(topo.transform.world_to_index(min)).as_ivec3());
+    let hi = tile_of(floor3(topo.transform.world_to_index(max)).as_ivec3());
     (lo.x..=hi.x).flat_map(move |x| {
         (lo.y..=hi.y).flat_map(move |y| (lo.z..=hi.z).map(move |z| IVec3::new(x, y, z)))
     })

@@ -3,9 +3,9 @@
 //! bit-identical for any thread count, because no two threads ever add
 //! into the same voxel and every voxel sums its items in item order.
 //!
-//! A counting sort: one serial pass records (tile, item) pairs, bins are
-//! ordered by tile coordinate, and items land in each bin in ascending
-//! order. Owns its scratch memory, so rebuilding every step reuses it.
+//! A counting sort: a parallel pass finds each item's tiles, a serial one
+//! records the (tile, item) pairs in item order, bins are ordered by tile
+//! coordinate, and items land in each bin in ascending order. Owns its scratch memory, so rebuilding every step reuses it.
 //!
 //! ```
 //! use firehair::tools::tile_bins::TileBins;
@@ -26,6 +26,11 @@
 
 use glam::IVec3;
 use hashbrown::HashMap;
+use rayon::prelude::*;
+
+/// Items per task of the parallel first pass: large enough that a task's
+/// bookkeeping is noise, small enough to spread over the cores.
+const CHUNK: usize = 2048;
 
 /// Items grouped by tile; tiles sorted by coordinate, items ascending.
 #[derive(Debug, Default)]
@@ -35,10 +40,11 @@ pub struct TileBins {
     items: Vec<u32>,
     // Scratch.
     index: HashMap<IVec3, u32>,
+    /// Each chunk's (tile, item) pairs, from the parallel first pass.
+    chunks: Vec<Vec<(IVec3, u32)>>,
     pairs: Vec<(u32, u32)>,
     seen: Vec<IVec3>,
     rank: Vec<u32>,
-    scratch_tiles: Vec<IVec3>,
 }
 
 impl TileBins {
@@ -48,39 +54,55 @@ impl TileBins {
     }
 
     /// Rebuilds the bins for `count` items; `tiles_of(item, out)` pushes the
-    /// tiles item touches (duplicates within one item are ignored).
-    pub fn build(&mut self, count: usize, mut tiles_of: impl FnMut(usize, &mut Vec<IVec3>)) {
+    /// tiles item touches (duplicates within one item are ignored). It is
+    /// called from several threads, each item once; the bins do not depend
+    /// on how many.
+    pub fn build(&mut self, count: usize, tiles_of: impl Fn(usize, &mut Vec<IVec3>) + Sync) {
         self.index.clear();
         self.pairs.clear();
         self.seen.clear();
-        // Neighbouring items mostly touch the tile the last one did: check
-        // it before the hash map.
-        let mut last: Option<(IVec3, u32)> = None;
-        for item in 0..count {
-            if crate::signals::stop_requested() {
-                break; // given up: the caller discards what it builds
-            }
-            self.scratch_tiles.clear();
-            tiles_of(item, &mut self.scratch_tiles);
-            if self.scratch_tiles.len() > 1 {
-                self.scratch_tiles.sort_unstable_by_key(|t| t.to_array());
-                self.scratch_tiles.dedup();
-            }
-            for &t in &self.scratch_tiles {
-                let bin = match last {
-                    Some((lt, lb)) if lt == t => lb,
-                    _ => {
-                        let next = self.seen.len() as u32;
-                        let bin = *self.index.entry(t).or_insert(next);
-                        if bin == next {
-                            self.seen.push(t);
-                        }
-                        last = Some((t, bin));
-                        bin
+        // 1. In parallel, chunk by chunk: each item's tiles, sorted, once.
+        let chunks = count.div_ceil(CHUNK);
+        self.chunks.resize_with(chunks, Vec::new);
+        self.chunks[..chunks]
+            .par_iter_mut()
+            .enumerate()
+            .for_each_init(Vec::new, |scratch, (c, pairs)| {
+                pairs.clear();
+                if crate::signals::stop_requested() {
+                    return; // given up: the caller discards what it builds
+                }
+                for item in c * CHUNK..((c + 1) * CHUNK).min(count) {
+                    scratch.clear();
+                    tiles_of(item, scratch);
+                    if !scratch
+                        .windows(2)
+                        .all(|w| w[0].to_array() < w[1].to_array())
+                    {
+                        scratch.sort_unstable_by_key(|t| t.to_array());
+                        scratch.dedup();
                     }
-                };
-                self.pairs.push((bin, item as u32));
-            }
+                    pairs.extend(scratch.iter().map(|&t| (t, item as u32)));
+                }
+            });
+        // 2. In item order: bins numbered as first seen. Neighbouring items
+        //    mostly touch the tile the last one did: check it before the
+        //    hash map.
+        let mut last: Option<(IVec3, u32)> = None;
+        for &(t, item) in self.chunks[..chunks].iter().flatten() {
+            let bin = match last {
+                Some((lt, lb)) if lt == t => lb,
+                _ => {
+                    let next = self.seen.len() as u32;
+                    let bin = *self.index.entry(t).or_insert(next);
+                    if bin == next {
+                        self.seen.push(t);
+                    }
+                    last = Some((t, bin));
+                    bin
+                }
+            };
+            self.pairs.push((bin, item));
         }
         if crate::signals::stop_requested() {
             self.index.clear();
@@ -164,6 +186,50 @@ mod tests {
             let items = bins.items(b);
             assert!(items.windows(2).all(|w| w[0] < w[1]));
             assert!(items.iter().all(|&i| tile(i as usize) == bins.tiles()[b]));
+        }
+    }
+
+    #[test]
+    fn many_chunks_give_the_serial_bins_on_any_thread_count() {
+        // Items over several chunks, each touching one to three tiles in
+        // no order, some twice.
+        let n = 5 * CHUNK + 77;
+        let tiles = |i: usize, out: &mut Vec<IVec3>| {
+            let t = IVec3::new((i / 300) as i32 % 7, (i % 11) as i32 - 5, 0);
+            out.push(t);
+            if i % 3 == 0 {
+                out.extend([t + IVec3::Z, t]);
+            }
+            if i % 5 == 0 {
+                out.insert(0, t - IVec3::X);
+            }
+        };
+        // The reference: every item's distinct tiles, grouped by tile.
+        let mut want: std::collections::BTreeMap<[i32; 3], Vec<u32>> = Default::default();
+        for i in 0..n {
+            let mut out = Vec::new();
+            tiles(i, &mut out);
+            out.sort_by_key(|t| t.to_array());
+            out.dedup();
+            for t in out {
+                want.entry(t.to_array()).or_default().push(i as u32);
+            }
+        }
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut bins = TileBins::new();
+            pool.install(|| bins.build(n, tiles));
+            let got: Vec<([i32; 3], Vec<u32>)> = (0..bins.len())
+                .map(|b| (bins.tiles()[b].to_array(), bins.items(b).to_vec()))
+                .collect();
+            assert_eq!(
+                got,
+                want.clone().into_iter().collect::<Vec<_>>(),
+                "{threads} threads"
+            );
         }
     }
 }

@@ -14,7 +14,12 @@
 //! assert!(curl(p, 0.0, 1.0, 7).is_finite());
 //! ```
 
+mod curl_lanes;
+
 use glam::{IVec3, Vec3};
+
+use crate::grid::round::floor3;
+pub use curl_lanes::CachedCurl;
 
 /// A 32-bit integer hash (lowbias32 by C. Wellons), for lattice gradients and seeded randoms.
 #[inline]
@@ -91,7 +96,7 @@ pub fn perlin(p: Vec3, seed: u32) -> f32 {
 /// bits as `perlin`'s). Each corner contributes `g·(f − d)`, whose gradient
 /// is `g`; the trilinear blend by the quintic fade adds the fade's slope.
 pub fn perlin_with_gradient(p: Vec3, seed: u32) -> (f32, Vec3) {
-    let b = p.floor();
+    let b = floor3(p);
     let cell = IVec3::new(b.x as i32, b.y as i32, b.z as i32);
     blend_with_gradient(p - b, &cell_gradients(cell, seed))
 }
@@ -132,40 +137,6 @@ fn blend_with_gradient(f: Vec3, g: &[Vec3; 8]) -> (f32, Vec3) {
     lerp_with_gradient(y0, y1, u.z, du.z, 2)
 }
 
-/// Noise with the corner gradients of the last cell it was asked about
-/// kept: nearby samples (points along a strand, voxels of a tile) mostly
-/// fall in the same cell, and then skip its fourteen hashes. The same bits
-/// as [`perlin_with_gradient`].
-#[derive(Debug, Clone)]
-pub struct CachedNoise {
-    seed: u32,
-    cell: Option<IVec3>,
-    gradients: [Vec3; 8],
-}
-
-impl CachedNoise {
-    /// Noise of `seed`, nothing cached yet.
-    pub fn new(seed: u32) -> Self {
-        Self {
-            seed,
-            cell: None,
-            gradients: [Vec3::ZERO; 8],
-        }
-    }
-
-    /// [`perlin_with_gradient`] at `p`.
-    #[inline]
-    pub fn with_gradient(&mut self, p: Vec3) -> (f32, Vec3) {
-        let b = p.floor();
-        let cell = IVec3::new(b.x as i32, b.y as i32, b.z as i32);
-        if self.cell != Some(cell) {
-            self.gradients = cell_gradients(cell, self.seed);
-            self.cell = Some(cell);
-        }
-        blend_with_gradient(p - b, &self.gradients)
-    }
-}
-
 /// Fractal sum of `octaves` of noise, each at double frequency and half amplitude.
 pub fn fbm(p: Vec3, seed: u32, octaves: u32) -> f32 {
     let (mut sum, mut amp, mut freq, mut norm) = (0.0, 1.0, 1.0, 0.0);
@@ -200,41 +171,19 @@ fn potential_point(p: Vec3, time: f32, k: usize) -> Vec3 {
     }
 }
 
-/// [`curl`] for a run of nearby points: each potential component keeps
-/// its last noise cell ([`CachedNoise`]). The same bits as [`curl`], which
-/// is this with nothing cached.
-#[derive(Debug, Clone)]
-pub struct CachedCurl {
-    potentials: [CachedNoise; 3],
-}
-
-impl CachedCurl {
-    /// Curl noise of `seed`.
-    pub fn new(seed: u32) -> Self {
-        Self {
-            potentials: std::array::from_fn(|k| CachedNoise::new(seed ^ POTENTIALS[k].1)),
-        }
-    }
-
-    /// [`curl`] at `p` (this noise's seed).
-    #[inline]
-    pub fn curl(&mut self, p: Vec3, time: f32, frequency: f32) -> Vec3 {
-        let p = p * frequency;
-        let [gx, gy, gz]: [Vec3; 3] = std::array::from_fn(|k| {
-            self.potentials[k]
-                .with_gradient(potential_point(p, time, k))
-                .1
-        });
-        // (∂ψz/∂y − ∂ψy/∂z, ∂ψx/∂z − ∂ψz/∂x, ∂ψy/∂x − ∂ψx/∂y)
-        Vec3::new(gz.y - gy.z, gx.z - gz.x, gy.x - gx.y)
-    }
-}
-
 /// Divergence-free curl noise ∇×ψ at world point `p` (frequency in 1/m),
 /// from the potential's analytic gradients (three noise evaluations),
 /// derivatives taken in noise space. Magnitude is about 1.
+///
+/// The readable form; [`CachedCurl`] is the same bits for a run of nearby
+/// points, its three potentials side by side in lanes.
 pub fn curl(p: Vec3, time: f32, frequency: f32, seed: u32) -> Vec3 {
-    CachedCurl::new(seed).curl(p, time, frequency)
+    let p = p * frequency;
+    let [gx, gy, gz]: [Vec3; 3] = std::array::from_fn(|k| {
+        perlin_with_gradient(potential_point(p, time, k), seed ^ POTENTIALS[k].1).1
+    });
+    // (∂ψz/∂y − ∂ψy/∂z, ∂ψx/∂z − ∂ψz/∂x, ∂ψy/∂x − ∂ψx/∂y)
+    Vec3::new(gz.y - gy.z, gx.z - gz.x, gy.x - gx.y)
 }
 
 /// Seed of strand `strand`'s random stream (for [`random01`]), shared by
@@ -267,28 +216,6 @@ mod tests {
     fn numeric_gradient(p: Vec3, seed: u32, e: f32) -> Vec3 {
         let d = |a: Vec3| (perlin(p + a * e, seed) - perlin(p - a * e, seed)) / (2.0 * e);
         Vec3::new(d(Vec3::X), d(Vec3::Y), d(Vec3::Z))
-    }
-
-    #[test]
-    fn cached_curl_is_the_same_bits_as_curl() {
-        let mut cached = CachedCurl::new(0xdead_beef);
-        // A walk that stays in cells, crosses them, goes back and jumps.
-        for i in 0..3000 {
-            let t = i as f32;
-            let p = Vec3::new(
-                (t * 0.013).sin() * 3.0,
-                t * 0.0021 - 2.0,
-                (t * 0.7).cos() * 0.01,
-            ) + Vec3::splat(if i % 500 == 0 { 40.0 } else { 0.0 });
-            let (time, freq) = (0.01 * t, 8.0);
-            let a = curl(p, time, freq, 0xdead_beef);
-            let b = cached.curl(p, time, freq);
-            assert_eq!(
-                a.to_array().map(f32::to_bits),
-                b.to_array().map(f32::to_bits),
-                "{p}"
-            );
-        }
     }
 
     #[test]
