@@ -141,8 +141,12 @@ parameters! {
         drag: f32 = 3.0, "1/s", 0.0 => 1000.0;
         /// Kinematic viscosity (explicit diffusion of velocity).
         viscosity: f32 = 0.0, "m²/s", 0.0 => 10.0;
-        /// Relative residual at which the pressure solve stops.
-        pressure_tolerance: f32 = 1e-4, "", 1e-9 => 0.1;
+        /// Relative residual ‖b − Ap‖/‖b‖ at which the pressure solve stops: the divergence
+        /// left is this fraction of the divergence before the projection (Mantaflow's
+        /// `cgAccuracy`, which Blender's smoke runs at, is 1e-3 too, on its own measure). Warm
+        /// started from the last substep's pressure, the default shot takes about 10 iterations
+        /// a substep at 1e-3 and 13 at 1e-4, its renders the same to 3e-5 RMS.
+        pressure_tolerance: f32 = 1e-3, "", 1e-9 => 0.1;
         /// Preconditioner of the pressure solve.
         pressure_preconditioner: Preconditioner = Preconditioner::Multigrid, "";
         /// Most conjugate-gradient iterations per pressure solve.
