@@ -39,6 +39,8 @@ pub mod usd_stage;
 use std::sync::{Arc, Mutex, OnceLock};
 
 use glam::{Quat, Vec3};
+
+use crate::files::regular::RegularFileError;
 use openusd::gf;
 use openusd::schemas::skel::SkinningResolver;
 
@@ -77,7 +79,30 @@ const POSE_TRIANGLES: usize = 64;
 /// the USD reader (a panic, or an allocation of petabytes that aborts) is
 /// refused instead. Its arguments are those of [`usd_stage::read`]; `Err`
 /// says why the stage cannot be read.
-pub type StageProbe = fn(&ShotParameters, f32, i64, i64) -> Result<(), String>;
+pub type StageProbe = fn(&ShotParameters, f32, i64, i64) -> Result<(), ProbeError>;
+
+/// Why the [`StageProbe`] refused a stage.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ProbeError {
+    /// The check could not be started.
+    #[error("cannot start the stage check: {0}")]
+    Start(String),
+    /// Reading the stage took longer than the check allows.
+    #[error("cannot read the stage: reading it took over {0} s (a corrupt file?)")]
+    TimedOut(u64),
+    /// The check's own process could not be watched.
+    #[error("cannot check the stage: {0}")]
+    Check(String),
+    /// The reader crashed (a panic, an abort, or out of its memory).
+    #[error(
+        "cannot read the stage: the USD reader crashed on it (a corrupt file, or one over \
+         {memory_gib} GiB of memory)"
+    )]
+    Crashed {
+        /// The memory the check allows, in GiB.
+        memory_gib: u64,
+    },
+}
 
 static STAGE_PROBE: OnceLock<StageProbe> = OnceLock::new();
 
@@ -96,7 +121,8 @@ fn read_stage(
     last: i64,
 ) -> Result<BodyRead, BodyError> {
     if let Some(probe) = STAGE_PROBE.get() {
-        probe(shot, fps, first, last).map_err(|m| BodyError::file(&shot.usd_file, m))?;
+        probe(shot, fps, first, last)
+            .map_err(|e| BodyError::file(&shot.usd_file, e.to_string()))?;
     }
     guarded(&shot.usd_file, || usd_stage::read(shot, fps, first..=last))
 }
@@ -139,7 +165,8 @@ pub fn load_camera(
     last: i64,
 ) -> Result<usd_camera::ShotCamera, BodyError> {
     if let Some(probe) = STAGE_PROBE.get() {
-        probe(shot, fps, first, last).map_err(|m| BodyError::file(&shot.usd_file, m))?;
+        probe(shot, fps, first, last)
+            .map_err(|e| BodyError::file(&shot.usd_file, e.to_string()))?;
     }
     guarded(&shot.usd_file, || usd_camera::read(shot, fps, first..=last))
 }
@@ -162,7 +189,8 @@ pub fn load_curves(
         _ => &shot.hair_curves,
     };
     if let Some(probe) = STAGE_PROBE.get() {
-        probe(shot, fps, first, last).map_err(|m| BodyError::file(&shot.usd_file, m))?;
+        probe(shot, fps, first, last)
+            .map_err(|e| BodyError::file(&shot.usd_file, e.to_string()))?;
     }
     guarded(&shot.usd_file, || {
         usd_curves::read(shot, prim, key, fps, first..=last)
@@ -210,12 +238,23 @@ impl BodyError {
 /// Refuses a path that is not a regular file (a directory, a FIFO that
 /// would block the open, a device), saying what it is
 /// ([`crate::files::regular::check`]).
-pub(crate) fn check_regular_file(path: &str) -> Result<(), String> {
+pub(crate) fn check_regular_file(path: &str) -> Result<(), UnreadableFile> {
     match crate::files::regular::check(std::path::Path::new(path)) {
-        Err(crate::files::regular::RegularFileError::Io(e)) => Err(format!("cannot read: {e}")),
-        Err(e) => Err(e.to_string()),
+        Err(RegularFileError::Io(e)) => Err(UnreadableFile::Io(e)),
+        Err(e) => Err(UnreadableFile::NotRegular(e)),
         Ok(_) => Ok(()),
     }
+}
+
+/// Why an input file of the body cannot be read (the caller names it).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum UnreadableFile {
+    /// The system refused it.
+    #[error("cannot read: {0}")]
+    Io(String),
+    /// Not a regular file (a folder, a FIFO, a device; or nothing there).
+    #[error(transparent)]
+    NotRegular(RegularFileError),
 }
 
 /// Where a body came from, for the output USD stage.

@@ -70,7 +70,7 @@ pub fn read(shot: &ShotParameters, frames: RangeInclusive<i64>) -> Result<BodyRe
         .map(|&n| frame_path(pattern, n).map_err(|m| err(pattern, m)))
         .collect::<Result<_, _>>()?;
     let load = |path: &String| -> Result<ObjData, BodyError> {
-        check_regular_file(path).map_err(|m| err(path, m))?;
+        check_regular_file(path).map_err(|e| err(path, e.to_string()))?;
         let text = read_text(Path::new(path), MAX_OBJ_BYTES).map_err(|m| err(path, m))?;
         ObjData::parse(&text).map_err(|m| err(path, m))
     };

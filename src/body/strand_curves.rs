@@ -280,7 +280,7 @@ pub fn read_obj_sequence(
     };
     type Frame = (Vec<usize>, Vec<Vec3>, Option<(Vec<f32>, Vec<Vec3>)>);
     let read = |path: &String| -> Result<Frame, BodyError> {
-        check_regular_file(path).map_err(|m| err(path, m))?;
+        check_regular_file(path).map_err(|e| err(path, e.to_string()))?;
         let text = read_text(Path::new(path), MAX_OBJ_BYTES).map_err(|m| err(path, m))?;
         let obj = ObjData::parse(&text).map_err(|m| err(path, m))?;
         let lines = obj.polylines();

@@ -16,6 +16,7 @@
 //! assert!(c.len() > 0);
 //! ```
 
+use std::convert::Infallible;
 use std::ops::RangeInclusive;
 
 use glam::{Mat3, Vec3};
@@ -78,7 +79,7 @@ pub fn read(
     let first = time_code(*frames.start());
     let counts_attr = p.attribute("curveVertexCounts");
     let counts = match at.usd("curveVertexCounts", counts_attr.get::<sdf::Value>())? {
-        Some(v) => int_array(&at, "curveVertexCounts", Ok(Some(v)))?,
+        Some(v) => int_array(&at, "curveVertexCounts", Ok::<_, Infallible>(Some(v)))?,
         None => int_array(&at, "curveVertexCounts", counts_attr.get_at(first))?,
     };
     if let Some(c) = counts.iter().find(|&&c| c < 0) {

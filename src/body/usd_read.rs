@@ -77,17 +77,48 @@ impl At<'_> {
             message: message.into(),
         }
     }
-    pub(crate) fn usd<T>(&self, what: &str, r: anyhow::Result<T>) -> Result<T, BodyError> {
+    /// A result of the USD reader (its own error type), with its error
+    /// about this prim.
+    pub(crate) fn usd<T, E: std::fmt::Display>(
+        &self,
+        what: &str,
+        r: Result<T, E>,
+    ) -> Result<T, BodyError> {
         r.map_err(|e| self.err(format!("{what}: {e}")))
     }
 }
 
+/// Why a stage's units cannot be read.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StageUnitsError {
+    /// The reader failed on a metadata key.
+    #[error("cannot read {key}: {reason}")]
+    Metadata {
+        /// The key.
+        key: String,
+        /// The reader's reason.
+        reason: String,
+    },
+    /// `metersPerUnit` holds something else than a number.
+    #[error("metersPerUnit is not a number")]
+    NotANumber,
+    /// `metersPerUnit` is zero, negative or not finite.
+    #[error("metersPerUnit is {0}, not a positive number")]
+    NotPositive(f64),
+    /// `upAxis` is neither Y nor Z.
+    #[error("upAxis is {0:?}, not \"Y\" or \"Z\"")]
+    UpAxis(String),
+}
+
 /// `metersPerUnit` (default 0.01, USD's fallback) and `upAxis` (default Y).
-pub fn stage_units(stage: &Stage) -> Result<StageUnits, String> {
+pub fn stage_units(stage: &Stage) -> Result<StageUnits, StageUnitsError> {
     let meta = |k: &str| {
         stage
             .stage_metadata(k)
-            .map_err(|e| format!("cannot read {k}: {e}"))
+            .map_err(|e| StageUnitsError::Metadata {
+                key: k.to_string(),
+                reason: e.to_string(),
+            })
     };
     let meters_per_unit = match meta("metersPerUnit")? {
         None => 0.01,
@@ -96,19 +127,17 @@ pub fn stage_units(stage: &Stage) -> Result<StageUnits, String> {
             sdf::Value::Float(f) => Some(f as f64),
             _ => None,
         }
-        .ok_or_else(|| "metersPerUnit is not a number".to_string())?,
+        .ok_or(StageUnitsError::NotANumber)?,
     };
     if !(meters_per_unit.is_finite() && meters_per_unit > 0.0) {
-        return Err(format!(
-            "metersPerUnit is {meters_per_unit}, not a positive number"
-        ));
+        return Err(StageUnitsError::NotPositive(meters_per_unit));
     }
     let z_up = match meta("upAxis")?.and_then(|v| v.try_as_token()) {
         None => false,
         Some(t) => match t.as_str() {
             "Y" => false,
             "Z" => true,
-            other => return Err(format!("upAxis is {other:?}, not \"Y\" or \"Z\"")),
+            other => return Err(StageUnitsError::UpAxis(other.to_string())),
         },
     };
     Ok(StageUnits {
@@ -117,10 +146,10 @@ pub fn stage_units(stage: &Stage) -> Result<StageUnits, String> {
     })
 }
 
-pub(crate) fn int_array(
+pub(crate) fn int_array<E: std::fmt::Display>(
     at: &At,
     name: &str,
-    v: anyhow::Result<Option<sdf::Value>>,
+    v: Result<Option<sdf::Value>, E>,
 ) -> Result<Vec<i32>, BodyError> {
     match at.usd(name, v)? {
         Some(sdf::Value::IntVec(v)) => Ok(v),
@@ -201,10 +230,10 @@ impl OpenStage {
             file: file.to_string(),
             message,
         };
-        super::check_regular_file(file).map_err(file_err)?;
+        super::check_regular_file(file).map_err(|e| file_err(e.to_string()))?;
         let stage =
             Stage::open(file).map_err(|e| file_err(format!("cannot read the stage: {e:#}")))?;
-        let units = stage_units(&stage).map_err(file_err)?;
+        let units = stage_units(&stage).map_err(|e| file_err(e.to_string()))?;
         let tcps = stage.time_codes_per_second();
         if !(tcps.is_finite() && tcps > 0.0) {
             return Err(file_err(format!("timeCodesPerSecond is {tcps}")));

@@ -37,37 +37,7 @@ pub enum Command {
     /// reading a stage themselves, so a file that crashes the USD reader is
     /// refused.
     #[command(hide = true)]
-    ProbeStage {
-        /// The stage.
-        file: String,
-        /// `shot.body_prim`.
-        #[arg(long, default_value = "")]
-        prim: String,
-        /// `shot.scalp_subset`.
-        #[arg(long, default_value = "scalp")]
-        subset: String,
-        /// `shot.frame_offset`.
-        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-        offset: f32,
-        /// `shot.groom_curves`.
-        #[arg(long, default_value = "")]
-        groom_curves: String,
-        /// `shot.hair_curves`.
-        #[arg(long, default_value = "")]
-        hair_curves: String,
-        /// `shot.camera_prim`.
-        #[arg(long, default_value = "")]
-        camera: String,
-        /// `output.fps`.
-        #[arg(long, default_value_t = 24.0)]
-        fps: f32,
-        /// First shot frame read.
-        #[arg(long, allow_hyphen_values = true)]
-        first: i64,
-        /// Last shot frame read.
-        #[arg(long, allow_hyphen_values = true)]
-        last: i64,
-    },
+    ProbeStage(super::stage_probe::ProbeArgs),
     /// Simulate a shot: hair, control field and fuel, fire; write one .vdb per frame.
     ///
     /// Writes DIR/<name>.<frame:04>.vdb (grids chosen by output.grids),
@@ -97,14 +67,7 @@ pub enum Command {
     /// active tiles counted as the leaves they split into, node tables), or a file whose
     /// grids together would take more than 1 GiB (MAX_FILE_BYTES), is refused the same way,
     /// naming the grid and both numbers. render and score read files alike.
-    Inspect {
-        /// Files to describe.
-        #[arg(required = true)]
-        files: Vec<PathBuf>,
-        /// Print JSON for machines instead of text.
-        #[arg(long)]
-        json: bool,
-    },
+    Inspect(super::inspect::InspectArgs),
     /// Print the default scene with every parameter commented (meaning, unit, range, default).
     Scene {
         /// Print the parameter reference as Markdown tables instead.
@@ -125,30 +88,7 @@ pub enum Command {
     /// Files are read as `inspect` reads them: a corrupt file, a grid over 512 MiB in
     /// memory (MAX_GRID_BYTES) or a file over 1 GiB (MAX_FILE_BYTES) is refused (exit code 2)
     /// before OpenVDB allocates it.
-    Render {
-        /// Cache folders or .vdb files.
-        #[arg(required = true, value_name = "INPUT")]
-        inputs: Vec<PathBuf>,
-        /// Scene whose [render] and [character] sections are used for every input
-        /// (default: each cache's own DIR/<name>.scene.toml, else built-in).
-        #[arg(long)]
-        scene: Option<PathBuf>,
-        /// Frames to render: "A-B", "A", or a list such as "24,48" or "1-12,24".
-        #[arg(long, value_name = "LIST")]
-        frames: Option<String>,
-        /// Output folder for the images.
-        #[arg(long, short, default_value = "render")]
-        out: PathBuf,
-        /// Also write a labelled sheet PNG here: a column per cache, a row per frame.
-        #[arg(long, value_name = "FILE.png")]
-        sheet: Option<PathBuf>,
-        /// Override a scene value, e.g. --set render.width=1280 (repeatable).
-        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
-        set: Vec<String>,
-        /// Worker threads (default: all cores).
-        #[arg(long, value_name = "N")]
-        threads: Option<usize>,
-    },
+    Render(super::render::RenderArgs),
     /// Score how well the fire of a cache follows its hair (follow, near, cover, along).
     ///
     /// For each frame DIR/X.<frame>.vdb: E = render.temperature_weight × temperature +
@@ -162,23 +102,7 @@ pub enum Command {
     /// Without fire every share is 0. The scene is --scene, else DIR/X.scene.toml (written by
     /// simulate), else the built-in one. Prints a line per frame and the min and mean over
     /// the frames.
-    Score {
-        /// Cache folders or .vdb files.
-        #[arg(required = true, value_name = "CACHE_DIR|FILE.vdb")]
-        inputs: Vec<PathBuf>,
-        /// Print JSON (per-frame numbers and the summary) instead of text.
-        #[arg(long)]
-        json: bool,
-        /// Frames to score from a cache folder, "A-B" or "A".
-        #[arg(long, value_name = "A-B")]
-        frames: Option<String>,
-        /// Scene for R, the weights of E and reverse (default: DIR/X.scene.toml, else built-in).
-        #[arg(long, value_name = "SCENE")]
-        scene: Option<PathBuf>,
-        /// Override a scene value, e.g. --set control.tube_thickness=0.03 (repeatable).
-        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
-        set: Vec<String>,
-    },
+    Score(super::score::ScoreArgs),
     /// Merge the parts of a procedural crowd, each run apart, into the whole crowd's caches.
     ///
     /// A part is a simulate folder of the crowd's scene with crowd.only = [first, last] (rows

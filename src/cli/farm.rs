@@ -16,8 +16,8 @@ use clap::{Args, Subcommand};
 use firehair::farm::slurm::{self, TaskState};
 use firehair::farm::{render_chunks, script, FarmFile, Job, JobKind, SlurmOptions};
 
-use super::out;
 use super::wedge::{self, WedgeArgs};
+use super::{out, CliError};
 
 /// The farm's subcommands (parsed once: the size of `Submit` does not matter).
 #[allow(clippy::large_enum_variant)]
@@ -79,7 +79,7 @@ pub struct SubmitArgs {
 }
 
 /// The rows of each variant's parts (`[(1, rows)]` each when not split).
-fn part_ranges(plan: &wedge::Plan, parts: u32) -> Result<Vec<Vec<(u32, u32)>>, Failure> {
+fn part_ranges(plan: &wedge::Plan, parts: u32) -> Result<Vec<Vec<(u32, u32)>>, CliError> {
     plan.scenes
         .iter()
         .enumerate()
@@ -114,18 +114,15 @@ fn part_folder(folder: &Path, (a, b): (u32, u32)) -> PathBuf {
     folder.join("parts").join(format!("{a}-{b}"))
 }
 
-/// A failure and its exit code.
-pub type Failure = (String, u8);
-
-fn input(m: impl ToString) -> Failure {
-    (m.to_string(), 2)
+fn input(m: impl ToString) -> CliError {
+    CliError::input(m)
 }
-fn fail(m: impl ToString) -> Failure {
-    (m.to_string(), 1)
+fn fail(m: impl ToString) -> CliError {
+    CliError::run(m)
 }
 
 /// Runs one farm subcommand.
-pub fn run(action: FarmAction, quiet: bool) -> Result<(), Failure> {
+pub fn run(action: FarmAction, quiet: bool) -> Result<(), CliError> {
     match action {
         FarmAction::Submit(args) => submit(args),
         FarmAction::Status { dir } => {
@@ -141,7 +138,7 @@ pub fn run(action: FarmAction, quiet: bool) -> Result<(), Failure> {
         FarmAction::Wait { dir } => wait(&dir, quiet),
         FarmAction::Retry { dir } => retry(&dir),
         FarmAction::Sheet { dir } => {
-            let path = wedge::write_sheet(&dir).map_err(fail)?;
+            let path = wedge::write_sheet(&dir)?;
             if !quiet {
                 out::err_line!("sheet: {}", path.display());
             }
@@ -150,16 +147,16 @@ pub fn run(action: FarmAction, quiet: bool) -> Result<(), Failure> {
     }
 }
 
-fn absolute(p: &Path) -> Result<PathBuf, Failure> {
+fn absolute(p: &Path) -> Result<PathBuf, CliError> {
     std::path::absolute(p).map_err(|e| input(format!("{}: {e}", p.display())))
 }
 
-fn submit(mut args: SubmitArgs) -> Result<(), Failure> {
+fn submit(mut args: SubmitArgs) -> Result<(), CliError> {
     args.wedge.out = absolute(&args.wedge.out)?;
     if let Some(s) = &args.wedge.scene {
         args.wedge.scene = Some(absolute(s)?);
     }
-    let plan = wedge::plan(&args.wedge).map_err(input)?;
+    let plan = wedge::plan(&args.wedge)?;
     let ranges = part_ranges(&plan, args.parts)?;
     let parts = args.parts.max(1) as usize;
     slurm::available().map_err(input)?;
@@ -170,7 +167,7 @@ fn submit(mut args: SubmitArgs) -> Result<(), Failure> {
             FarmFile::path(&dir).display()
         )));
     }
-    wedge::write_plan(&plan, &dir).map_err(fail)?;
+    wedge::write_plan(&plan, &dir)?;
     let exe = std::env::current_exe()
         .and_then(|p| p.canonicalize())
         .map_err(|e| fail(format!("cannot find firehair: {e}")))?
@@ -273,7 +270,7 @@ fn submit(mut args: SubmitArgs) -> Result<(), Failure> {
         )];
         let sheet = Job::new("sheet", JobKind::Sheet, None, sheet, &logs);
         submit_job(&mut farm, &dir, sheet, None, all)?;
-        Ok::<_, Failure>(())
+        Ok::<_, CliError>(())
     })();
     farm.save(&dir).map_err(fail)?;
     outcome?;
@@ -289,7 +286,7 @@ fn submit_job(
     mut job: Job,
     tasks: Option<Vec<usize>>,
     after: Vec<String>,
-) -> Result<Job, Failure> {
+) -> Result<Job, CliError> {
     if let Some(t) = tasks {
         job.tasks = t;
     }
@@ -369,7 +366,7 @@ fn describe(farm: &FarmFile, r: &Row) -> String {
     )
 }
 
-fn wait(dir: &Path, quiet: bool) -> Result<(), Failure> {
+fn wait(dir: &Path, quiet: bool) -> Result<(), CliError> {
     slurm::available().map_err(input)?;
     let farm = FarmFile::load(dir).map_err(input)?;
     let mut last = String::new();
@@ -412,7 +409,7 @@ fn wait(dir: &Path, quiet: bool) -> Result<(), Failure> {
     }
 }
 
-fn retry(dir: &Path) -> Result<(), Failure> {
+fn retry(dir: &Path) -> Result<(), CliError> {
     slurm::available().map_err(input)?;
     let mut farm = FarmFile::load(dir).map_err(input)?;
     let rows = rows(&farm);
@@ -514,7 +511,7 @@ fn retry(dir: &Path) -> Result<(), Failure> {
         if sheet_failed || !new_ids.is_empty() {
             submit_job(&mut farm, dir, sheet_job, Some(vec![0]), new_ids)?;
         }
-        Ok::<_, Failure>(())
+        Ok::<_, CliError>(())
     })();
     farm.save(dir).map_err(fail)?;
     outcome?;

@@ -1,21 +1,69 @@
-//! `firehair inspect`: a human-readable (or JSON) description of `.vdb` files,
+//! `firehair inspect`: a human-readable (or JSON) description of `.vdb` files;
+//! `firehair scene`: the commented default scene or the parameter reference;
 //! and [`print`], which writes a command's output to stdout without
 //! panicking when the reader goes away (`firehair inspect … | head -1`).
 
 use std::fmt::Write;
 use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use firehair::scene::reference;
+
+use super::{load_scene, CliError};
 
 /// Writes `text` to stdout. A reader that stopped reading (a broken pipe)
 /// ends the output quietly: `Ok`, the rest is not wanted. Any other write
-/// error is returned as a message.
-pub fn print(text: &str) -> Result<(), String> {
+/// error is a run failure.
+pub fn print(text: &str) -> Result<(), CliError> {
     let mut out = std::io::stdout().lock();
     match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(format!("cannot write to standard output: {e}"))
-        }
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::run(format!(
+            "cannot write to standard output: {e}"
+        ))),
         _ => Ok(()),
     }
+}
+
+/// A command's report as pretty JSON with a final newline.
+pub fn json(report: &impl serde::Serialize) -> Result<String, CliError> {
+    let text = serde_json::to_string_pretty(report)
+        .map_err(|e| CliError::run(format!("cannot format JSON: {e}")))?;
+    Ok(text + "\n")
+}
+
+/// The arguments of `firehair inspect`.
+#[derive(Debug, Clone, Args)]
+pub struct InspectArgs {
+    /// Files to describe.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Print JSON for machines instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `firehair inspect`: every file described, as text or JSON.
+pub fn run(args: &InspectArgs) -> Result<(), CliError> {
+    let mut reports = Vec::new();
+    for f in &args.files {
+        reports.push(firehair::io::vdb::inspect(f).map_err(CliError::input)?);
+    }
+    let text = match args.json {
+        true => json(&reports)?,
+        false => reports.iter().map(self::text).collect(),
+    };
+    print(&text)
+}
+
+/// Runs `firehair scene`: the parameter reference as Markdown, or the
+/// commented scene (the default one, or `from`'s effective values).
+pub fn scene(markdown: bool, from: Option<&Path>) -> Result<(), CliError> {
+    let text = match markdown {
+        true => reference::markdown(),
+        false => reference::commented_scene(&load_scene(from, &[])?),
+    };
+    print(&text)
 }
 
 use firehair::io::vdb::{matrix_text, FileReport, MetaValue};

@@ -7,14 +7,14 @@ use std::path::{Path, PathBuf};
 
 use firehair::pipeline::crowd_parts::merge;
 
-use super::{out, Failure};
+use super::{out, CliError};
 
 /// Merges `parts` into `out`: exit 2 when the parts are not one crowd, 1
 /// when the folder cannot be written.
-pub fn run(parts: &[PathBuf], out: &Path, quiet: bool) -> Result<(), Failure> {
+pub fn run(parts: &[PathBuf], out: &Path, quiet: bool) -> Result<(), CliError> {
     let report = merge(parts, out).map_err(|e| match e.is_input() {
-        true => Failure::input(e),
-        false => Failure::run(e),
+        true => CliError::input(e),
+        false => CliError::run(e),
     })?;
     if !quiet {
         out::err_line!(
@@ -26,7 +26,7 @@ pub fn run(parts: &[PathBuf], out: &Path, quiet: bool) -> Result<(), Failure> {
         );
     }
     if report.scene.output.usd {
-        let stage = firehair::usd::write_stage(out, &report.scene).map_err(Failure::run)?;
+        let stage = firehair::usd::write_stage(out, &report.scene).map_err(CliError::run)?;
         if !quiet {
             out::err_line!("{}", super::usd::summary(&stage));
         }

@@ -18,13 +18,53 @@ use firehair::render::shot_camera::FrameCameras;
 use firehair::render::{contact_sheet, MotionParameters, RenderError, RenderParameters};
 use firehair::scene::Scene;
 
-/// Why `render` stopped: bad input (exit 2) or a failed run (exit 1).
-#[derive(Debug, Clone, PartialEq)]
-pub enum RenderFailure {
-    /// A missing folder, a bad scene, colliding outputs.
-    Input(String),
-    /// Reading, rendering or writing failed.
-    Run(String),
+use clap::Args;
+
+use super::frames::parse_frame_list;
+use super::{progress_mode, thread_pool, CliError};
+
+/// The arguments of `firehair render`.
+#[derive(Debug, Clone, Args)]
+pub struct RenderArgs {
+    /// Cache folders or .vdb files.
+    #[arg(required = true, value_name = "INPUT")]
+    pub inputs: Vec<PathBuf>,
+    /// Scene whose [render] and [character] sections are used for every input
+    /// (default: each cache's own DIR/<name>.scene.toml, else built-in).
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Frames to render: "A-B", "A", or a list such as "24,48" or "1-12,24".
+    #[arg(long, value_name = "LIST")]
+    pub frames: Option<String>,
+    /// Output folder for the images.
+    #[arg(long, short, default_value = "render")]
+    pub out: PathBuf,
+    /// Also write a labelled sheet PNG here: a column per cache, a row per frame.
+    #[arg(long, value_name = "FILE.png")]
+    pub sheet: Option<PathBuf>,
+    /// Override a scene value, e.g. --set render.width=1280 (repeatable).
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+}
+
+/// Runs `firehair render`: bad input (a missing folder, a bad scene,
+/// colliding outputs) exits 2, a failed read, render or write 1.
+pub fn run(args: &RenderArgs, quiet: bool) -> Result<(), CliError> {
+    let ranges = args.frames.as_deref().map(parse_frame_list).transpose()?;
+    thread_pool(args.threads)?;
+    render(&RenderJob {
+        inputs: &args.inputs,
+        frames: ranges.as_deref(),
+        scene: args.scene.as_deref(),
+        overrides: &args.set,
+        out: &args.out,
+        sheet: args.sheet.as_deref(),
+        label: &super::score::sheet_label,
+        mode: progress_mode(quiet),
+    })
 }
 
 /// What to render and where.
@@ -54,7 +94,7 @@ pub fn default_label(file: &Path, frame: u32) -> String {
 }
 
 /// The `.vdb` files to render, sorted by frame, filtered by inclusive ranges.
-pub fn cache_files(input: &Path, frames: Option<&[(u32, u32)]>) -> Result<Vec<PathBuf>, String> {
+pub fn cache_files(input: &Path, frames: Option<&[(u32, u32)]>) -> Result<Vec<PathBuf>, CliError> {
     if input.is_file() {
         return Ok(vec![input.to_path_buf()]);
     }
@@ -62,15 +102,17 @@ pub fn cache_files(input: &Path, frames: Option<&[(u32, u32)]>) -> Result<Vec<Pa
     if !input.is_dir() {
         let e = firehair::files::regular::check(input).err();
         let why = e.map_or("cannot be read".to_string(), |e| e.to_string());
-        return Err(format!("{}: {why}", input.display()));
+        return Err(CliError::input(format!("{}: {why}", input.display())));
     }
     let files = cache::vdb_files(input, |frame| match (frames, frame) {
         (Some(ranges), Some(f)) => ranges.iter().any(|&(a, b)| (a..=b).contains(&f)),
         (Some(_), None) => false,
         (None, _) => true,
-    })?;
+    })
+    .map_err(CliError::input)?;
     if files.is_empty() {
-        return Err(format!("{}: no .vdb files to render", input.display()));
+        let m = format!("{}: no .vdb files to render", input.display());
+        return Err(CliError::input(m));
     }
     Ok(files)
 }
@@ -91,7 +133,7 @@ struct Looks<'a> {
 }
 
 impl Looks<'_> {
-    fn look(&mut self, file: &Path, progress: &mut Progress) -> Result<&Look, RenderFailure> {
+    fn look(&mut self, file: &Path, progress: &mut Progress) -> Result<&Look, CliError> {
         let own = scene_file_for(file);
         let key = match self.job.scene {
             Some(s) => s.to_path_buf(),
@@ -99,7 +141,6 @@ impl Looks<'_> {
             None => PathBuf::new(), // the built-in scene
         };
         if !self.by_scene.contains_key(&key) {
-            let input = |e: String| RenderFailure::Input(e);
             let mut scene = if key.as_os_str().is_empty() {
                 progress.log(&format!(
                     "{}: not found, the built-in default scene sets the camera and character",
@@ -107,23 +148,24 @@ impl Looks<'_> {
                 ));
                 Scene::builtin()
             } else {
-                Scene::load(&key).map_err(|e| input(e.to_string()))?
+                Scene::load(&key).map_err(CliError::input)?
             };
             for o in self.job.overrides {
-                scene.apply_override(o).map_err(|e| input(e.to_string()))?;
+                scene.apply_override(o).map_err(CliError::input)?;
             }
             let character = match scene.render.character {
                 true => Some(
-                    FigureAtFrames::new(scene.hair_sections(), &scene.crowd)
-                        .map_err(|e| input(format!("{}: the character: {e}", key.display())))?,
+                    FigureAtFrames::new(scene.hair_sections(), &scene.crowd).map_err(|e| {
+                        CliError::input(format!("{}: the character: {e}", key.display()))
+                    })?,
                 ),
                 false => None,
             };
             MotionParameters::at_fps(scene.output.fps)
-                .map_err(|e| input(format!("{}: {e}", key.display())))?;
+                .map_err(|e| CliError::input(format!("{}: {e}", key.display())))?;
             let o = &scene.output;
-            let cameras =
-                render_cameras(&scene).map_err(|e| input(format!("{}: {e}", key.display())))?;
+            let cameras = render_cameras(&scene)
+                .map_err(|e| CliError::input(format!("{}: {e}", key.display())))?;
             let look = Look {
                 fps: o.fps,
                 cameras,
@@ -146,7 +188,7 @@ fn figure<'a>(look: &'a Look, file: &Path) -> Figure<'a> {
 
 /// A folder name for each input's images when there are several: its last
 /// path component (a file's stem), which must differ between inputs.
-fn image_folders(job: &RenderJob<'_>) -> Result<Vec<PathBuf>, RenderFailure> {
+fn image_folders(job: &RenderJob<'_>) -> Result<Vec<PathBuf>, CliError> {
     if job.inputs.len() == 1 {
         return Ok(vec![job.out.to_path_buf()]);
     }
@@ -160,7 +202,7 @@ fn image_folders(job: &RenderJob<'_>) -> Result<Vec<PathBuf>, RenderFailure> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "cache".into());
         if let Some(other) = seen.insert(name.clone(), input) {
-            return Err(RenderFailure::Input(format!(
+            return Err(CliError::input(format!(
                 "{} and {} would both write their images to {}: give the inputs different names",
                 other.display(),
                 input.display(),
@@ -181,11 +223,10 @@ struct Column {
 /// Renders every input's files to `<folder>/<stem>.exr|png` (the output
 /// folder, or one subfolder per input when there are several), a contact
 /// sheet per input of several frames, and the labelled sheet if asked.
-pub fn render(job: &RenderJob<'_>) -> Result<(), RenderFailure> {
-    let run = |e: String| RenderFailure::Run(e);
+pub fn render(job: &RenderJob<'_>) -> Result<(), CliError> {
     let mut inputs = Vec::new();
     for input in job.inputs {
-        inputs.push(cache_files(input, job.frames).map_err(RenderFailure::Input)?);
+        inputs.push(cache_files(input, job.frames)?);
     }
     let folders = image_folders(job)?;
     let total = inputs.iter().map(Vec::len).sum::<usize>();
@@ -197,7 +238,7 @@ pub fn render(job: &RenderJob<'_>) -> Result<(), RenderFailure> {
     let mut columns: Vec<Column> = Vec::new();
     for (files, folder) in inputs.iter().zip(&folders) {
         std::fs::create_dir_all(folder).map_err(|e| {
-            run(format!(
+            CliError::run(format!(
                 "{}: cannot create the output folder: {e}",
                 folder.display()
             ))
@@ -211,7 +252,7 @@ pub fn render(job: &RenderJob<'_>) -> Result<(), RenderFailure> {
             let motion = look
                 .cameras
                 .motion_at(&look.params, frame, look.fps)
-                .map_err(|e| RenderFailure::Input(format!("{}: {e}", f.display())))?;
+                .map_err(|e| CliError::input(format!("{}: {e}", f.display())))?;
             let img =
                 cache::render_vdb_with_figure_and_motion(f, &params, &figure(look, f), &motion)
                     .map_err(|e| {
@@ -222,17 +263,16 @@ pub fn render(job: &RenderJob<'_>) -> Result<(), RenderFailure> {
                             CacheRenderError::Read(_)
                             | CacheRenderError::Unsupported { .. }
                             | CacheRenderError::Render(RenderError::Camera(_)) => {
-                                RenderFailure::Input(e.to_string())
+                                CliError::input(e)
                             }
-                            _ => run(e.to_string()),
+                            _ => CliError::run(e),
                         }
                     })?;
             let stem = f
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "frame".into());
-            let [exr, _png] =
-                cache::write_images(&img, folder, &stem).map_err(|e| run(e.to_string()))?;
+            let [exr, _png] = cache::write_images(&img, folder, &stem).map_err(CliError::run)?;
             progress.frame_done(frame, &format!("wrote {}", exr.display()));
             if job.sheet.is_some() {
                 let name = cache_name(f);
@@ -256,14 +296,14 @@ pub fn render(job: &RenderJob<'_>) -> Result<(), RenderFailure> {
         }
         if thumbs.len() > 1 {
             let cols = (thumbs.len() as f64).sqrt().ceil() as u32;
-            let sheet = contact_sheet(&thumbs, cols).map_err(|e| run(e.to_string()))?;
+            let sheet = contact_sheet(&thumbs, cols).map_err(CliError::run)?;
             let path = folder.join("contact_sheet.png");
-            sheet.write_png(&path).map_err(|e| run(e.to_string()))?;
+            sheet.write_png(&path).map_err(CliError::run)?;
             progress.log(&format!("contact sheet: {}", path.display()));
         }
     }
     if let Some(path) = job.sheet {
-        write_sheet(&columns, job.label, path).map_err(run)?;
+        write_sheet(&columns, job.label, path)?;
         progress.log(&format!(
             "sheet of {} cache(s): {}",
             columns.len(),
@@ -282,7 +322,7 @@ fn write_sheet(
     columns: &[Column],
     label: &dyn Fn(&Path, u32) -> String,
     path: &Path,
-) -> Result<(), String> {
+) -> Result<(), CliError> {
     let frames: BTreeSet<u32> = columns
         .iter()
         .flat_map(|c| c.frames.keys().copied())
@@ -305,8 +345,8 @@ fn write_sheet(
                 .collect()
         })
         .collect();
-    let sheet = labelled_sheet(&rows).map_err(|e| e.to_string())?;
-    sheet.write_png(path).map_err(|e| e.to_string())
+    let sheet = labelled_sheet(&rows).map_err(CliError::run)?;
+    sheet.write_png(path).map_err(CliError::run)
 }
 
 #[cfg(test)]

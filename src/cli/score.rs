@@ -16,7 +16,46 @@ use firehair::scene::Scene;
 use firehair::score::{score_moving, FireHairScore, ScoreParameters};
 use serde::Serialize;
 
+use clap::Args;
 use firehair::render::cache::{frame_of, vdb_files};
+
+use super::frames::parse_frames;
+use super::{load_scene, CliError};
+
+/// The arguments of `firehair score`.
+#[derive(Debug, Clone, Args)]
+pub struct ScoreArgs {
+    /// Cache folders or .vdb files.
+    #[arg(required = true, value_name = "CACHE_DIR|FILE.vdb")]
+    pub inputs: Vec<PathBuf>,
+    /// Print JSON (per-frame numbers and the summary) instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Frames to score from a cache folder, "A-B" or "A".
+    #[arg(long, value_name = "A-B")]
+    pub frames: Option<String>,
+    /// Scene for R, the weights of E and reverse (default: DIR/X.scene.toml, else built-in).
+    #[arg(long, value_name = "SCENE")]
+    pub scene: Option<PathBuf>,
+    /// Override a scene value, e.g. --set control.tube_thickness=0.03 (repeatable).
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Runs `firehair score`: every cache file's score, as text or JSON.
+pub fn run(args: ScoreArgs) -> Result<(), CliError> {
+    let range = args.frames.as_deref().map(parse_frames).transpose()?;
+    let explicit = (args.scene.as_deref())
+        .map(|p| load_scene(Some(p), &args.set))
+        .transpose()?;
+    let files = cache_files(&args.inputs, range)?;
+    let report = score_files(&files, explicit.as_ref(), &args.set)?;
+    let text = match args.json {
+        true => super::inspect::json(&report)?,
+        false => text(&report),
+    };
+    super::inspect::print(&text)
+}
 
 /// One scored frame.
 #[derive(Debug, Clone, Serialize)]
@@ -121,15 +160,19 @@ impl Summary {
 
 /// The `.vdb` files named, folders expanded (filtered by the inclusive
 /// frame range, sorted by frame).
-pub fn cache_files(inputs: &[PathBuf], frames: Option<(u32, u32)>) -> Result<Vec<PathBuf>, String> {
+pub fn cache_files(
+    inputs: &[PathBuf],
+    frames: Option<(u32, u32)>,
+) -> Result<Vec<PathBuf>, CliError> {
     let mut out = Vec::new();
     for input in inputs {
         if !input.is_dir() {
             match firehair::files::regular::check(input) {
                 Err(RegularFileError::Missing) => {
-                    return Err(format!("{}: no such file or folder", input.display()));
+                    let m = format!("{}: no such file or folder", input.display());
+                    return Err(CliError::input(m));
                 }
-                Err(e) => return Err(format!("{}: {e}", input.display())),
+                Err(e) => return Err(CliError::input(format!("{}: {e}", input.display()))),
                 Ok(_) => {}
             }
             out.push(input.clone());
@@ -139,13 +182,14 @@ pub fn cache_files(inputs: &[PathBuf], frames: Option<(u32, u32)>) -> Result<Vec
             (Some((a, b)), Some(f)) => (a..=b).contains(&f),
             (Some(_), None) => false,
             (None, _) => true,
-        })?;
+        })
+        .map_err(CliError::input)?;
         if files.is_empty() {
             let which = frames.map_or(String::new(), |(a, b)| format!(" of frames {a}-{b}"));
-            return Err(format!(
+            return Err(CliError::input(format!(
                 "{}: no .vdb files{which} to score",
                 input.display()
-            ));
+            )));
         }
         out.extend(files);
     }
@@ -187,22 +231,24 @@ fn grid<T: GridValue>(
     name: &str,
     why: &str,
     convert: impl Fn(&vdb::VdbGrid) -> Result<(Topology, Field<T>), VdbError>,
-) -> Result<(Topology, Field<T>), String> {
+) -> Result<(Topology, Field<T>), CliError> {
     let g = file.grid(name).ok_or_else(|| {
-        format!(
+        CliError::input(format!(
             "{}: no `{name}` grid ({why}; add \"{name}\" to output.grids)",
             file.path.display()
-        )
+        ))
     })?;
-    convert(g).map_err(|e| format!("{}: {e}", file.path.display()))
+    convert(g).map_err(|e| CliError::input(format!("{}: {e}", file.path.display())))
 }
 
 /// Scores one cache file against its strands.
-pub fn score_file(path: &Path, p: &ScoreParameters) -> Result<FireHairScore, String> {
+pub fn score_file(path: &Path, p: &ScoreParameters) -> Result<FireHairScore, CliError> {
     let obj = strands_file(path);
-    let strands = read_strands(&obj)?;
-    let velocities = read_sidecar(&obj)?.map(|s| s.velocities);
-    let file = vdb::read(path).map_err(|e| e.to_string())?;
+    let strands = read_strands(&obj).map_err(CliError::input)?;
+    let velocities = read_sidecar(&obj)
+        .map_err(CliError::input)?
+        .map(|s| s.velocities);
+    let file = vdb::read(path).map_err(CliError::input)?;
     let scalar = |name: &str, why: &str| grid(&file, name, why, |g| g.to_scalar_field());
     let temperature = (p.temperature_weight != 0.0)
         .then(|| scalar("temperature", "render.temperature_weight is not 0"))
@@ -221,12 +267,12 @@ pub fn score_file(path: &Path, p: &ScoreParameters) -> Result<FireHairScore, Str
     ];
     for t in parts.into_iter().flatten().chain([&vel.0]) {
         if t.transform != topo.transform {
-            return Err(format!(
+            return Err(CliError::input(format!(
                 "{}: the grids have different transforms ({:?} and {:?})",
                 path.display(),
                 t.transform,
                 topo.transform
-            ));
+            )));
         }
         topo.union(t);
     }
@@ -251,7 +297,7 @@ pub fn score_files(
     files: &[PathBuf],
     explicit: Option<&Scene>,
     overrides: &[String],
-) -> Result<Report, String> {
+) -> Result<Report, CliError> {
     let mut frames = Vec::new();
     let mut scenes: Vec<(PathBuf, ScoreParameters)> = Vec::new();
     for f in files {
@@ -263,12 +309,12 @@ pub fn score_files(
                     Some((_, params)) => *params,
                     None => {
                         let mut scene = if path.is_file() {
-                            Scene::load(&path).map_err(|e| e.to_string())?
+                            Scene::load(&path).map_err(CliError::input)?
                         } else {
                             Scene::builtin()
                         };
                         for o in overrides {
-                            scene.apply_override(o).map_err(|e| e.to_string())?;
+                            scene.apply_override(o).map_err(CliError::input)?;
                         }
                         let params = scene.score_parameters();
                         scenes.push((path, params));

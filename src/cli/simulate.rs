@@ -15,7 +15,7 @@ use firehair::hair::HairError;
 use firehair::pipeline::{simulate, PipelineError, SimulateOptions};
 
 use super::frames::parse_frames;
-use super::{load_scene, out, progress_mode, scene_name, thread_pool, Failure};
+use super::{load_scene, out, progress_mode, scene_name, thread_pool, CliError};
 
 /// The arguments of `firehair simulate`.
 #[derive(Debug, Clone, Args)]
@@ -54,7 +54,7 @@ pub struct SimulateArgs {
 }
 
 /// Runs `firehair simulate`.
-pub fn run(args: SimulateArgs, quiet: bool) -> Result<(), Failure> {
+pub fn run(args: SimulateArgs, quiet: bool) -> Result<(), CliError> {
     let SimulateArgs {
         scene: scene_path,
         out,
@@ -73,7 +73,7 @@ pub fn run(args: SimulateArgs, quiet: bool) -> Result<(), Failure> {
     }
     let mut scene = load_scene(scene_path.as_deref(), &set)?;
     if let Some(f) = &frames {
-        let (a, b) = parse_frames(f).map_err(Failure::input)?;
+        let (a, b) = parse_frames(f)?;
         if a > scene.output.frame_start && !resume && !quiet {
             out::err_line!(
                 "note: --frames {f} starts the shot at frame {a}: the hair starts from its \
@@ -86,10 +86,10 @@ pub fn run(args: SimulateArgs, quiet: bool) -> Result<(), Failure> {
         scene.output.frame_end = b;
     }
     let file = scene_name(scene_path.as_deref());
-    scene.validate(&file).map_err(Failure::input)?;
+    scene.validate(&file).map_err(CliError::input)?;
     // The pool first: checking the inputs already runs parallel work.
     thread_pool(threads)?;
-    let warnings = scene.check_inputs(&file).map_err(Failure::input)?;
+    let warnings = scene.check_inputs(&file).map_err(CliError::input)?;
     if !quiet {
         for w in &warnings {
             out::err_line!("warning: {w}");
@@ -102,7 +102,7 @@ pub fn run(args: SimulateArgs, quiet: bool) -> Result<(), Failure> {
         progress: progress_mode(quiet),
         resume,
     };
-    firehair::signals::install().map_err(Failure::run)?;
+    firehair::signals::install().map_err(CliError::run)?;
     simulate(&scene, &options).map_err(|e| match e {
         PipelineError::Interrupted {
             signal,
@@ -116,24 +116,19 @@ pub fn run(args: SimulateArgs, quiet: bool) -> Result<(), Failure> {
                 Some(_) => format!("resume with: {again} --resume"),
                 None => format!("no checkpoint was written; run again with: {again}"),
             };
-            Failure {
-                message: format!(
-                    "interrupted by {} {after}; {how}",
-                    firehair::signals::name(signal)
-                ),
-                code: firehair::signals::exit_code(signal),
-            }
+            let name = firehair::signals::name(signal);
+            CliError::stopped(signal, format!("interrupted by {name} {after}; {how}"))
         }
         // The scene cannot be set up (files, keyframes), the folder is
         // in use or the checkpoint is another run's: the user's to fix.
         e @ (PipelineError::Hair(HairError::Setup(_))
         | PipelineError::Locked(_)
         | PipelineError::Shot(_)
-        | PipelineError::Resume(_)) => Failure::input(e),
-        e => Failure::run(e),
+        | PipelineError::Resume(_)) => CliError::input(e),
+        e => CliError::run(e),
     })?;
     if scene.output.usd {
-        let report = firehair::usd::write_stage(&options.out, &scene).map_err(Failure::run)?;
+        let report = firehair::usd::write_stage(&options.out, &scene).map_err(CliError::run)?;
         if !quiet {
             out::err_line!("{}", super::usd::summary(&report));
         }

@@ -14,7 +14,10 @@
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use firehair::body::{self, ShotParameters};
+use clap::Args;
+use firehair::body::{self, ProbeError, ShotParameters};
+
+use super::CliError;
 
 /// Address space allowed to the child (bytes).
 const CHILD_MEMORY: u64 = 4 << 30;
@@ -26,8 +29,9 @@ pub fn install() {
     body::set_stage_probe(probe);
 }
 
-fn probe(shot: &ShotParameters, fps: f32, first: i64, last: i64) -> Result<(), String> {
-    let exe = std::env::current_exe().map_err(|e| format!("cannot start the stage check: {e}"))?;
+fn probe(shot: &ShotParameters, fps: f32, first: i64, last: i64) -> Result<(), ProbeError> {
+    let start = |e: std::io::Error| ProbeError::Start(e.to_string());
+    let exe = std::env::current_exe().map_err(start)?;
     let mut cmd = Command::new(exe);
     cmd.arg("probe-stage")
         .arg(&shot.usd_file)
@@ -58,9 +62,7 @@ fn probe(shot: &ShotParameters, fps: f32, first: i64, last: i64) -> Result<(), S
             });
         }
     }
-    let mut child = cmd
-        .spawn()
-        .map_err(|e| format!("cannot start the stage check: {e}"))?;
+    let mut child = cmd.spawn().map_err(start)?;
     let start = Instant::now();
     let status = loop {
         match child.try_wait() {
@@ -68,26 +70,65 @@ fn probe(shot: &ShotParameters, fps: f32, first: i64, last: i64) -> Result<(), S
             Ok(None) if start.elapsed() > CHILD_TIME => {
                 let _ = child.kill();
                 let _ = child.wait();
-                return Err(format!(
-                    "cannot read the stage: reading it took over {} s (a corrupt file?)",
-                    CHILD_TIME.as_secs()
-                ));
+                return Err(ProbeError::TimedOut(CHILD_TIME.as_secs()));
             }
             Ok(None) => std::thread::sleep(Duration::from_millis(5)),
-            Err(e) => return Err(format!("cannot check the stage: {e}")),
+            Err(e) => return Err(ProbeError::Check(e.to_string())),
         }
     };
     match status.code() {
         Some(0) | Some(2) => Ok(()),
-        _ => Err(
-            "cannot read the stage: the USD reader crashed on it (a corrupt file, or one over \
-             4 GiB of memory)"
-                .into(),
-        ),
+        _ => Err(ProbeError::Crashed {
+            memory_gib: CHILD_MEMORY >> 30,
+        }),
     }
 }
 
+/// The arguments of the hidden `firehair probe-stage`.
+#[derive(Debug, Clone, Args)]
+pub struct ProbeArgs {
+    /// The stage.
+    pub file: String,
+    /// `shot.body_prim`.
+    #[arg(long, default_value = "")]
+    pub prim: String,
+    /// `shot.scalp_subset`.
+    #[arg(long, default_value = "scalp")]
+    pub subset: String,
+    /// `shot.frame_offset`.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub offset: f32,
+    /// `shot.groom_curves`.
+    #[arg(long, default_value = "")]
+    pub groom_curves: String,
+    /// `shot.hair_curves`.
+    #[arg(long, default_value = "")]
+    pub hair_curves: String,
+    /// `shot.camera_prim`.
+    #[arg(long, default_value = "")]
+    pub camera: String,
+    /// `output.fps`.
+    #[arg(long, default_value_t = 24.0)]
+    pub fps: f32,
+    /// First shot frame read.
+    #[arg(long, allow_hyphen_values = true)]
+    pub first: i64,
+    /// Last shot frame read.
+    #[arg(long, allow_hyphen_values = true)]
+    pub last: i64,
+}
+
 /// The child: reads the body and exits 0, or 2 with the error.
-pub fn run(shot: &ShotParameters, fps: f32, first: i64, last: i64) -> Result<(), String> {
-    body::read_stage_unprobed(shot, fps, first, last).map_err(|e| e.to_string())
+pub fn run(a: ProbeArgs) -> Result<(), CliError> {
+    let shot = ShotParameters {
+        usd_file: a.file,
+        body_prim: a.prim,
+        scalp_subset: a.subset,
+        frame_offset: a.offset,
+        groom_curves: a.groom_curves,
+        hair_curves: a.hair_curves,
+        camera_prim: a.camera,
+        ..Default::default()
+    };
+    body::read_stage_unprobed(&shot, a.fps, a.first, a.last).map_err(CliError::input)
 }

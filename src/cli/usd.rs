@@ -4,34 +4,53 @@
 use std::path::Path;
 
 use firehair::scene::Scene;
-use firehair::usd::StageReport;
+use firehair::usd::{StageReport, UsdError};
+
+use super::{out, CliError};
+
+/// Runs `firehair usd`: the stage of the cache folder `dir`.
+pub fn run(dir: &Path, name: Option<&str>, quiet: bool) -> Result<(), CliError> {
+    let scene = cache_scene(dir, name)?;
+    let report = firehair::usd::write_stage(dir, &scene).map_err(|e| match e {
+        UsdError::Input(m) => CliError::input(m),
+        e => CliError::run(e),
+    })?;
+    if !quiet {
+        out::err_line!("{}", summary(&report));
+    }
+    Ok(())
+}
 
 /// The effective scene `simulate` wrote into `dir`: `dir/<name>.scene.toml`
 /// for `name`, or the only one there is.
-pub fn cache_scene(dir: &Path, name: Option<&str>) -> Result<Scene, String> {
+pub fn cache_scene(dir: &Path, name: Option<&str>) -> Result<Scene, CliError> {
     if let Some(n) = name {
         let path = dir.join(format!("{n}.scene.toml"));
         if let Err(e) = firehair::files::regular::check(&path) {
-            return Err(format!(
+            return Err(CliError::input(format!(
                 "{}: {e} (the scene simulate writes beside a cache named `{n}`)",
                 path.display()
-            ));
+            )));
         }
-        return Scene::load(&path).map_err(|e| e.to_string());
+        return Scene::load(&path).map_err(CliError::input);
     }
-    let names = Scene::run_names(dir)
-        .map_err(|e| format!("{}: cannot read the cache folder: {e}", dir.display()))?;
+    let names = Scene::run_names(dir).map_err(|e| {
+        CliError::input(format!(
+            "{}: cannot read the cache folder: {e}",
+            dir.display()
+        ))
+    })?;
     match names.as_slice() {
-        [one] => Scene::load(&dir.join(format!("{one}.scene.toml"))).map_err(|e| e.to_string()),
-        [] => Err(format!(
+        [one] => Scene::load(&dir.join(format!("{one}.scene.toml"))).map_err(CliError::input),
+        [] => Err(CliError::input(format!(
             "{}: no <name>.scene.toml here (is it a folder `firehair simulate` wrote?)",
             dir.display()
-        )),
-        many => Err(format!(
+        ))),
+        many => Err(CliError::input(format!(
             "{}: several caches ({}); choose one with --name",
             dir.display(),
             many.join(", ")
-        )),
+        ))),
     }
 }
 

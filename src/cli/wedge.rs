@@ -22,7 +22,7 @@ use firehair::render::sheet::{labelled_sheet, Raster, SheetCell};
 use firehair::scene::{reference, Scene};
 use firehair::wedge::{self, Manifest, Variant, Vary};
 
-use super::out;
+use super::{out, CliError};
 
 /// The arguments of `firehair wedge` (also the wedge part of `farm submit`).
 #[derive(Debug, Clone, Args)]
@@ -83,13 +83,13 @@ impl Plan {
 
 /// Checks everything (scene, `--set`, every `--vary` value) before anything
 /// is written; errors are the user's (exit 2).
-pub fn plan(args: &WedgeArgs) -> Result<Plan, String> {
+pub fn plan(args: &WedgeArgs) -> Result<Plan, CliError> {
     let mut base = match &args.scene {
-        Some(p) => Scene::load(p).map_err(|e| e.to_string())?,
+        Some(p) => Scene::load(p).map_err(CliError::input)?,
         None => Scene::builtin(),
     };
     for o in &args.set {
-        base.apply_override(o).map_err(|e| e.to_string())?;
+        base.apply_override(o).map_err(CliError::input)?;
     }
     if let Some(f) = &args.frames {
         let (a, b) = super::frames::parse_frames(f)?;
@@ -98,38 +98,39 @@ pub fn plan(args: &WedgeArgs) -> Result<Plan, String> {
     }
     let (first, last) = (base.output.frame_start, base.output.frame_end);
     if last < first {
-        return Err(format!(
+        return Err(CliError::input(format!(
             "output.frame_end ({last}) comes before output.frame_start ({first})"
-        ));
+        )));
     }
     let vary = args
         .vary
         .iter()
         .map(|v| Vary::parse(v))
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(CliError::input)?;
     for (i, v) in vary.iter().enumerate() {
         if vary[..i].iter().any(|u| u.key == v.key) {
-            return Err(format!(
+            return Err(CliError::input(format!(
                 "--vary {}: {} is varied twice; give all its values in one --vary",
                 args.vary[i], v.key
-            ));
+            )));
         }
     }
-    wedge::check_count(&vary)?;
+    wedge::check_count(&vary).map_err(CliError::input)?;
     let variants = wedge::variants(&vary);
-    let scenes = wedge::variant_scenes(&base, &variants)?;
+    let scenes = wedge::variant_scenes(&base, &variants).map_err(CliError::input)?;
     let name = base.output.name.clone();
     if let Some(s) = scenes.iter().find(|s| s.output.name != name) {
-        return Err(format!(
+        return Err(CliError::input(format!(
             "--vary output.name: every variant keeps the cache name `{name}` (got `{}`); the folder tells them apart",
             s.output.name
-        ));
+        )));
     }
     let sheet_frames = match &args.sheet_frames {
         Some(list) => {
             let ranges = super::frames::parse_frame_list(list)?;
             wedge::sheet_frames(&ranges, first, last)
-                .map_err(|e| format!("--sheet-frames {list}: {e}"))?
+                .map_err(|e| CliError::input(format!("--sheet-frames {list}: {e}")))?
         }
         None => wedge::default_sheet_frames(first, last),
     };
@@ -139,11 +140,11 @@ pub fn plan(args: &WedgeArgs) -> Result<Plan, String> {
         .enumerate()
         .find(|(i, n)| names[..*i].contains(n))
     {
-        return Err(format!(
+        return Err(CliError::input(format!(
             "--vary: variants {} and {} share the folder {n}; give each value once",
             names.iter().position(|m| m == n).unwrap_or(0) + 1,
             i + 1
-        ));
+        )));
     }
     let folders = names.iter().map(|n| args.out.join(n)).collect();
     Ok(Plan {
@@ -160,16 +161,20 @@ pub fn plan(args: &WedgeArgs) -> Result<Plan, String> {
 }
 
 /// Creates the folders and writes `DIR/wedge.json` and every variant's scene.
-pub fn write_plan(plan: &Plan, dir: &Path) -> Result<(), String> {
+pub fn write_plan(plan: &Plan, dir: &Path) -> Result<(), CliError> {
     for (k, folder) in plan.folders.iter().enumerate() {
-        std::fs::create_dir_all(folder)
-            .map_err(|e| format!("{}: cannot create the folder: {e}", folder.display()))?;
+        std::fs::create_dir_all(folder).map_err(|e| {
+            CliError::run(format!(
+                "{}: cannot create the folder: {e}",
+                folder.display()
+            ))
+        })?;
         let path = plan.scene_file(k);
         let text = scene_text(&plan.scenes[k]);
         firehair::files::atomic::write_bytes(&path, &text)
-            .map_err(|e| format!("{}: {}", path.display(), e.reason))?;
+            .map_err(|e| CliError::run(format!("{}: {}", path.display(), e.reason)))?;
     }
-    plan.manifest.save(dir)
+    plan.manifest.save(dir).map_err(CliError::run)
 }
 
 /// The arguments after `firehair` that simulate variant `k` into `out`
@@ -196,7 +201,7 @@ enum Ending {
     Failed(String),
 }
 
-/// Runs the wedge locally; `Err((message, code))`. With `resume`, every
+/// Runs the wedge locally. With `resume`, every
 /// variant continues from its newest checkpoint (a finished one is kept as
 /// it is); the wedge must be the one planned in `DIR` before.
 ///
@@ -204,16 +209,15 @@ enum Ending {
 /// variants, which stop at their next check keeping every finished frame; no
 /// further variant starts; the message lists what finished and how to resume
 /// (exit 130 or 143).
-pub fn run(args: &WedgeArgs, resume: bool, quiet: bool) -> Result<(), (String, u8)> {
-    let input = |m: String| (m, 2u8);
-    let fail = |m: String| (m, 1u8);
-    let plan = plan(args).map_err(input)?;
+pub fn run(args: &WedgeArgs, resume: bool, quiet: bool) -> Result<(), CliError> {
+    let plan = plan(args)?;
     if resume {
-        same_wedge(&plan, &args.out).map_err(input)?;
+        same_wedge(&plan, &args.out)?;
     }
-    write_plan(&plan, &args.out).map_err(fail)?;
-    let exe = std::env::current_exe().map_err(|e| fail(format!("cannot find firehair: {e}")))?;
-    firehair::signals::install().map_err(|e| fail(e.to_string()))?;
+    write_plan(&plan, &args.out)?;
+    let exe =
+        std::env::current_exe().map_err(|e| CliError::run(format!("cannot find firehair: {e}")))?;
+    firehair::signals::install().map_err(CliError::run)?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let n = plan.folders.len();
     let (at_once, threads) = wedge::local_slots(n, cores);
@@ -252,10 +256,8 @@ pub fn run(args: &WedgeArgs, resume: bool, quiet: bool) -> Result<(), (String, u
     });
     let endings = endings.into_inner().unwrap_or_default();
     if let Some(signal) = firehair::signals::pending() {
-        return Err((
-            stopped_message(&plan, &endings, signal, &resume_command(args)),
-            firehair::signals::exit_code(signal),
-        ));
+        let message = stopped_message(&plan, &endings, signal, &resume_command(args));
+        return Err(CliError::stopped(signal, message));
     }
     let failures: Vec<String> = endings
         .iter()
@@ -266,9 +268,9 @@ pub fn run(args: &WedgeArgs, resume: bool, quiet: bool) -> Result<(), (String, u
         })
         .collect();
     if !failures.is_empty() {
-        return Err(fail(failures.join("\n")));
+        return Err(CliError::run(failures.join("\n")));
     }
-    let sheet = write_sheet(&args.out).map_err(fail)?;
+    let sheet = write_sheet(&args.out)?;
     if !quiet {
         out::err_line!(
             "wedge: {n} variant(s) in {:.1} s; sheet {}",
@@ -378,19 +380,19 @@ fn resume_command(args: &WedgeArgs) -> String {
 
 /// A wedge resumes only into the folder it was planned in, with the same
 /// variants and the same effective scenes.
-fn same_wedge(plan: &Plan, dir: &Path) -> Result<(), String> {
+fn same_wedge(plan: &Plan, dir: &Path) -> Result<(), CliError> {
     let again = "run it without --resume to start over";
     let before = Manifest::load(dir).map_err(|e| {
-        format!(
+        CliError::input(format!(
             "--resume: {} holds no wedge to resume ({e}); {again}",
             dir.display()
-        )
+        ))
     })?;
     if before != plan.manifest {
-        return Err(format!(
+        return Err(CliError::input(format!(
             "--resume: the wedge in {} was planned with other --vary values, frames or sheet frames; {again}",
             dir.display()
-        ));
+        )));
     }
     for (k, v) in plan.manifest.variants.iter().enumerate() {
         let file = plan.scene_file(k);
@@ -398,11 +400,11 @@ fn same_wedge(plan: &Plan, dir: &Path) -> Result<(), String> {
         // same scene, in the run's own words.
         let same = Scene::load(&file).is_ok_and(|s| s.hash() == plan.scenes[k].hash());
         if !same {
-            return Err(format!(
+            return Err(CliError::input(format!(
                 "--resume: variant {}'s scene differs from {} (another scene or --set); {again}",
                 v.label(),
                 file.display()
-            ));
+            )));
         }
     }
     Ok(())
@@ -419,15 +421,17 @@ fn scene_text(scene: &Scene) -> String {
 /// Writes `DIR/wedge_sheet.png` from `DIR/wedge.json` and the variants'
 /// caches: a row per variant, a column per sheet frame, each cell labelled
 /// with the variant's values, the frame and the score. Returns its path.
-pub fn write_sheet(dir: &Path) -> Result<PathBuf, String> {
-    let m = Manifest::load(dir)?;
+pub fn write_sheet(dir: &Path) -> Result<PathBuf, CliError> {
+    let m = Manifest::load(dir).map_err(CliError::run)?;
     let mut rows = Vec::new();
     for v in &m.variants {
         let folder = dir.join(v.folder());
         let scene_file = folder.join(format!("{}.scene.toml", m.name));
-        let scene = Scene::load(&scene_file).map_err(|e| e.to_string())?;
+        let scene = Scene::load(&scene_file).map_err(CliError::run)?;
         let character = match scene.render.character {
-            true => Some(FigureAtFrames::new(scene.hair_sections(), &scene.crowd)?),
+            true => Some(
+                FigureAtFrames::new(scene.hair_sections(), &scene.crowd).map_err(CliError::run)?,
+            ),
             false => None,
         };
         let mut row = Vec::new();
@@ -456,7 +460,7 @@ pub fn write_sheet(dir: &Path) -> Result<PathBuf, String> {
         rows.push(row);
     }
     let path = dir.join("wedge_sheet.png");
-    let sheet = labelled_sheet(&rows).map_err(|e| e.to_string())?;
-    sheet.write_png(&path).map_err(|e| e.to_string())?;
+    let sheet = labelled_sheet(&rows).map_err(CliError::run)?;
+    sheet.write_png(&path).map_err(CliError::run)?;
     Ok(path)
 }
