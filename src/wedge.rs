@@ -19,7 +19,74 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::scene::Scene;
+use crate::files::json::JsonFileError;
+use crate::scene::{Scene, SceneError};
+
+/// Why a wedge cannot be planned, or its manifest read or written.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WedgeError {
+    /// A `--vary` that is not `section.key=V1,V2,…`.
+    #[error("--vary {text}: {why}")]
+    Vary {
+        /// The `--vary` as given.
+        text: String,
+        /// What is wrong.
+        why: String,
+    },
+    /// The cross product is larger than [`MAX_VARIANTS`].
+    #[error(
+        "--vary: {count} variants ({counts}), at most {MAX_VARIANTS}; vary fewer values at once"
+    )]
+    TooMany {
+        /// The number of variants ("too many" past `usize`).
+        count: String,
+        /// Each `--vary`'s count, `30 × 30`.
+        counts: String,
+    },
+    /// A variant's value the scene refuses (the message of `--set`).
+    #[error(transparent)]
+    Value(#[from] SceneError),
+    /// A variant's folder name would be longer than [`MAX_FOLDER_NAME`].
+    #[error(
+        "--vary: the folder of `{label}` would be named with {bytes} bytes, more than the \
+         {MAX_FOLDER_NAME} a file name may have; vary fewer keys or shorter values"
+    )]
+    LongFolder {
+        /// The variant.
+        label: String,
+        /// Its folder name's length.
+        bytes: usize,
+    },
+    /// Two variants would share a folder.
+    #[error("--vary: `{first}` and `{second}` would share the folder {folder}")]
+    SharedFolder {
+        /// The first variant.
+        first: String,
+        /// The second.
+        second: String,
+        /// Their folder.
+        folder: String,
+    },
+    /// A sheet frame outside the shot.
+    #[error("frame {frame} is not simulated ({first}-{last})")]
+    NotSimulated {
+        /// The frame.
+        frame: u32,
+        /// The shot's first frame.
+        first: u32,
+        /// Its last.
+        last: u32,
+    },
+    /// More sheet frames than [`MAX_SHEET_FRAMES`].
+    #[error("{0} frames, over the limit of {MAX_SHEET_FRAMES} sheet columns")]
+    SheetTooWide(u64),
+    /// A sheet frame listed twice.
+    #[error("frame {0} is listed twice (each frame at most once)")]
+    ListedTwice(u32),
+    /// `DIR/wedge.json` cannot be read or written.
+    #[error(transparent)]
+    Manifest(#[from] JsonFileError),
+}
 
 /// One `--vary section.key=V1,V2,…`: a key and the values it takes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -33,8 +100,11 @@ pub struct Vary {
 impl Vary {
     /// Parses `section.key=V1,V2,…`. Commas inside `[…]`, `{…}` or quotes
     /// belong to the value, so `hair.x=[1,2],[3,4]` has two values.
-    pub fn parse(text: &str) -> Result<Vary, String> {
-        let bad = |why: &str| format!("--vary {text}: {why}");
+    pub fn parse(text: &str) -> Result<Vary, WedgeError> {
+        let bad = |why: &str| WedgeError::Vary {
+            text: text.to_string(),
+            why: why.to_string(),
+        };
         let (key, raw) = text
             .split_once('=')
             .ok_or_else(|| bad("expected section.key=V1,V2,…"))?;
@@ -120,21 +190,19 @@ pub const MAX_FOLDER_NAME: usize = 255;
 
 /// Refuses `--vary` lists whose cross product has more than
 /// [`MAX_VARIANTS`] variants, before any is made.
-pub fn check_count(varies: &[Vary]) -> Result<(), String> {
+pub fn check_count(varies: &[Vary]) -> Result<(), WedgeError> {
     let n = varies
         .iter()
         .fold(1usize, |n, v| n.saturating_mul(v.values.len()));
     if n > MAX_VARIANTS {
         let counts: Vec<String> = varies.iter().map(|v| v.values.len().to_string()).collect();
-        return Err(format!(
-            "--vary: {} variants ({}), at most {MAX_VARIANTS}; vary fewer values at once",
-            if n == usize::MAX {
-                "too many".to_string()
-            } else {
-                n.to_string()
+        return Err(WedgeError::TooMany {
+            count: match n {
+                usize::MAX => "too many".to_string(),
+                n => n.to_string(),
             },
-            counts.join(" × ")
-        ));
+            counts: counts.join(" × "),
+        });
     }
     Ok(())
 }
@@ -163,30 +231,27 @@ pub fn variants(varies: &[Vary]) -> Vec<Variant> {
 /// allowed range). Fails on the first bad value, when a folder name would be
 /// longer than a file name may be ([`MAX_FOLDER_NAME`] bytes), or when two
 /// variants would share a folder.
-pub fn variant_scenes(base: &Scene, variants: &[Variant]) -> Result<Vec<Scene>, String> {
+pub fn variant_scenes(base: &Scene, variants: &[Variant]) -> Result<Vec<Scene>, WedgeError> {
     let mut folders = std::collections::HashMap::new();
     let mut scenes = Vec::new();
     for v in variants {
         let mut scene = base.clone();
         for a in v.assignments() {
-            scene.apply_override(&a).map_err(|e| e.to_string())?;
+            scene.apply_override(&a)?;
         }
         let folder = v.folder();
         if folder.len() > MAX_FOLDER_NAME {
-            return Err(format!(
-                "--vary: the folder of `{}` would be named with {} bytes, more than the \
-                 {MAX_FOLDER_NAME} a file name may have; vary fewer keys or shorter values",
-                v.label(),
-                folder.len()
-            ));
+            return Err(WedgeError::LongFolder {
+                label: v.label(),
+                bytes: folder.len(),
+            });
         }
         if let Some(other) = folders.insert(folder, v.label()) {
-            return Err(format!(
-                "--vary: `{}` and `{}` would share the folder {}",
-                other,
-                v.label(),
-                v.folder()
-            ));
+            return Err(WedgeError::SharedFolder {
+                first: other,
+                second: v.label(),
+                folder: v.folder(),
+            });
         }
         scenes.push(scene);
     }
@@ -216,12 +281,12 @@ impl Manifest {
     }
 
     /// Reads `DIR/wedge.json`.
-    pub fn load(dir: &Path) -> Result<Manifest, String> {
+    pub fn load(dir: &Path) -> Result<Manifest, JsonFileError> {
         crate::files::json::load(&Self::path(dir), "cannot read the wedge manifest")
     }
 
     /// Writes `DIR/wedge.json` atomically.
-    pub fn save(&self, dir: &Path) -> Result<(), String> {
+    pub fn save(&self, dir: &Path) -> Result<(), JsonFileError> {
         crate::files::json::save(&Self::path(dir), self)
     }
 }
@@ -245,25 +310,25 @@ pub const MAX_SHEET_FRAMES: usize = 64;
 /// 2,12-14`), in the order given. Refused: a frame outside the shot's
 /// `first..=last`, more than [`MAX_SHEET_FRAMES`] columns, a frame listed
 /// twice. The message names the frame; the caller adds the flag.
-pub fn sheet_frames(ranges: &[(u32, u32)], first: u32, last: u32) -> Result<Vec<u32>, String> {
+pub fn sheet_frames(
+    ranges: &[(u32, u32)],
+    first: u32,
+    last: u32,
+) -> Result<Vec<u32>, WedgeError> {
     for &(a, b) in ranges {
-        if let Some(x) = [a, b].into_iter().find(|x| !(first..=last).contains(x)) {
-            return Err(format!("frame {x} is not simulated ({first}-{last})"));
+        if let Some(frame) = [a, b].into_iter().find(|x| !(first..=last).contains(x)) {
+            return Err(WedgeError::NotSimulated { frame, first, last });
         }
     }
     let count: u64 = ranges.iter().map(|&(a, b)| u64::from(b - a) + 1).sum();
     if count > MAX_SHEET_FRAMES as u64 {
-        return Err(format!(
-            "{count} frames, over the limit of {MAX_SHEET_FRAMES} sheet columns"
-        ));
+        return Err(WedgeError::SheetTooWide(count));
     }
     let mut frames: Vec<u32> = Vec::with_capacity(count as usize);
     for &(a, b) in ranges {
         for f in a..=b {
             if frames.contains(&f) {
-                return Err(format!(
-                    "frame {f} is listed twice (each frame at most once)"
-                ));
+                return Err(WedgeError::ListedTwice(f));
             }
             frames.push(f);
         }
@@ -324,16 +389,17 @@ mod tests {
             .apply_override("pyro.voxel_size=-1")
             .unwrap_err()
             .to_string();
-        assert_eq!(variant_scenes(&base, &v).unwrap_err(), set_error);
+        assert_eq!(variant_scenes(&base, &v).unwrap_err().to_string(), set_error);
         let ok = variant_scenes(&base, &v[..1]).unwrap();
         assert_eq!(ok[0].pyro.voxel_size, 0.05);
         let clash = variants(&[Vary::parse("output.name=a b,a_b").unwrap()]);
         assert!(variant_scenes(&base, &clash)
             .unwrap_err()
+            .to_string()
             .contains("share the folder"));
         let long =
             variants(&[Vary::parse(&format!("hair.curve_file={}", "a".repeat(250))).unwrap()]);
-        let err = variant_scenes(&base, &long).unwrap_err();
+        let err = variant_scenes(&base, &long).unwrap_err().to_string();
         assert!(err.contains("266 bytes, more than the 255"), "{err}");
     }
 
@@ -342,7 +408,7 @@ mod tests {
         let many: Vec<String> = (0..30).map(|i| i.to_string()).collect();
         let v = Vary::parse(&format!("a.x={}", many.join(","))).unwrap();
         assert!(check_count(&[v.clone(), v.clone()]).is_ok());
-        let err = check_count(&[v.clone(), v.clone(), v]).unwrap_err();
+        let err = check_count(&[v.clone(), v.clone(), v]).unwrap_err().to_string();
         assert!(err.contains("27000 variants (30 × 30 × 30)"), "{err}");
     }
 
@@ -366,28 +432,37 @@ mod tests {
         // Duplicates were kept (a column twice) and there was no cap before.
         assert_eq!(
             sheet_frames(&[(2, 5), (4, 4)], 1, 48),
-            Err("frame 4 is listed twice (each frame at most once)".into())
+            Err(WedgeError::ListedTwice(4))
         );
         assert_eq!(
             sheet_frames(&[(3, 3), (3, 3)], 1, 48),
-            Err("frame 3 is listed twice (each frame at most once)".into())
+            Err(WedgeError::ListedTwice(3))
         );
         assert_eq!(
             sheet_frames(&[(1, 1000)], 1, 1000),
-            Err("1000 frames, over the limit of 64 sheet columns".into())
+            Err(WedgeError::SheetTooWide(1000))
         );
         let wide = vec![(0, 99_999); 100_000];
         assert!(sheet_frames(&wide, 0, 99_999)
             .unwrap_err()
+            .to_string()
             .contains("over the limit"));
         assert_eq!(sheet_frames(&[(1, 64)], 1, 64).map(|f| f.len()), Ok(64));
         assert_eq!(
             sheet_frames(&[(40, 50)], 1, 48),
-            Err("frame 50 is not simulated (1-48)".into())
+            Err(WedgeError::NotSimulated {
+                frame: 50,
+                first: 1,
+                last: 48
+            })
         );
         assert_eq!(
             sheet_frames(&[(0, 2)], 1, 48),
-            Err("frame 0 is not simulated (1-48)".into())
+            Err(WedgeError::NotSimulated {
+                frame: 0,
+                first: 1,
+                last: 48
+            })
         );
     }
 }

@@ -281,8 +281,8 @@ pub fn read_obj_sequence(
     type Frame = (Vec<usize>, Vec<Vec3>, Option<(Vec<f32>, Vec<Vec3>)>);
     let read = |path: &String| -> Result<Frame, BodyError> {
         check_regular_file(path).map_err(|e| err(path, e.to_string()))?;
-        let text = read_text(Path::new(path), MAX_OBJ_BYTES).map_err(|m| err(path, m))?;
-        let obj = ObjData::parse(&text).map_err(|m| err(path, m))?;
+        let text = read_text(Path::new(path), MAX_OBJ_BYTES).map_err(|e| err(path, e.to_string()))?;
+        let obj = ObjData::parse(&text).map_err(|e| err(path, e.to_string()))?;
         let lines = obj.polylines();
         if lines.is_empty() {
             return Err(err(path, "has no `l` polylines (the strands)".into()));
@@ -293,7 +293,7 @@ pub fn read_obj_sequence(
             .flatten()
             .map(|&i| to_shot(obj.vertices[i]))
             .collect();
-        let side = read_sidecar(Path::new(path)).map_err(|m| err(path, m))?;
+        let side = read_sidecar(Path::new(path)).map_err(|e| err(path, e.to_string()))?;
         let side = match side {
             Some(Sidecar {
                 radii,

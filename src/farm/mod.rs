@@ -151,12 +151,12 @@ impl FarmFile {
     }
 
     /// Reads `DIR/farm.json`.
-    pub fn load(dir: &Path) -> Result<FarmFile, String> {
+    pub fn load(dir: &Path) -> Result<FarmFile, crate::files::json::JsonFileError> {
         crate::files::json::load(&Self::path(dir), "no farm submission here")
     }
 
     /// Writes `DIR/farm.json` atomically.
-    pub fn save(&self, dir: &Path) -> Result<(), String> {
+    pub fn save(&self, dir: &Path) -> Result<(), crate::files::json::JsonFileError> {
         crate::files::json::save(&Self::path(dir), self)
     }
 

@@ -114,42 +114,76 @@ pub fn parse_sacct(text: &str) -> States {
     out
 }
 
-fn run(program: &str, args: &[&str]) -> Result<String, String> {
+/// Why Slurm cannot be used, or refused a command.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SlurmError {
+    /// A Slurm program cannot be started.
+    #[error("cannot run {program}: {reason}")]
+    Start {
+        /// The program.
+        program: String,
+        /// The system's reason.
+        reason: String,
+    },
+    /// A Slurm program failed: what it said on stderr.
+    #[error("{program}: {said}")]
+    Failed {
+        /// The program.
+        program: String,
+        /// Its stderr, trimmed.
+        said: String,
+    },
+    /// `sbatch` is not on `PATH`.
+    #[error("no Slurm: sbatch is not on PATH (run the wedge locally with `firehair wedge`, or start a cluster, e.g. .ci/slurm-up.sh)")]
+    NotOnPath,
+    /// No controller answers `sinfo`: the first line of why.
+    #[error("no Slurm: no controller answers ({0}); start slurmctld, e.g. .ci/slurm-up.sh")]
+    NoController(String),
+    /// `sbatch --parsable` printed something else than a job id.
+    #[error("sbatch printed no job id: {0}")]
+    NoJobId(String),
+}
+
+fn run(program: &str, args: &[&str]) -> Result<String, SlurmError> {
     let out = Command::new(program)
         .args(args)
         .output()
-        .map_err(|e| format!("cannot run {program}: {e}"))?;
+        .map_err(|e| SlurmError::Start {
+            program: program.to_string(),
+            reason: e.to_string(),
+        })?;
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr);
-        return Err(format!("{program}: {}", err.trim()));
+        return Err(SlurmError::Failed {
+            program: program.to_string(),
+            said: err.trim().to_string(),
+        });
     }
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
 /// Checks that Slurm is here: `sbatch` on `PATH` and a controller answering.
 /// The error is one line.
-pub fn available() -> Result<(), String> {
+pub fn available() -> Result<(), SlurmError> {
     let on_path = std::env::var_os("PATH")
         .map(|p| std::env::split_paths(&p).any(|d| d.join("sbatch").is_file()))
         .unwrap_or(false);
     if !on_path {
-        return Err("no Slurm: sbatch is not on PATH (run the wedge locally with `firehair wedge`, or start a cluster, e.g. .ci/slurm-up.sh)".into());
+        return Err(SlurmError::NotOnPath);
     }
     run("sinfo", &["-h", "-o", "%P"]).map(|_| ()).map_err(|e| {
-        format!(
-            "no Slurm: no controller answers ({}); start slurmctld, e.g. .ci/slurm-up.sh",
-            e.lines().next().unwrap_or("")
-        )
+        let why = e.to_string();
+        SlurmError::NoController(why.lines().next().unwrap_or("").to_string())
     })
 }
 
 /// Submits with `sbatch --parsable`; returns the job id.
-pub fn sbatch(args: &[String]) -> Result<String, String> {
+pub fn sbatch(args: &[String]) -> Result<String, SlurmError> {
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let out = run("sbatch", &args)?;
     let id = out.trim().split(';').next().unwrap_or("").to_string();
     if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
-        return Err(format!("sbatch printed no job id: {}", out.trim()));
+        return Err(SlurmError::NoJobId(out.trim().to_string()));
     }
     Ok(id)
 }

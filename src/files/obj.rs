@@ -20,6 +20,7 @@ use std::path::Path;
 use glam::Vec3;
 
 use crate::files::atomic::{write_bytes, WriteError};
+use crate::files::regular::RegularFileError;
 
 /// Largest OBJ file read (curves and head meshes), bytes.
 pub const MAX_OBJ_BYTES: u64 = 64 << 20;
@@ -32,20 +33,78 @@ pub const MAX_OBJ_ITEMS: usize = 4 << 20;
 /// memory stays bounded; the message names the limit (not the
 /// path: callers add it). A directory, FIFO or device is refused by what
 /// it is ([`super::regular::open`]), without blocking.
-pub fn read_text(path: &Path, limit: u64) -> Result<String, String> {
+pub fn read_text(path: &Path, limit: u64) -> Result<String, TextError> {
     use std::io::Read as _;
-    let file = super::regular::open(path).map_err(|e| e.to_string())?;
+    let file = super::regular::open(path)?;
     let mut bytes = Vec::new();
     file.take(limit + 1)
         .read_to_end(&mut bytes)
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| TextError::Io(e.to_string()))?;
     if bytes.len() as u64 > limit {
-        return Err(format!(
-            "the file is larger than {} MiB, the most allowed",
-            limit >> 20
-        ));
+        return Err(TextError::TooLarge { mib: limit >> 20 });
     }
-    String::from_utf8(bytes).map_err(|_| "the file is not UTF-8 text".to_string())
+    String::from_utf8(bytes).map_err(|_| TextError::NotUtf8)
+}
+
+/// Why a text file cannot be read (the messages do not name the path:
+/// callers add it).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum TextError {
+    /// Not a regular file, or it cannot be opened.
+    #[error(transparent)]
+    Open(#[from] RegularFileError),
+    /// Reading it failed.
+    #[error("{0}")]
+    Io(String),
+    /// Over the limit.
+    #[error("the file is larger than {mib} MiB, the most allowed")]
+    TooLarge {
+        /// The limit, in MiB.
+        mib: u64,
+    },
+    /// Not UTF-8.
+    #[error("the file is not UTF-8 text")]
+    NotUtf8,
+}
+
+/// An OBJ parse error: where (1-based line and column, in characters) and
+/// what is wrong. [`ObjData::load`] puts the file in front: `m.obj:12:5: …`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("line {line}, column {column}: {message}")]
+pub struct ObjError {
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column, in characters.
+    pub column: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// Why an OBJ file cannot be loaded.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ObjFileError {
+    /// The file cannot be read.
+    #[error("cannot read {}: {reason}", .path.display())]
+    Read {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        reason: TextError,
+    },
+    /// Its text is not valid OBJ: `file:line:column: what`.
+    #[error("{}:{}:{}: {}", .path.display(), .error.line, .error.column, .error.message)]
+    Parse {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Where and what.
+        error: ObjError,
+    },
+}
+
+/// The 1-based column (in characters) of `word`, a slice of `line`.
+fn column_of(line: &str, word: &str) -> usize {
+    let at = (word.as_ptr() as usize).saturating_sub(line.as_ptr() as usize);
+    line.get(..at).map_or(0, |s| s.chars().count()) + 1
 }
 
 /// The parts of an OBJ file the hair stage uses.
@@ -66,14 +125,19 @@ pub struct ObjData {
 
 impl ObjData {
     /// Reads an OBJ file.
-    pub fn load(path: &Path) -> Result<ObjData, String> {
-        let text = read_text(path, MAX_OBJ_BYTES)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        ObjData::parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+    pub fn load(path: &Path) -> Result<ObjData, ObjFileError> {
+        let text = read_text(path, MAX_OBJ_BYTES).map_err(|reason| ObjFileError::Read {
+            path: path.to_path_buf(),
+            reason,
+        })?;
+        ObjData::parse(&text).map_err(|error| ObjFileError::Parse {
+            path: path.to_path_buf(),
+            error,
+        })
     }
 
-    /// Parses OBJ text; errors name the line.
-    pub fn parse(text: &str) -> Result<ObjData, String> {
+    /// Parses OBJ text; errors name the line and column.
+    pub fn parse(text: &str) -> Result<ObjData, ObjError> {
         let mut obj = ObjData::default();
         let mut current: Option<usize> = None;
         let mut group_index = std::collections::HashMap::new();
@@ -81,15 +145,20 @@ impl ObjData {
             let line = raw.split('#').next().unwrap_or("").trim();
             let mut it = line.split_whitespace();
             let Some(tag) = it.next() else { continue };
-            let err = |m: &str| format!("line {}: {m}", n + 1);
+            let err_at = |word: &str, m: &str| ObjError {
+                line: n + 1,
+                column: column_of(raw, word),
+                message: m.to_string(),
+            };
+            let err = |m: &str| err_at(tag, m);
             match tag {
                 "v" => {
                     let c: Vec<f32> = it
                         .take(3)
                         .map(|s| match s.parse::<f32>() {
                             Ok(x) if x.is_finite() => Ok(x),
-                            Ok(_) => Err(err("a vertex coordinate is not a finite number")),
-                            Err(_) => Err(err("bad vertex number")),
+                            Ok(_) => Err(err_at(s, "a vertex coordinate is not a finite number")),
+                            Err(_) => Err(err_at(s, "bad vertex number")),
                         })
                         .collect::<Result<_, _>>()?;
                     if c.len() < 3 {
@@ -105,10 +174,10 @@ impl ObjData {
                     let idx: Vec<usize> = it
                         .map(|s| {
                             let first = s.split('/').next().unwrap_or("");
-                            let i: i64 = first.parse().map_err(|_| err("bad index"))?;
+                            let i: i64 = first.parse().map_err(|_| err_at(s, "bad index"))?;
                             let i = if i < 0 { count + i } else { i - 1 };
                             if i < 0 || i >= count {
-                                return Err(err("index out of range"));
+                                return Err(err_at(s, "index out of range"));
                             }
                             Ok(i as usize)
                         })
@@ -208,7 +277,25 @@ mod tests {
         assert_eq!(o.group("roots"), Some(&[0usize, 1][..]));
         assert_eq!(o.group("head").map(|g| g.len()), Some(4));
         let e = ObjData::parse("v 0 0 0\nl 1 5\n").unwrap_err();
-        assert!(e.contains("line 2"), "{e}");
+        assert_eq!((e.line, e.column), (2, 5), "{e}");
+        assert_eq!(e.to_string(), "line 2, column 5: index out of range");
+        let e = ObjData::parse("v 0 0 0\n  v 1 x 0\n").unwrap_err();
+        assert_eq!((e.line, e.column), (2, 7), "{e}");
+        let e = ObjData::parse("v 0 0\n").unwrap_err();
+        assert_eq!((e.line, e.column, &e.message[..]), (1, 1, "a vertex needs x y z"));
+    }
+
+    #[test]
+    fn load_puts_the_file_before_the_line_and_column() {
+        let dir = std::env::temp_dir().join(format!("fh-obj-load-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("m.obj");
+        std::fs::write(&path, "v 0 0 0\nf 1 1 9\n").unwrap();
+        let e = ObjData::load(&path).unwrap_err().to_string();
+        assert_eq!(e, format!("{}:2:7: index out of range", path.display()));
+        let e = ObjData::load(&dir.join("none.obj")).unwrap_err().to_string();
+        assert!(e.starts_with("cannot read ") && e.ends_with("none.obj: no such file"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

@@ -13,9 +13,19 @@
 //! std::fs::remove_dir_all(&dir).unwrap();
 //! ```
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::Vec3;
+
+/// Why a sidecar cannot be read: the file and what is wrong with it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{}: {reason}", .path.display())]
+pub struct SidecarError {
+    /// The `.json` file.
+    pub path: PathBuf,
+    /// What is wrong.
+    pub reason: String,
+}
 
 /// What the `.json` sidecar of a hair OBJ holds.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,9 +37,12 @@ pub struct Sidecar {
 }
 
 /// The sidecar beside a hair OBJ (`X_hair.0024.json`); `None` when there is none.
-pub fn read_sidecar(obj: &Path) -> Result<Option<Sidecar>, String> {
+pub fn read_sidecar(obj: &Path) -> Result<Option<Sidecar>, SidecarError> {
     let path = obj.with_extension("json");
-    let bad = |why: &str| format!("{}: {why}", path.display());
+    let bad = |why: &str| SidecarError {
+        path: path.clone(),
+        reason: why.to_string(),
+    };
     let bytes = match super::regular::read(&path) {
         Err(super::regular::RegularFileError::Missing) => return Ok(None),
         r => r.map_err(|e| bad(&e.to_string()))?,
@@ -57,7 +70,7 @@ pub fn read_sidecar(obj: &Path) -> Result<Option<Sidecar>, String> {
                     _ => Err(bad("a velocity is not [x, y, z]")),
                 }
             })
-            .collect::<Result<Vec<Vec3>, String>>()?;
+            .collect::<Result<Vec<Vec3>, SidecarError>>()?;
         side.radii.push(radius);
         side.velocities.push(velocities);
     }

@@ -27,7 +27,8 @@ use glam::Vec3;
 use super::error::HairError;
 use super::strand::HairFrame;
 use crate::files::atomic::write_bytes;
-use crate::files::obj::{write_strands, ObjData};
+use crate::files::obj::{write_strands, ObjData, ObjFileError};
+use crate::files::regular::RegularFileError;
 pub use crate::files::strand_sidecar::{read_sidecar, Sidecar};
 
 /// The hair OBJ of frame `frame` of cache `name` in `dir`.
@@ -35,11 +36,28 @@ pub fn obj_path(dir: &Path, name: &str, frame: u32) -> PathBuf {
     dir.join(format!("{name}_hair.{frame:04}.obj"))
 }
 
+/// Why a frame's strands cannot be read.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum StrandsError {
+    /// No regular file there.
+    #[error("{}: {reason} (the strands)", .path.display())]
+    NotAFile {
+        /// The OBJ.
+        path: PathBuf,
+        /// What is there instead.
+        reason: RegularFileError,
+    },
+    /// The OBJ cannot be read or parsed.
+    #[error(transparent)]
+    Obj(#[from] ObjFileError),
+}
+
 /// Every strand of an OBJ as a polyline, root first (the order the hair
 /// writer emits its two-vertex segments in).
-pub fn read_strands(path: &Path) -> Result<Vec<Vec<Vec3>>, String> {
-    if let Err(e) = crate::files::regular::check(path) {
-        return Err(format!("{}: {e} (the strands)", path.display()));
+pub fn read_strands(path: &Path) -> Result<Vec<Vec<Vec3>>, StrandsError> {
+    if let Err(reason) = crate::files::regular::check(path) {
+        let path = path.to_path_buf();
+        return Err(StrandsError::NotAFile { path, reason });
     }
     let obj = ObjData::load(path)?;
     Ok(obj
@@ -104,7 +122,10 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("fh-frame-files-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let obj = dir.join("a_hair.0001.obj");
-        assert!(read_strands(&obj).unwrap_err().contains("a_hair.0001.obj"));
+        assert!(read_strands(&obj)
+            .unwrap_err()
+            .to_string()
+            .contains("a_hair.0001.obj"));
         assert_eq!(read_sidecar(&obj), Ok(None));
         std::fs::write(
             dir.join("a_hair.0001.json"),

@@ -106,7 +106,7 @@ pub fn character_of(sections: &HairSections) -> Result<Character, HairError> {
         return Ok(character);
     }
     let bad = |e: String| HairError::Setup(format!("groom.mesh: {e}"));
-    let obj = ObjData::load(Path::new(&g.mesh)).map_err(bad)?;
+    let obj = ObjData::load(Path::new(&g.mesh)).map_err(|e| bad(e.to_string()))?;
     let sdf = MeshSdf::build(&obj.vertices, &obj.triangles, HEAD_MESH_CELLS)
         .map_err(|e| bad(format!("{}: {e}", g.mesh)))?;
     Ok(character.with_head_mesh(Arc::new(sdf)))

@@ -301,9 +301,9 @@ fn merge_hair(
             reason,
         };
         // The readers' messages name the file.
-        let points = read_strands(&obj).map_err(MergeError::Hair)?;
+        let points = read_strands(&obj).map_err(|e| MergeError::Hair(e.to_string()))?;
         let side = read_sidecar(&obj)
-            .map_err(MergeError::Hair)?
+            .map_err(|e| MergeError::Hair(e.to_string()))?
             .ok_or_else(|| bad("no sidecar (.json) beside it: not a run's hair".into()))?;
         if side.radii.len() != points.len() {
             return Err(bad(format!(

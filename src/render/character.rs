@@ -201,7 +201,7 @@ impl FigureAtFrames {
         let head = match head_mesh_file(sections.groom) {
             Some(path) => {
                 let bad = |e: String| format!("groom.mesh: {e}");
-                let obj = ObjData::load(path).map_err(bad)?;
+                let obj = ObjData::load(path).map_err(|e| bad(e.to_string()))?;
                 Some(
                     MeshHead::new(&obj.vertices, &obj.triangles)
                         .map_err(|e| bad(format!("{}: {e}", path.display())))?,

@@ -154,9 +154,9 @@ fn strand_widths(
     scene: &Scene,
 ) -> Result<Vec<Vec<f32>>, UsdError> {
     let obj = obj_path(dir, name, frame);
-    let strands = read_strands(&obj).map_err(UsdError::Input)?;
+    let strands = read_strands(&obj).map_err(|e| UsdError::Input(e.to_string()))?;
     let radii = read_sidecar(&obj)
-        .map_err(UsdError::Input)?
+        .map_err(|e| UsdError::Input(e.to_string()))?
         .map(|s| s.radii)
         .unwrap_or_default();
     let profile = &scene.hair.thickness_profile;
@@ -180,9 +180,9 @@ fn hair_sample(
     widths: &[Vec<f32>],
 ) -> Result<HairSample, UsdError> {
     let obj = obj_path(dir, name, frame);
-    let strands = read_strands(&obj).map_err(UsdError::Input)?;
+    let strands = read_strands(&obj).map_err(|e| UsdError::Input(e.to_string()))?;
     let velocities = read_sidecar(&obj)
-        .map_err(UsdError::Input)?
+        .map_err(|e| UsdError::Input(e.to_string()))?
         .map(|s| s.velocities);
     let points: Vec<Vec3> = strands.concat();
     let velocities = match velocities {
