@@ -310,11 +310,7 @@ pub const MAX_SHEET_FRAMES: usize = 64;
 /// 2,12-14`), in the order given. Refused: a frame outside the shot's
 /// `first..=last`, more than [`MAX_SHEET_FRAMES`] columns, a frame listed
 /// twice. The message names the frame; the caller adds the flag.
-pub fn sheet_frames(
-    ranges: &[(u32, u32)],
-    first: u32,
-    last: u32,
-) -> Result<Vec<u32>, WedgeError> {
+pub fn sheet_frames(ranges: &[(u32, u32)], first: u32, last: u32) -> Result<Vec<u32>, WedgeError> {
     for &(a, b) in ranges {
         if let Some(frame) = [a, b].into_iter().find(|x| !(first..=last).contains(x)) {
             return Err(WedgeError::NotSimulated { frame, first, last });
@@ -389,7 +385,10 @@ mod tests {
             .apply_override("pyro.voxel_size=-1")
             .unwrap_err()
             .to_string();
-        assert_eq!(variant_scenes(&base, &v).unwrap_err().to_string(), set_error);
+        assert_eq!(
+            variant_scenes(&base, &v).unwrap_err().to_string(),
+            set_error
+        );
         let ok = variant_scenes(&base, &v[..1]).unwrap();
         assert_eq!(ok[0].pyro.voxel_size, 0.05);
         let clash = variants(&[Vary::parse("output.name=a b,a_b").unwrap()]);
@@ -408,7 +407,9 @@ mod tests {
         let many: Vec<String> = (0..30).map(|i| i.to_string()).collect();
         let v = Vary::parse(&format!("a.x={}", many.join(","))).unwrap();
         assert!(check_count(&[v.clone(), v.clone()]).is_ok());
-        let err = check_count(&[v.clone(), v.clone(), v]).unwrap_err().to_string();
+        let err = check_count(&[v.clone(), v.clone(), v])
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("27000 variants (30 × 30 × 30)"), "{err}");
     }
 

@@ -71,7 +71,8 @@ pub fn read(shot: &ShotParameters, frames: RangeInclusive<i64>) -> Result<BodyRe
         .collect::<Result<_, _>>()?;
     let load = |path: &String| -> Result<ObjData, BodyError> {
         check_regular_file(path).map_err(|e| err(path, e.to_string()))?;
-        let text = read_text(Path::new(path), MAX_OBJ_BYTES).map_err(|e| err(path, e.to_string()))?;
+        let text =
+            read_text(Path::new(path), MAX_OBJ_BYTES).map_err(|e| err(path, e.to_string()))?;
         ObjData::parse(&text).map_err(|e| err(path, e.to_string()))
     };
     let first = load(&paths[0])?;

@@ -281,7 +281,8 @@ pub fn read_obj_sequence(
     type Frame = (Vec<usize>, Vec<Vec3>, Option<(Vec<f32>, Vec<Vec3>)>);
     let read = |path: &String| -> Result<Frame, BodyError> {
         check_regular_file(path).map_err(|e| err(path, e.to_string()))?;
-        let text = read_text(Path::new(path), MAX_OBJ_BYTES).map_err(|e| err(path, e.to_string()))?;
+        let text =
+            read_text(Path::new(path), MAX_OBJ_BYTES).map_err(|e| err(path, e.to_string()))?;
         let obj = ObjData::parse(&text).map_err(|e| err(path, e.to_string()))?;
         let lines = obj.polylines();
         if lines.is_empty() {

@@ -282,7 +282,10 @@ mod tests {
         let e = ObjData::parse("v 0 0 0\n  v 1 x 0\n").unwrap_err();
         assert_eq!((e.line, e.column), (2, 7), "{e}");
         let e = ObjData::parse("v 0 0\n").unwrap_err();
-        assert_eq!((e.line, e.column, &e.message[..]), (1, 1, "a vertex needs x y z"));
+        assert_eq!(
+            (e.line, e.column, &e.message[..]),
+            (1, 1, "a vertex needs x y z")
+        );
     }
 
     #[test]
@@ -293,8 +296,13 @@ mod tests {
         std::fs::write(&path, "v 0 0 0\nf 1 1 9\n").unwrap();
         let e = ObjData::load(&path).unwrap_err().to_string();
         assert_eq!(e, format!("{}:2:7: index out of range", path.display()));
-        let e = ObjData::load(&dir.join("none.obj")).unwrap_err().to_string();
-        assert!(e.starts_with("cannot read ") && e.ends_with("none.obj: no such file"), "{e}");
+        let e = ObjData::load(&dir.join("none.obj"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("cannot read ") && e.ends_with("none.obj: no such file"),
+            "{e}"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 

@@ -21,6 +21,48 @@ use glam::{Quat, Vec3};
 mod parse;
 
 pub use parse::BvhError;
+
+/// Why a BVH file cannot be loaded.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BvhFileError {
+    /// The file cannot be read.
+    #[error("cannot read {}: {reason}", .path.display())]
+    Read {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        reason: crate::files::obj::TextError,
+    },
+    /// Its text is not valid BVH: `file:line:column: what`.
+    #[error("{}:{error}", .path.display())]
+    Parse {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Where and what.
+        error: BvhError,
+    },
+}
+
+/// Why a joint of a BVH cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum JointError {
+    /// No joint of that name (the first 20 joints are listed).
+    #[error("no joint `{name}` (joints: {joints})")]
+    Missing {
+        /// The name asked for.
+        name: String,
+        /// The joints there are, `A, B, …`.
+        joints: String,
+    },
+    /// The joint's world transform overflows in a frame.
+    #[error("joint `{name}` has a non-finite position or rotation in frame {frame}")]
+    NotFinite {
+        /// The joint.
+        name: String,
+        /// The frame (1-based).
+        frame: usize,
+    },
+}
 use parse::{hierarchy, motion_header, motion_rows, Hierarchy, Tokens};
 
 /// One joint of the hierarchy.
@@ -62,10 +104,17 @@ const CHANNEL_NAMES: [&str; 6] = [
 
 impl Bvh {
     /// Reads a BVH file; errors are `path:line:column: what is wrong`.
-    pub fn load(path: &std::path::Path) -> Result<Bvh, String> {
-        let text = crate::files::obj::read_text(path, MAX_BVH_BYTES)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        Bvh::parse(&text).map_err(|e| format!("{}:{e}", path.display()))
+    pub fn load(path: &std::path::Path) -> Result<Bvh, BvhFileError> {
+        let text = crate::files::obj::read_text(path, MAX_BVH_BYTES).map_err(|reason| {
+            BvhFileError::Read {
+                path: path.to_path_buf(),
+                reason,
+            }
+        })?;
+        Bvh::parse(&text).map_err(|error| BvhFileError::Parse {
+            path: path.to_path_buf(),
+            error,
+        })
     }
 
     /// Parses BVH text. Bounded: at most [`MAX_JOINTS`] joints nested at
@@ -122,7 +171,7 @@ impl Bvh {
             })
     }
 
-    fn joint_index(&self, name: &str) -> Result<usize, String> {
+    fn joint_index(&self, name: &str) -> Result<usize, JointError> {
         self.joints
             .iter()
             .position(|j| j.name == name)
@@ -130,24 +179,24 @@ impl Bvh {
                 let names: Vec<&str> = self.joints.iter().map(|j| j.name.as_str()).collect();
                 let shown = names.len().min(20);
                 let more = if names.len() > shown { ", …" } else { "" };
-                format!(
-                    "no joint `{name}` (joints: {}{more})",
-                    names[..shown].join(", ")
-                )
+                JointError::Missing {
+                    name: name.to_string(),
+                    joints: format!("{}{more}", names[..shown].join(", ")),
+                }
             })
     }
 
     /// Checks that joint `name` has a finite world transform in every frame
     /// (offsets and motion values are finite, but their sums can overflow).
-    pub fn check_joint(&self, name: &str, scale: f32) -> Result<(), String> {
+    pub fn check_joint(&self, name: &str, scale: f32) -> Result<(), JointError> {
         let j = self.joint_index(name)?;
         for f in 0..self.frames.len() {
             let (r, p) = self.world_at_frame(j, f, scale);
             if !(r.is_finite() && p.is_finite()) {
-                return Err(format!(
-                    "joint `{name}` has a non-finite position or rotation in frame {}",
-                    f + 1
-                ));
+                return Err(JointError::NotFinite {
+                    name: name.to_string(),
+                    frame: f + 1,
+                });
             }
         }
         Ok(())
@@ -165,7 +214,7 @@ impl Bvh {
 
     /// World rotation and position of joint `name` at time `t` (s, held
     /// outside the clip), positions multiplied by `scale` (cm → m: 0.01).
-    pub fn joint_world(&self, name: &str, t: f32, scale: f32) -> Result<(Quat, Vec3), String> {
+    pub fn joint_world(&self, name: &str, t: f32, scale: f32) -> Result<(Quat, Vec3), JointError> {
         let j = self.joint_index(name)?;
         let last = self.frames.len().saturating_sub(1);
         let x = (t / self.frame_time).clamp(0.0, last as f32);
@@ -196,6 +245,7 @@ mod tests {
         assert!(b
             .joint_world("C", 0.0, 1.0)
             .unwrap_err()
+            .to_string()
             .contains("joints: A, B"));
         assert!(Bvh::parse("HIERARCHY ROOT A { OFFSET 0 0 0 CHANNELS 1 Xrotation } MOTION Frames: 2 Frame Time: 0.1 1").is_err());
     }
@@ -203,10 +253,8 @@ mod tests {
     const MOTION: &str = "MOTION Frames: 1 Frame Time: 0.1 0 0 0";
 
     fn one_joint(channels: &str, motion: &str) -> Result<Bvh, String> {
-        Bvh::parse(&format!(
-            "HIERARCHY ROOT A {{ OFFSET 0 0 0 {channels} }} {motion}"
-        ))
-        .map_err(|e| e.to_string())
+        let text = format!("HIERARCHY ROOT A {{ OFFSET 0 0 0 {channels} }} {motion}");
+        Bvh::parse(&text).map_err(|e| e.to_string())
     }
 
     #[test]

@@ -25,10 +25,11 @@ use std::sync::Arc;
 use glam::{EulerRot, Quat, Vec3};
 
 use super::bvh::Bvh;
+use super::error::CharacterError;
 use super::mesh_sdf::MeshSdf;
 pub use super::parameters::Placement;
 use super::parameters::{CharacterParameters, HairSections, Motion};
-use crate::body::{Body, SweptSurface};
+use crate::body::{Body, BodyError, SweptSurface};
 
 /// A rigid transform: `world = translation + rotation · local`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -217,7 +218,7 @@ pub struct Character {
 }
 
 /// The body of a scene's `[shot]`, read, when it brings one.
-pub fn body_of(sections: &HairSections) -> Result<Option<Arc<Body>>, String> {
+pub fn body_of(sections: &HairSections) -> Result<Option<Arc<Body>>, BodyError> {
     if !sections.shot.has_body() {
         return Ok(None);
     }
@@ -228,23 +229,21 @@ pub fn body_of(sections: &HairSections) -> Result<Option<Arc<Body>>, String> {
         sections.frame_end.max(sections.frame_start),
     )
     .map(|b| Some(Arc::new(b)))
-    .map_err(|e| e.to_string())
 }
 
 impl Character {
     /// Builds the character, checking the keyframes.
-    pub fn new(params: &CharacterParameters) -> Result<Character, String> {
+    pub fn new(params: &CharacterParameters) -> Result<Character, CharacterError> {
         if params.neck.len() != 2 || params.torso.len() != 2 {
-            return Err("character.neck and character.torso need exactly two points".into());
+            return Err(CharacterError::NeckOrTorso);
         }
         let mut keys = Vec::new();
         for (i, k) in params.keyframes.iter().enumerate() {
             if k.len() != 7 {
-                return Err(format!(
-                    "character.keyframes item {}: needs 7 numbers [time, tx, ty, tz, rx, ry, rz], found {}",
-                    i + 1,
-                    k.len()
-                ));
+                return Err(CharacterError::KeyframeLength {
+                    item: i + 1,
+                    found: k.len(),
+                });
             }
             keys.push((
                 k[0],
@@ -257,26 +256,26 @@ impl Character {
             .iter()
             .position(|k| !k.iter().all(|v| v.is_finite()))
         {
-            return Err(format!(
-                "character.keyframes item {}: every number must be finite",
-                i + 1
-            ));
+            return Err(CharacterError::KeyframeNotFinite(i + 1));
         }
         // Times are finite (checked above), so `>=` refuses every pair out of order.
         if keys.windows(2).any(|w| w[0].0 >= w[1].0) {
-            return Err("character.keyframes times must increase".into());
+            return Err(CharacterError::KeyframeOrder);
         }
         if params.motion == Motion::Keyframes && keys.is_empty() {
-            return Err("character.motion = \"keyframes\" needs character.keyframes".into());
+            return Err(CharacterError::NoKeyframes);
         }
         let bvh = if params.motion == Motion::Bvh {
             if params.bvh_file.is_empty() {
-                return Err("character.motion = \"bvh\" needs character.bvh_file".into());
+                return Err(CharacterError::NoBvhFile);
             }
-            let b = Bvh::load(std::path::Path::new(&params.bvh_file))
-                .map_err(|e| format!("character.bvh_file: {e}"))?;
+            let b =
+                Bvh::load(std::path::Path::new(&params.bvh_file)).map_err(CharacterError::Bvh)?;
             b.check_joint(&params.bvh_joint, params.bvh_scale)
-                .map_err(|e| format!("character.bvh_joint: {}: {e}", params.bvh_file))?;
+                .map_err(|error| CharacterError::Joint {
+                    file: params.bvh_file.clone(),
+                    error,
+                })?;
             Some(b)
         } else {
             None
@@ -608,7 +607,10 @@ mod tests {
             bvh_joint: "Neck".into(),
             ..p
         };
-        assert!(Character::new(&bad).unwrap_err().contains("bvh_joint"));
+        assert!(Character::new(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("bvh_joint"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -627,7 +629,10 @@ mod tests {
         assert!((tr.x - 0.5).abs() < 1e-6 && (rot.y - std::f32::consts::FRAC_PI_4).abs() < 1e-6);
         assert_eq!(c.channels(5.0).0, Vec3::X);
         p.keyframes = vec![vec![0.0, 1.0]];
-        assert!(Character::new(&p).unwrap_err().contains("7 numbers"));
+        assert!(Character::new(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("7 numbers"));
     }
 
     #[test]
@@ -638,14 +643,23 @@ mod tests {
             ..Default::default()
         };
         p.keyframes = vec![vec![0.0; 7], vec![f32::NAN, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]];
-        assert!(Character::new(&p).unwrap_err().contains("item 2"));
+        assert!(Character::new(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("item 2"));
         p.keyframes = vec![
             vec![0.0; 7],
             vec![1.0, f32::INFINITY, 0.0, 0.0, 0.0, 0.0, 0.0],
         ];
-        assert!(Character::new(&p).unwrap_err().contains("finite"));
+        assert!(Character::new(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("finite"));
         p.keyframes = vec![vec![0.0; 7], vec![0.0; 7]];
-        assert!(Character::new(&p).unwrap_err().contains("increase"));
+        assert!(Character::new(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("increase"));
         p.keyframes.clear();
         assert!(Character::new(&p)
             .unwrap_err()

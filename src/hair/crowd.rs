@@ -85,57 +85,115 @@ pub struct Instance {
     pub seed: Option<u64>,
 }
 
+/// Why `[crowd]` cannot be used: a row, `crowd.only`, a `[shot]` body, or
+/// an instance's character.
+#[derive(Debug, thiserror::Error)]
+pub enum CrowdError {
+    /// An instance's character cannot be set up.
+    #[error(transparent)]
+    Character(Box<HairError>),
+    /// A row that is not five numbers.
+    #[error("item {item}: needs 5 numbers [x, z, heading, time_offset, seed], found {found}")]
+    RowLength {
+        /// The row (1-based).
+        item: usize,
+        /// How many numbers it has.
+        found: usize,
+    },
+    /// A row with a NaN or an infinity.
+    #[error("item {item}: {value} is not a finite number")]
+    NotFinite {
+        /// The row (1-based).
+        item: usize,
+        /// The value.
+        value: f32,
+    },
+    /// A time offset out of range.
+    #[error("item {item}: time_offset {offset} s (allowed: 0 to {MAX_TIME_OFFSET} s)")]
+    TimeOffset {
+        /// The row (1-based).
+        item: usize,
+        /// The offset.
+        offset: f32,
+    },
+    /// A seed out of range or not whole.
+    #[error("item {item}: seed {seed} (allowed: a whole number from 0 to {MAX_SEED})")]
+    Seed {
+        /// The row (1-based).
+        item: usize,
+        /// The seed.
+        seed: f32,
+    },
+    /// `crowd.only` without rows.
+    #[error("needs crowd.instances: a part of a crowd is some of its rows")]
+    PartWithoutRows,
+    /// `crowd.only` not a range of the rows.
+    #[error(
+        "[{first}, {last}] is not a range of the rows (allowed: 1 <= first <= last <= {rows})"
+    )]
+    NotARange {
+        /// First row.
+        first: u32,
+        /// Last row.
+        last: u32,
+        /// The number of rows.
+        rows: usize,
+    },
+    /// `crowd.only` not two numbers.
+    #[error("needs 2 numbers [first, last], found {found} (allowed: rows 1 to {rows})")]
+    OnlyLength {
+        /// How many numbers it has.
+        found: usize,
+        /// The number of rows.
+        rows: usize,
+    },
+    /// A crowd of the studio's body.
+    #[error(
+        "instances are the mannequin character: a [shot] body (and hair \
+         simulated on it) is one character in shot space; leave crowd.instances empty"
+    )]
+    ShotBody,
+}
+
 impl CrowdParameters {
     /// Row `i` checked: five finite numbers, the offset and seed in range.
-    pub fn check_row(row: &[f32], i: usize) -> Result<(), String> {
+    pub fn check_row(row: &[f32], i: usize) -> Result<(), CrowdError> {
+        let item = i + 1;
         if row.len() != 5 {
-            return Err(format!(
-                "item {}: needs 5 numbers [x, z, heading, time_offset, seed], found {}",
-                i + 1,
-                row.len()
-            ));
+            let found = row.len();
+            return Err(CrowdError::RowLength { item, found });
         }
-        if let Some(v) = row.iter().find(|v| !v.is_finite()) {
-            return Err(format!("item {}: {v} is not a finite number", i + 1));
+        if let Some(&value) = row.iter().find(|v| !v.is_finite()) {
+            return Err(CrowdError::NotFinite { item, value });
         }
         let (offset, seed) = (row[3], row[4]);
         if !(0.0..=MAX_TIME_OFFSET).contains(&offset) {
-            return Err(format!(
-                "item {}: time_offset {offset} s (allowed: 0 to {MAX_TIME_OFFSET} s)",
-                i + 1
-            ));
+            return Err(CrowdError::TimeOffset { item, offset });
         }
         if !(0.0..=MAX_SEED).contains(&seed) || seed.fract() != 0.0 {
-            return Err(format!(
-                "item {}: seed {seed} (allowed: a whole number from 0 to {MAX_SEED})",
-                i + 1
-            ));
+            return Err(CrowdError::Seed { item, seed });
         }
         Ok(())
     }
 
     /// Every row checked ([`Self::check_row`]).
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), CrowdError> {
         (self.instances.iter().enumerate()).try_for_each(|(i, r)| Self::check_row(r, i))
     }
 
     /// `only` checked against the rows: empty, or `[first, last]` with
     /// 1 ≤ first ≤ last ≤ the number of rows.
-    pub fn check_only(&self) -> Result<(), String> {
-        let n = self.instances.len();
+    pub fn check_only(&self) -> Result<(), CrowdError> {
+        let rows = self.instances.len();
         match self.only[..] {
             [] => Ok(()),
-            _ if n == 0 => {
-                Err("needs crowd.instances: a part of a crowd is some of its rows".into())
-            }
-            [first, last] if 1 <= first && first <= last && last as usize <= n => Ok(()),
-            [first, last] => Err(format!(
-                "[{first}, {last}] is not a range of the rows (allowed: 1 <= first <= last <= {n})"
-            )),
-            _ => Err(format!(
-                "needs 2 numbers [first, last], found {} (allowed: rows 1 to {n})",
-                self.only.len()
-            )),
+            _ if rows == 0 => Err(CrowdError::PartWithoutRows),
+            [first, last] if 1 <= first && first <= last && last as usize <= rows => Ok(()),
+            [first, last] => Err(CrowdError::NotARange { first, last, rows }),
+            _ => Err(CrowdError::OnlyLength {
+                found: self.only.len(),
+                rows,
+            }),
         }
     }
 
@@ -146,7 +204,7 @@ impl CrowdParameters {
 
     /// The instances this run simulates, with their index in the rows
     /// (from 0): every one, or those `only` names.
-    pub fn selected(&self) -> Result<Vec<(u32, Instance)>, String> {
+    pub fn selected(&self) -> Result<Vec<(u32, Instance)>, CrowdError> {
         self.check_only()?;
         let all = self.instances()?;
         let range = match self.only[..] {
@@ -167,7 +225,7 @@ impl CrowdParameters {
     }
 
     /// The instances, in order: the rows, or the single character unplaced.
-    pub fn instances(&self) -> Result<Vec<Instance>, String> {
+    pub fn instances(&self) -> Result<Vec<Instance>, CrowdError> {
         self.check()?;
         if !self.is_crowd() {
             return Ok(vec![Instance {
@@ -193,13 +251,9 @@ impl CrowdParameters {
 
 /// Why `sections` cannot be a crowd: the studio's body (and the hair
 /// simulated on it elsewhere) is one character, in shot space.
-pub fn refuse_shot(sections: &HairSections) -> Result<(), String> {
+pub fn refuse_shot(sections: &HairSections) -> Result<(), CrowdError> {
     match sections.shot.has_body() {
-        true => Err(
-            "instances are the mannequin character: a [shot] body (and hair \
-             simulated on it) is one character in shot space; leave crowd.instances empty"
-                .into(),
-        ),
+        true => Err(CrowdError::ShotBody),
         false => Ok(()),
     }
 }
@@ -217,7 +271,7 @@ fn groom_of(groom: &GroomParameters, instance: &Instance) -> GroomParameters {
 pub fn characters_at_frames(
     sections: HairSections,
     crowd: &CrowdParameters,
-) -> Result<Vec<CharacterAtFrames>, String> {
+) -> Result<Vec<CharacterAtFrames>, CrowdError> {
     if crowd.is_crowd() {
         refuse_shot(&sections)?;
     }
@@ -228,7 +282,8 @@ pub fn characters_at_frames(
             let c = CharacterAtFrames::new(HairSections {
                 placement: i.placement,
                 ..sections
-            })?;
+            })
+            .map_err(|e| CrowdError::Character(Box::new(e)))?;
             Ok(c.with_time_offset(i.time_offset))
         })
         .collect()
@@ -270,7 +325,7 @@ impl Crowd {
         crowd: &CrowdParameters,
         states: Vec<HairCheckpoint>,
     ) -> Result<Self, HairError> {
-        let n = crowd.selected().map_err(HairError::Setup)?.len();
+        let n = crowd.selected().map_err(HairError::setup)?.len();
         if states.len() != n {
             return Err(HairError::Setup(format!(
                 "the checkpoint holds {} characters' hair, the scene has {n}",
@@ -291,10 +346,10 @@ impl Crowd {
         mut make: impl FnMut(HairSections) -> Result<HairSimulation, HairError>,
     ) -> Result<Self, HairError> {
         if crowd.is_crowd() {
-            refuse_shot(&sections).map_err(HairError::Setup)?;
+            refuse_shot(&sections).map_err(HairError::setup)?;
         }
         let mut members = Vec::new();
-        for (index, instance) in crowd.selected().map_err(HairError::Setup)? {
+        for (index, instance) in crowd.selected().map_err(HairError::setup)? {
             let groom = groom_of(sections.groom, &instance);
             let hair = make(HairSections {
                 groom: &groom,

@@ -9,6 +9,48 @@
 //! ```
 
 use crate::files::atomic::WriteError;
+use crate::hair::bvh::{BvhFileError, JointError};
+
+/// Why a character cannot be built from `[character]`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CharacterError {
+    /// The neck or the torso is not two points.
+    #[error("character.neck and character.torso need exactly two points")]
+    NeckOrTorso,
+    /// A keyframe is not seven numbers.
+    #[error(
+        "character.keyframes item {item}: needs 7 numbers [time, tx, ty, tz, rx, ry, rz], found {found}"
+    )]
+    KeyframeLength {
+        /// The keyframe (1-based).
+        item: usize,
+        /// How many numbers it has.
+        found: usize,
+    },
+    /// A keyframe holds a NaN or an infinity.
+    #[error("character.keyframes item {0}: every number must be finite")]
+    KeyframeNotFinite(usize),
+    /// Keyframe times out of order.
+    #[error("character.keyframes times must increase")]
+    KeyframeOrder,
+    /// Keyframe motion without keyframes.
+    #[error("character.motion = \"keyframes\" needs character.keyframes")]
+    NoKeyframes,
+    /// BVH motion without a file.
+    #[error("character.motion = \"bvh\" needs character.bvh_file")]
+    NoBvhFile,
+    /// The BVH file cannot be read or parsed.
+    #[error("character.bvh_file: {0}")]
+    Bvh(BvhFileError),
+    /// The BVH's joint cannot be used.
+    #[error("character.bvh_joint: {file}: {error}")]
+    Joint {
+        /// `character.bvh_file`.
+        file: String,
+        /// What is wrong with the joint.
+        error: JointError,
+    },
+}
 
 /// Why the hair stage failed.
 #[derive(Debug, thiserror::Error)]
@@ -55,4 +97,11 @@ pub enum HairError {
         /// What went wrong.
         reason: String,
     },
+}
+
+impl HairError {
+    /// A scene that cannot be set up, for any error that says why.
+    pub fn setup(e: impl std::fmt::Display) -> Self {
+        HairError::Setup(e.to_string())
+    }
 }

@@ -35,6 +35,7 @@
 
 use super::character::{Character, Shape};
 use super::parameters::HairSections;
+use super::HairError;
 
 /// Time (s) of frame `frame`'s state in a shot starting at `frame_start`
 /// at `fps` frames per second: the start frame is t = 0.
@@ -55,13 +56,14 @@ pub struct CharacterAtFrames {
 
 impl CharacterAtFrames {
     /// The character and clock of a scene's hair `sections`.
-    pub fn new(sections: HairSections) -> Result<Self, String> {
+    pub fn new(sections: HairSections) -> Result<Self, HairError> {
+        let setup = |e: &dyn std::fmt::Display| HairError::Setup(e.to_string());
         Ok(Self {
             character: {
                 let c = Character::new(sections.character)
-                    .map_err(|e| format!("hair: {e}"))?
+                    .map_err(|e| setup(&e))?
                     .with_placement(sections.placement);
-                match super::character::body_of(&sections).map_err(|e| format!("hair: {e}"))? {
+                match super::character::body_of(&sections).map_err(|e| setup(&e))? {
                     Some(body) => c.with_body(body),
                     None => c,
                 }

@@ -53,12 +53,16 @@ impl MeshSdf {
     /// along the box's longest side (at most [`MAX_CELLS`]); the box is
     /// padded by a tenth of that side and two cells. Degenerate triangles
     /// are left out; a mesh without any other is refused.
-    pub fn build(vertices: &[Vec3], triangles: &[[usize; 3]], cells: u32) -> Result<Self, String> {
+    pub fn build(
+        vertices: &[Vec3],
+        triangles: &[[usize; 3]],
+        cells: u32,
+    ) -> Result<Self, MeshSdfError> {
         let mesh = Mesh::new(vertices, triangles)?;
         let (lo, hi) = mesh.bounds();
         let side = (hi - lo).max_element().max(1e-6);
         if !(lo.is_finite() && hi.is_finite() && side.is_finite() && side < 1e6) {
-            return Err("the mesh's coordinates are out of range".into());
+            return Err(MeshSdfError::OutOfRange);
         }
         let cells = cells.clamp(4, MAX_CELLS) as f32;
         let cell = side / cells;
@@ -158,6 +162,20 @@ impl MeshSdf {
     }
 }
 
+/// Why a mesh cannot be a collider.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum MeshSdfError {
+    /// A face names a vertex past the last.
+    #[error("a face refers to a vertex the file does not have")]
+    NoSuchVertex,
+    /// Every face is degenerate.
+    #[error("no faces with area to collide with")]
+    NoArea,
+    /// Coordinates too large (or not finite) for the grid.
+    #[error("the mesh's coordinates are out of range")]
+    OutOfRange,
+}
+
 /// The triangles with what signing needs: face normals and the
 /// angle-weighted pseudo-normals of vertices and edges.
 struct Mesh {
@@ -170,12 +188,12 @@ struct Mesh {
 }
 
 impl Mesh {
-    fn new(vertices: &[Vec3], triangles: &[[usize; 3]]) -> Result<Self, String> {
+    fn new(vertices: &[Vec3], triangles: &[[usize; 3]]) -> Result<Self, MeshSdfError> {
         let mut tris = Vec::new();
         let mut face_n = Vec::new();
         for t in triangles {
             if t.iter().any(|&i| i >= vertices.len()) {
-                return Err("a face refers to a vertex the file does not have".into());
+                return Err(MeshSdfError::NoSuchVertex);
             }
             let [a, b, c] = t.map(|i| vertices[i]);
             if let Some(n) = (b - a).cross(c - a).try_normalize() {
@@ -184,7 +202,7 @@ impl Mesh {
             }
         }
         if tris.is_empty() {
-            return Err("no faces with area to collide with".into());
+            return Err(MeshSdfError::NoArea);
         }
         // A closed mesh wound inward encloses a negative volume: turn it
         // outward, so that inside is inside either way.

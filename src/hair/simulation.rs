@@ -90,9 +90,9 @@ pub const HEAD_MESH_CELLS: u32 = 64;
 /// grid instead of the head sphere.
 pub fn character_of(sections: &HairSections) -> Result<Character, HairError> {
     let character = Character::new(sections.character)
-        .map_err(HairError::Setup)?
+        .map_err(HairError::setup)?
         .with_placement(sections.placement);
-    if let Some(body) = super::character::body_of(sections).map_err(HairError::Setup)? {
+    if let Some(body) = super::character::body_of(sections).map_err(HairError::setup)? {
         if sections.groom.scalp == Scalp::Mesh {
             return Err(HairError::Setup(
                 "groom.scalp = \"mesh\" and a [shot] body both give the head: the hair grows on the body's scalp (shot.scalp_subset); leave groom.scalp at \"sphere\"".into(),
@@ -204,7 +204,7 @@ impl HairSimulation {
                 sections.character.head_radius,
             ),
         }
-        .map_err(HairError::Setup)?;
+        .map_err(HairError::setup)?;
         let fps = sections.fps as f64;
         let substeps = substeps_per_frame(hp);
         let h = 1.0 / (fps * substeps as f64);

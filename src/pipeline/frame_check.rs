@@ -53,12 +53,24 @@ fn frame_damage(out: &Path, o: &OutputParameters, frame: u32) -> Option<String> 
     }
     let strands = match read_strands(&obj) {
         Ok(s) => s,
-        Err(e) => return Some(format!("{}: {}", file_name(&obj), strip(&e.to_string(), &obj))),
+        Err(e) => {
+            return Some(format!(
+                "{}: {}",
+                file_name(&obj),
+                strip(&e.to_string(), &obj)
+            ))
+        }
     };
     let sidecar = match read_sidecar(&obj) {
         Ok(Some(s)) => s,
         Ok(None) => return Some(format!("{}: missing", file_name(&side))),
-        Err(e) => return Some(format!("{}: {}", file_name(&side), strip(&e.to_string(), &side))),
+        Err(e) => {
+            return Some(format!(
+                "{}: {}",
+                file_name(&side),
+                strip(&e.to_string(), &side)
+            ))
+        }
     };
     let counts_match = sidecar.radii.len() == strands.len()
         && sidecar.velocities.len() == strands.len()

@@ -46,7 +46,7 @@ pub fn render_cameras(scene: &Scene) -> Result<FrameCameras, PipelineError> {
             scene.character.head_centre,
             o.frame_start..=o.frame_end + 1,
         )
-        .map_err(|e| HairError::Setup(e).into())
+        .map_err(|e| HairError::Setup(e.to_string()).into())
 }
 
 /// The cache grids of one frame, in the order the scene lists them.
@@ -171,7 +171,7 @@ impl FrameRenderer {
         let head_mesh = match head_mesh_file(&scene.groom) {
             Some(_) => Some(
                 FigureAtFrames::new(scene.hair_sections(), &scene.crowd)
-                    .map_err(HairError::Setup)?,
+                    .map_err(|e| HairError::Setup(e.to_string()))?,
             ),
             None => None,
         };

@@ -36,7 +36,7 @@ use super::RenderParameters;
 use crate::body::mesh::Topology;
 use crate::files::obj::ObjData;
 use crate::hair::character::{Pose, Shape};
-use crate::hair::crowd::characters_at_frames;
+use crate::hair::crowd::{characters_at_frames, CrowdError};
 use crate::hair::parameters::Scalp;
 use crate::hair::{CharacterAtFrames, CrowdParameters, GroomParameters, HairSections};
 
@@ -188,6 +188,17 @@ pub fn head_mesh_file(groom: &GroomParameters) -> Option<&Path> {
 /// The character of a scene at the frames of its cache, as the render draws
 /// it: [`CharacterAtFrames`] (one per instance of a crowd) and, for a mesh
 /// head, the traced mesh.
+/// Why a scene's figure cannot be drawn.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    /// The head mesh cannot be read or drawn.
+    #[error("groom.mesh: {0}")]
+    Mesh(String),
+    /// The characters (the crowd's instances) cannot be set up.
+    #[error(transparent)]
+    Characters(#[from] CrowdError),
+}
+
 #[derive(Debug)]
 pub struct FigureAtFrames {
     at: Vec<CharacterAtFrames>,
@@ -197,10 +208,10 @@ pub struct FigureAtFrames {
 impl FigureAtFrames {
     /// The character (or every character of `crowd`) of a scene's hair
     /// `sections`, its head mesh read and prepared once.
-    pub fn new(sections: HairSections, crowd: &CrowdParameters) -> Result<Self, String> {
+    pub fn new(sections: HairSections, crowd: &CrowdParameters) -> Result<Self, FigureError> {
         let head = match head_mesh_file(sections.groom) {
             Some(path) => {
-                let bad = |e: String| format!("groom.mesh: {e}");
+                let bad = FigureError::Mesh;
                 let obj = ObjData::load(path).map_err(|e| bad(e.to_string()))?;
                 Some(
                     MeshHead::new(&obj.vertices, &obj.triangles)

@@ -53,22 +53,33 @@ pub struct MeshHead {
     nodes: Vec<Node>,
 }
 
+/// Why a mesh cannot be drawn as the head.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum MeshHeadError {
+    /// More vertices than 32-bit indices reach.
+    #[error("too many vertices")]
+    TooManyVertices,
+    /// A triangle (1-based) names a vertex past the last.
+    #[error("triangle {0}: a vertex index is out of range")]
+    NoSuchVertex(usize),
+    /// Every triangle is degenerate.
+    #[error("the mesh has no triangle with an area")]
+    NoArea,
+}
+
 impl MeshHead {
     /// The mesh of `triangles` (indices into `vertices`), degenerate
     /// (zero-area) triangles left out. Errors: an index out of range, or
     /// no triangle with an area.
-    pub fn new(vertices: &[Vec3], triangles: &[[usize; 3]]) -> Result<MeshHead, String> {
+    pub fn new(vertices: &[Vec3], triangles: &[[usize; 3]]) -> Result<MeshHead, MeshHeadError> {
         if vertices.len() > u32::MAX as usize {
-            return Err("too many vertices".into());
+            return Err(MeshHeadError::TooManyVertices);
         }
         let mut normals = vec![Vec3::ZERO; vertices.len()];
         let mut kept = Vec::with_capacity(triangles.len());
         for (k, t) in triangles.iter().enumerate() {
             if t.iter().any(|&i| i >= vertices.len()) {
-                return Err(format!(
-                    "triangle {}: a vertex index is out of range",
-                    k + 1
-                ));
+                return Err(MeshHeadError::NoSuchVertex(k + 1));
             }
             let [a, b, c] = t.map(|i| vertices[i]);
             let n = (b - a).cross(c - a); // length: twice the area
@@ -81,7 +92,7 @@ impl MeshHead {
             kept.push(t.map(|i| i as u32));
         }
         if kept.is_empty() {
-            return Err("the mesh has no triangle with an area".into());
+            return Err(MeshHeadError::NoArea);
         }
         for n in &mut normals {
             *n = n.normalize_or_zero();
@@ -381,12 +392,14 @@ mod tests {
     #[test]
     fn bad_meshes_are_refused() {
         let v = [Vec3::ZERO, Vec3::X, Vec3::Y];
-        assert!(MeshHead::new(&v, &[[0, 1, 3]])
-            .unwrap_err()
-            .contains("range"));
-        assert!(MeshHead::new(&v, &[[0, 1, 1]])
-            .unwrap_err()
-            .contains("no triangle"));
+        assert_eq!(
+            MeshHead::new(&v, &[[0, 1, 3]]).unwrap_err().to_string(),
+            "triangle 1: a vertex index is out of range"
+        );
+        assert_eq!(
+            MeshHead::new(&v, &[[0, 1, 1]]).unwrap_err(),
+            MeshHeadError::NoArea
+        );
         assert!(MeshHead::new(&v, &[]).is_err());
     }
 }

@@ -83,13 +83,13 @@ impl FrameCameras {
     /// `self` moved as `render.camera_follow` asks, after the head of
     /// `characters` (the crowd's instances, or the one character) over
     /// frames `frames` (the start frame first); unchanged at 0.
-    pub fn followed(
+    pub fn followed<E>(
         self,
         params: &RenderParameters,
-        characters: impl FnOnce() -> Result<Vec<CharacterAtFrames>, String>,
+        characters: impl FnOnce() -> Result<Vec<CharacterAtFrames>, E>,
         head_centre: Vec3,
         frames: std::ops::RangeInclusive<u32>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, E> {
         if params.camera_follow == 0.0 {
             return Ok(self);
         }
@@ -197,7 +197,8 @@ mod tests {
             shot: &Default::default(),
             placement: Default::default(),
         };
-        let at = || Ok(vec![CharacterAtFrames::new(sections).unwrap()]);
+        let at =
+            || Ok::<_, crate::hair::HairError>(vec![CharacterAtFrames::new(sections).unwrap()]);
         let base = RenderParameters {
             camera_position: Vec3::new(1.5, 1.6, 0.0),
             camera_look_at: Vec3::new(0.0, 1.6, 0.0),

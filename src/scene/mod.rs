@@ -266,8 +266,8 @@ impl Scene {
                         .section_set(section, key.get_ref(), value.get_ref())
                         .expect("sections were checked in the first pass");
                     if result.is_ok() {
-                        if let Err(m) = self.check_key(section, key.get_ref()) {
-                            errors.push(at(value.span().start, Some(full), m));
+                        if let Err(e) = self.check_key(section, key.get_ref()) {
+                            errors.push(at(value.span().start, Some(full), e.to_string()));
                             continue;
                         }
                     }
@@ -337,7 +337,7 @@ impl Scene {
         match self.section_set(section, key, &value) {
             Some(Ok(())) => self
                 .check_key(section, key)
-                .map_err(|m| err(Some(path.into()), m)),
+                .map_err(|e| err(Some(path.into()), e.to_string())),
             Some(Err(e)) => Err(err(Some(path.into()), self.describe(section, key, e))),
             None => unreachable!("section checked above"),
         }

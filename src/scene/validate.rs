@@ -19,6 +19,7 @@ use glam::Vec3;
 
 use super::{Scene, SceneError, SceneErrors};
 use crate::hair::character::{body_of, Character};
+use crate::hair::crowd::CrowdError;
 use crate::hair::groom::{groom_body, groom_checked};
 use crate::hair::parameters::Scalp;
 use crate::render::camera::Camera;
@@ -65,10 +66,7 @@ fn is_invisible(c: char) -> bool {
 /// Checks `output.name`: one plain file name of visible characters, so
 /// every output stays inside `--out`, is visible and cannot be mistaken for
 /// another name.
-pub fn check_output_name(name: &str) -> Result<(), String> {
-    let allowed = "a plain file name of visible characters: not blank, not starting with `.`, \
-                   spaces only between other characters, without `/`, `\\`, control or \
-                   invisible characters";
+pub fn check_output_name(name: &str) -> Result<(), KeyError> {
     let odd = |f: fn(char) -> bool| name.chars().find(|&c| f(c)).map(|c| c as u32);
     let why = if name.is_empty() {
         Some("is empty".to_string())
@@ -95,48 +93,88 @@ pub fn check_output_name(name: &str) -> Result<(), String> {
         None
     };
     match why {
-        Some(w) => Err(format!("{name:?} {w} (allowed: {allowed})")),
+        Some(why) => Err(KeyError::OutputName {
+            name: name.to_string(),
+            why,
+        }),
         None => Ok(()),
     }
+}
+
+/// Why a key's value is refused by a check its declaration cannot say
+/// ([`Scene::check_key`]); the scene parser and `--set` add where it is.
+#[derive(Debug, thiserror::Error)]
+pub enum KeyError {
+    /// `output.name` is not a plain file name.
+    #[error(
+        "{name:?} {why} (allowed: a plain file name of visible characters: not blank, not \
+         starting with `.`, spaces only between other characters, without `/`, `\\`, control \
+         or invisible characters)"
+    )]
+    OutputName {
+        /// The name.
+        name: String,
+        /// What is wrong with it.
+        why: String,
+    },
+    /// A grid listed twice in `output.grids`.
+    #[error("`{0}` is listed twice (allowed: each grid at most once)")]
+    GridTwice(String),
+    /// A keyframe that is not seven numbers.
+    #[error("item {item}: needs 7 numbers [time, tx, ty, tz, rx, ry, rz], found {found}")]
+    KeyframeLength {
+        /// The keyframe (1-based).
+        item: usize,
+        /// How many numbers it has.
+        found: usize,
+    },
+    /// Keyframe times out of order.
+    #[error("item {item}: time {time} does not come after {before} (allowed: increasing times)")]
+    KeyframeOrder {
+        /// The keyframe (1-based).
+        item: usize,
+        /// Its time.
+        time: f32,
+        /// The time of the one before.
+        before: f32,
+    },
+    /// `crowd.instances` or `crowd.only`.
+    #[error(transparent)]
+    Crowd(#[from] CrowdError),
 }
 
 impl Scene {
     /// The checks of one key that its declaration cannot say; run by the
     /// scene parser and `--set` after the key's type and range passed.
-    pub(crate) fn check_key(&self, section: &str, key: &str) -> Result<(), String> {
+    pub(crate) fn check_key(&self, section: &str, key: &str) -> Result<(), KeyError> {
         match (section, key) {
             ("output", "name") => check_output_name(&self.output.name),
             ("output", "grids") => {
                 let g = &self.output.grids;
                 match (1..g.len()).find(|&i| g[..i].contains(&g[i])) {
-                    Some(i) => Err(format!(
-                        "`{}` is listed twice (allowed: each grid at most once)",
-                        g[i].as_str()
-                    )),
+                    Some(i) => Err(KeyError::GridTwice(g[i].as_str().to_string())),
                     None => Ok(()),
                 }
             }
             ("character", "keyframes") => {
                 let k = &self.character.keyframes;
                 if let Some((i, item)) = k.iter().enumerate().find(|(_, k)| k.len() != 7) {
-                    return Err(format!(
-                        "item {}: needs 7 numbers [time, tx, ty, tz, rx, ry, rz], found {}",
-                        i + 1,
-                        item.len()
-                    ));
+                    return Err(KeyError::KeyframeLength {
+                        item: i + 1,
+                        found: item.len(),
+                    });
                 }
                 match (1..k.len()).find(|&i| k[i][0] <= k[i - 1][0]) {
-                    Some(i) => Err(format!(
-                        "item {}: time {} does not come after {} (allowed: increasing times)",
-                        i + 1,
-                        k[i][0],
-                        k[i - 1][0]
-                    )),
+                    Some(i) => Err(KeyError::KeyframeOrder {
+                        item: i + 1,
+                        time: k[i][0],
+                        before: k[i - 1][0],
+                    }),
                     None => Ok(()),
                 }
             }
-            ("crowd", "instances") => self.crowd.check(),
-            ("crowd", "only") => self.crowd.check_only(),
+            ("crowd", "instances") => Ok(self.crowd.check()?),
+            ("crowd", "only") => Ok(self.crowd.check_only()?),
             _ => Ok(()),
         }
     }
@@ -188,7 +226,7 @@ impl Scene {
         }
         if self.crowd.is_crowd() {
             if let Err(e) = crate::hair::crowd::refuse_shot(&self.hair_sections()) {
-                fail("crowd.instances", e);
+                fail("crowd.instances", e.to_string());
             }
         }
         if self.crowd.is_part() {
@@ -228,11 +266,11 @@ impl Scene {
                 message,
             }])
         };
-        let character = Character::new(&self.character).map_err(|e| err(None, e))?;
+        let character = Character::new(&self.character).map_err(|e| err(None, e.to_string()))?;
         let c = &self.character;
         let strand_reach = self.hair.length * (1.0 + self.groom.length_variation);
         // The head and a strand's reach around it at the first frame.
-        let body = body_of(&self.hair_sections()).map_err(|e| err(None, e))?;
+        let body = body_of(&self.hair_sections()).map_err(|e| err(None, e.to_string()))?;
         // Where the head comes from, for the message: a studio's body names its source.
         let whose = body.as_ref().map_or("the character".to_string(), |b| {
             format!("the body of {}", b.description())
@@ -351,7 +389,7 @@ impl Scene {
             return Ok(());
         }
         let p = &self.pyro;
-        let instances = self.crowd.instances().map_err(|e| ("crowd.instances", e))?;
+        let instances = (self.crowd.instances()).map_err(|e| ("crowd.instances", e.to_string()))?;
         for (k, i) in instances.iter().enumerate() {
             let placed = character.clone().with_placement(i.placement);
             let head = placed.pose(i.time_offset).point(self.character.head_centre);
@@ -422,7 +460,7 @@ mod tests {
             (" shot", "starts or ends with a space"),
             ("shot ", "starts or ends with a space"),
         ] {
-            let e = check_output_name(bad).unwrap_err();
+            let e = check_output_name(bad).unwrap_err().to_string();
             assert!(
                 e.contains(why) && e.contains("allowed: a plain file name"),
                 "{bad:?}: {e}"

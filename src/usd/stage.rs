@@ -111,8 +111,8 @@ pub fn write_stage(dir: &Path, scene: &Scene) -> Result<StageReport, UsdError> {
     clip_bytes += manifest.len() as u64;
     write_bytes(&clips.join(format!("{name}_hair.manifest.usda")), &manifest)?;
 
-    let characters =
-        characters_at_frames(scene.hair_sections(), &scene.crowd).map_err(UsdError::Input)?;
+    let characters = characters_at_frames(scene.hair_sections(), &scene.crowd)
+        .map_err(|e| UsdError::Input(e.to_string()))?;
     let head = head_mesh_file(&scene.groom)
         .map(ObjData::load)
         .transpose()

@@ -449,6 +449,11 @@ mod tests {
         let path = dir.join("m.bvh");
         std::fs::write(&path, format!("{TWO}1 2 3\n3 4\n")).unwrap();
         let e = Bvh::load(&path).unwrap_err();
+        let super::super::BvhFileError::Parse { error, .. } = &e else {
+            panic!("{e}")
+        };
+        assert_eq!((error.line, error.column), (10, 5), "{e}");
+        let e = e.to_string();
         assert!(
             e.starts_with(&format!("{}:10:5: frame 1", path.display())),
             "{e}"
