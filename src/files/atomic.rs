@@ -14,7 +14,7 @@
 //! let dir = std::env::temp_dir().join(format!("fh-atomic-doc-{}", std::process::id()));
 //! std::fs::create_dir_all(&dir).unwrap();
 //! let path = dir.join("a.txt");
-//! write_atomic(&path, |tmp| std::fs::write(tmp, b"hello").map_err(|e| e.to_string())).unwrap();
+//! write_atomic(&path, |tmp| std::fs::write(tmp, b"hello")).unwrap();
 //! assert_eq!(std::fs::read(&path).unwrap(), b"hello");
 //! std::fs::remove_dir_all(&dir).unwrap();
 //! ```
@@ -39,6 +39,10 @@ impl fmt::Display for WriteError {
 
 impl std::error::Error for WriteError {}
 
+/// What a hook between the write and the rename may fail with (tests
+/// simulate a crash there; the cache writer sets the file's UUID).
+pub type HookError = Box<dyn std::error::Error + Send + Sync>;
+
 /// The temporary name used while `path` is being written: hidden, in the
 /// same folder (so the rename cannot cross file systems), unique per process.
 pub fn temp_path(path: &Path) -> PathBuf {
@@ -51,9 +55,9 @@ pub fn temp_path(path: &Path) -> PathBuf {
 
 /// Writes `path` atomically: `write` fills the temporary file it is given;
 /// on success the file is synced and renamed to `path`, on failure removed.
-pub fn write_atomic(
+pub fn write_atomic<E: fmt::Display>(
     path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), String>,
+    write: impl FnOnce(&Path) -> Result<(), E>,
 ) -> Result<(), WriteError> {
     write_atomic_with(path, write, || Ok(()))
 }
@@ -61,17 +65,15 @@ pub fn write_atomic(
 /// Writes `bytes` to `path` atomically: [`write_atomic`] with the whole
 /// content in hand (text files, JSON, small binaries).
 pub fn write_bytes(path: &Path, bytes: impl AsRef<[u8]>) -> Result<(), WriteError> {
-    write_atomic(path, |tmp| {
-        std::fs::write(tmp, bytes.as_ref()).map_err(|e| e.to_string())
-    })
+    write_atomic(path, |tmp| std::fs::write(tmp, bytes.as_ref()))
 }
 
 /// As [`write_atomic`], with a hook run between the write and the rename
 /// (tests use it to simulate a crash at the worst moment).
-pub fn write_atomic_with(
+pub fn write_atomic_with<E: fmt::Display>(
     path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), String>,
-    before_rename: impl FnOnce() -> Result<(), String>,
+    write: impl FnOnce(&Path) -> Result<(), E>,
+    before_rename: impl FnOnce() -> Result<(), HookError>,
 ) -> Result<(), WriteError> {
     let fail = |reason: String| WriteError {
         path: path.to_path_buf(),
@@ -84,13 +86,14 @@ pub fn write_atomic_with(
     }
     let tmp = temp_path(path);
     let result = write(&tmp)
-        .and_then(|()| injected_failure(path, &tmp))
+        .map_err(|e| e.to_string())
+        .and_then(|()| injected_failure(path, &tmp).map_err(|e| e.to_string()))
         .and_then(|()| {
             std::fs::File::open(&tmp)
                 .and_then(|f| f.sync_all())
                 .map_err(|e| format!("cannot flush the temporary file: {e}"))
         })
-        .and_then(|()| before_rename())
+        .and_then(|()| before_rename().map_err(|e| e.to_string()))
         .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| format!("cannot rename: {e}")));
     if let Err(reason) = result {
         let _ = std::fs::remove_file(&tmp);
@@ -108,7 +111,7 @@ pub fn write_atomic_with(
 
 /// The test hook of the module docs: a full disk for paths containing
 /// `FIREHAIR_TEST_FAIL_WRITE`.
-fn injected_failure(path: &Path, tmp: &Path) -> Result<(), String> {
+fn injected_failure(path: &Path, tmp: &Path) -> std::io::Result<()> {
     let Some(pattern) = std::env::var_os("FIREHAIR_TEST_FAIL_WRITE") else {
         return Ok(());
     };
@@ -121,7 +124,7 @@ fn injected_failure(path: &Path, tmp: &Path) -> Result<(), String> {
         .write(true)
         .open(tmp)
         .and_then(|f| f.set_len(len / 2));
-    Err(std::io::Error::from_raw_os_error(28).to_string())
+    Err(std::io::Error::from_raw_os_error(28))
 }
 
 #[cfg(test)]
@@ -140,7 +143,7 @@ mod tests {
         let path = dir.join("f.vdb");
         let err = write_atomic_with(
             &path,
-            |tmp| std::fs::write(tmp, b"partial").map_err(|e| e.to_string()),
+            |tmp| std::fs::write(tmp, b"partial"),
             || Err("simulated crash".into()),
         )
         .unwrap_err();
@@ -155,14 +158,17 @@ mod tests {
         let dir = scratch("keep");
         let path = dir.join("f.txt");
         std::fs::write(&path, b"old").unwrap();
-        assert!(write_atomic(&path, |_| Err("disk full".into())).is_err());
+        assert!(write_atomic(&path, |_| Err::<(), _>("disk full")).is_err());
         assert_eq!(std::fs::read(&path).unwrap(), b"old");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn missing_folder_is_named() {
-        let err = write_atomic(Path::new("/nonexistent-fh/x.vdb"), |_| Ok(())).unwrap_err();
+        let err = write_atomic(Path::new("/nonexistent-fh/x.vdb"), |_| {
+            Ok::<(), std::io::Error>(())
+        })
+        .unwrap_err();
         assert!(err.to_string().contains("does not exist"), "{err}");
     }
 }

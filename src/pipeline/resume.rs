@@ -130,8 +130,8 @@ pub(super) fn start(
         if let Some((frame, path, ck)) = readable.into_iter().find(|c| c.0 < before) {
             let frame = &frame;
             let bad = |e: String| PipelineError::Resume(format!("{}: {e}", path.display()));
-            let hair = state::decode_crowd(&ck.hair).map_err(bad)?;
-            let state = state::decode_pyro(&ck.pyro).map_err(bad)?;
+            let hair = state::decode_crowd(&ck.hair).map_err(|e| bad(e.to_string()))?;
+            let state = state::decode_pyro(&ck.pyro).map_err(|e| bad(e.to_string()))?;
             let grid = state.topo.transform;
             if grid != transform {
                 return Err(bad(format!(

@@ -164,9 +164,7 @@ impl Image {
             AnyChannels::sort(list),
         );
         let image = exr::prelude::Image::from_layer(layer);
-        write_atomic(path, |tmp| {
-            image.write().to_file(tmp).map_err(|e| e.to_string())
-        })?;
+        write_atomic(path, |tmp| image.write().to_file(tmp))?;
         Ok(())
     }
 
@@ -298,14 +296,19 @@ pub fn linear_to_srgb8(v: f32) -> u8 {
 }
 
 /// Writes 8-bit RGB pixels as a PNG file at `path` (not atomic; callers wrap it).
-pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), String> {
-    let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
+pub fn write_png_rgb(
+    path: &Path,
+    width: u32,
+    height: u32,
+    rgb: &[u8],
+) -> Result<(), png::EncodingError> {
+    let file = std::fs::File::create(path)?;
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
-    let mut w = enc.write_header().map_err(|e| e.to_string())?;
-    w.write_image_data(rgb).map_err(|e| e.to_string())?;
-    w.finish().map_err(|e| e.to_string())
+    let mut w = enc.write_header()?;
+    w.write_image_data(rgb)?;
+    w.finish()
 }
 
 #[cfg(test)]

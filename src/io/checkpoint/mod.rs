@@ -42,7 +42,7 @@ pub mod state;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::files::atomic::{write_atomic_with, WriteError};
+use crate::files::atomic::{write_atomic_with, HookError, WriteError};
 
 /// First bytes of every checkpoint.
 pub const MAGIC: [u8; 8] = *b"FHCKPT\r\n";
@@ -174,7 +174,7 @@ pub fn write(
     header: &Header,
     hair: &[u8],
     pyro: &[u8],
-    before_rename: impl FnOnce() -> Result<(), String>,
+    before_rename: impl FnOnce() -> Result<(), HookError>,
 ) -> Result<u64, WriteError> {
     let head = header_bytes(header);
     let hair_len = (hair.len() as u64).to_le_bytes();
@@ -188,21 +188,32 @@ pub fn write(
     write_atomic_with(
         path,
         |tmp| {
-            let mut f = std::io::BufWriter::with_capacity(
-                1 << 20,
-                std::fs::File::create(tmp).map_err(|e| e.to_string())?,
-            );
+            let mut f = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(tmp)?);
             for p in parts.iter().chain([&&check[..]]) {
-                f.write_all(p).map_err(|e| e.to_string())?;
+                f.write_all(p)?;
             }
-            f.into_inner()
-                .map_err(|e| e.error().to_string())?
-                .sync_all()
-                .map_err(|e| e.to_string())
+            f.into_inner().map_err(|e| e.into_error())?.sync_all()
         },
         before_rename,
     )?;
     Ok(parts.iter().map(|p| p.len() as u64).sum::<u64>() + 8)
+}
+
+/// Why a checkpoint's layout is refused (after its magic and checksum).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FormatError {
+    /// The file ends before a field does.
+    #[error("the file is truncated")]
+    Truncated,
+    /// A text field that is not UTF-8.
+    #[error("a text field is not UTF-8")]
+    NotUtf8,
+    /// A section longer than memory can address.
+    #[error("a section is too large")]
+    TooLarge,
+    /// Another format version.
+    #[error("checkpoint format {0}, this build reads format {FORMAT_VERSION}")]
+    Version(u32),
 }
 
 /// Reads a little-endian value off the front of a byte slice.
@@ -211,31 +222,31 @@ struct Cursor<'a> {
 }
 
 impl<'a> Cursor<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], FormatError> {
         if self.bytes.len() < n {
-            return Err("the file is truncated".into());
+            return Err(FormatError::Truncated);
         }
         let (a, b) = self.bytes.split_at(n);
         self.bytes = b;
         Ok(a)
     }
-    fn u32(&mut self) -> Result<u32, String> {
+    fn u32(&mut self) -> Result<u32, FormatError> {
         Ok(u32::from_le_bytes(
             self.take(4)?.try_into().unwrap_or([0; 4]),
         ))
     }
-    fn u64(&mut self) -> Result<u64, String> {
+    fn u64(&mut self) -> Result<u64, FormatError> {
         Ok(u64::from_le_bytes(
             self.take(8)?.try_into().unwrap_or([0; 8]),
         ))
     }
-    fn string(&mut self) -> Result<String, String> {
+    fn string(&mut self) -> Result<String, FormatError> {
         let n = self.u32()? as usize;
-        String::from_utf8(self.take(n)?.to_vec()).map_err(|_| "a text field is not UTF-8".into())
+        String::from_utf8(self.take(n)?.to_vec()).map_err(|_| FormatError::NotUtf8)
     }
-    fn section(&mut self) -> Result<&'a [u8], String> {
+    fn section(&mut self) -> Result<&'a [u8], FormatError> {
         let n = self.u64()?;
-        self.take(usize::try_from(n).map_err(|_| "a section is too large")?)
+        self.take(usize::try_from(n).map_err(|_| FormatError::TooLarge)?)
     }
 }
 
@@ -261,12 +272,10 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
     let mut c = Cursor {
         bytes: &body[MAGIC.len()..],
     };
-    let parse = |c: &mut Cursor| -> Result<Checkpoint, String> {
+    let parse = |c: &mut Cursor| -> Result<Checkpoint, FormatError> {
         let version = c.u32()?;
         if version != FORMAT_VERSION {
-            return Err(format!(
-                "checkpoint format {version}, this build reads format {FORMAT_VERSION}"
-            ));
+            return Err(FormatError::Version(version));
         }
         let frame = c.u32()?;
         let scene_hash = c.u64()?;
@@ -285,7 +294,7 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
             pyro,
         })
     };
-    parse(&mut c).map_err(fail)
+    parse(&mut c).map_err(|e| fail(e.to_string()))
 }
 
 /// The checkpoints of the shot `name` in `dir`, oldest frame first.
@@ -319,10 +328,23 @@ pub fn remove_others(dir: &Path, name: &str, keep: Option<u32>) {
 }
 
 /// Syncs a folder, so that the renames done in it are durable.
-pub fn sync_dir(dir: &Path) -> Result<(), String> {
+pub fn sync_dir(dir: &Path) -> Result<(), SyncError> {
     std::fs::File::open(dir)
         .and_then(|d| d.sync_all())
-        .map_err(|e| format!("cannot sync {}: {e}", dir.display()))
+        .map_err(|e| SyncError {
+            dir: dir.to_path_buf(),
+            reason: e.to_string(),
+        })
+}
+
+/// A folder that cannot be synced.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("cannot sync {}: {reason}", .dir.display())]
+pub struct SyncError {
+    /// The folder.
+    pub dir: PathBuf,
+    /// The system's reason.
+    pub reason: String,
 }
 
 /// The keys (`section.key`) whose values differ between two scenes given as

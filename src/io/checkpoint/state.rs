@@ -28,6 +28,23 @@ use crate::hair::rod::Rod;
 use crate::hair::HairCheckpoint;
 use crate::pyro::PyroState;
 
+/// Why a checkpoint section cannot be decoded.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum DecodeError {
+    /// The section ends before its values do.
+    #[error("a checkpoint section is truncated")]
+    Truncated,
+    /// Bytes left over after the section's values.
+    #[error("{0} unexpected bytes after a section")]
+    Trailing(usize),
+    /// A rod whose arrays do not fit together.
+    #[error("a rod of the checkpoint has inconsistent lengths")]
+    RodLengths,
+    /// A tile listed twice.
+    #[error("tile {0} appears twice in the checkpoint")]
+    TileTwice(IVec3),
+}
+
 /// Appends little-endian values.
 #[derive(Default)]
 struct Out(Vec<u8>);
@@ -76,33 +93,33 @@ impl Out {
 struct In<'a>(&'a [u8]);
 
 impl<'a> In<'a> {
-    fn take<const N: usize>(&mut self) -> Result<[u8; N], String> {
+    fn take<const N: usize>(&mut self) -> Result<[u8; N], DecodeError> {
         if self.0.len() < N {
-            return Err("a checkpoint section is truncated".into());
+            return Err(DecodeError::Truncated);
         }
         let (a, b) = self.0.split_at(N);
         self.0 = b;
         Ok(a.try_into().unwrap_or([0; N]))
     }
-    fn u32(&mut self) -> Result<u32, String> {
+    fn u32(&mut self) -> Result<u32, DecodeError> {
         self.take().map(u32::from_le_bytes)
     }
-    fn u64(&mut self) -> Result<u64, String> {
+    fn u64(&mut self) -> Result<u64, DecodeError> {
         self.take().map(u64::from_le_bytes)
     }
-    fn i32(&mut self) -> Result<i32, String> {
+    fn i32(&mut self) -> Result<i32, DecodeError> {
         self.take().map(i32::from_le_bytes)
     }
-    fn f32(&mut self) -> Result<f32, String> {
+    fn f32(&mut self) -> Result<f32, DecodeError> {
         self.take().map(f32::from_le_bytes)
     }
-    fn f64(&mut self) -> Result<f64, String> {
+    fn f64(&mut self) -> Result<f64, DecodeError> {
         self.take().map(f64::from_le_bytes)
     }
-    fn dvec3(&mut self) -> Result<DVec3, String> {
+    fn dvec3(&mut self) -> Result<DVec3, DecodeError> {
         Ok(DVec3::new(self.f64()?, self.f64()?, self.f64()?))
     }
-    fn dquat(&mut self) -> Result<DQuat, String> {
+    fn dquat(&mut self) -> Result<DQuat, DecodeError> {
         Ok(DQuat::from_xyzw(
             self.f64()?,
             self.f64()?,
@@ -111,26 +128,26 @@ impl<'a> In<'a> {
         ))
     }
     /// A count of items of at least `item` bytes each (checked against what is left).
-    fn len(&mut self, item: usize) -> Result<usize, String> {
+    fn len(&mut self, item: usize) -> Result<usize, DecodeError> {
         let n = self.u64()?;
         if n.saturating_mul(item as u64) > self.0.len() as u64 {
-            return Err("a checkpoint section is truncated".into());
+            return Err(DecodeError::Truncated);
         }
         Ok(n as usize)
     }
     fn vec<T>(
         &mut self,
         item: usize,
-        f: impl Fn(&mut Self) -> Result<T, String>,
-    ) -> Result<Vec<T>, String> {
+        f: impl Fn(&mut Self) -> Result<T, DecodeError>,
+    ) -> Result<Vec<T>, DecodeError> {
         let n = self.len(item)?;
         (0..n).map(|_| f(self)).collect()
     }
-    fn end(&self) -> Result<(), String> {
+    fn end(&self) -> Result<(), DecodeError> {
         if self.0.is_empty() {
             Ok(())
         } else {
-            Err(format!("{} unexpected bytes after a section", self.0.len()))
+            Err(DecodeError::Trailing(self.0.len()))
         }
     }
 }
@@ -169,7 +186,7 @@ pub fn encode_hair(h: &HairCheckpoint) -> Vec<u8> {
 }
 
 /// Reads the hair section back.
-pub fn decode_hair(bytes: &[u8]) -> Result<HairCheckpoint, String> {
+pub fn decode_hair(bytes: &[u8]) -> Result<HairCheckpoint, DecodeError> {
     let mut i = In(bytes);
     let steps_done = i.u64()?;
     let n = i.len(56)?;
@@ -198,7 +215,7 @@ pub fn decode_hair(bytes: &[u8]) -> Result<HairCheckpoint, String> {
         };
         let n = rod.x.len();
         if rod.v.len() != n || rod.q.len() + 1 != n.max(1) || rod.omega.len() != rod.q.len() {
-            return Err("a rod of the checkpoint has inconsistent lengths".into());
+            return Err(DecodeError::RodLengths);
         }
         rods.push(rod);
     }
@@ -225,7 +242,7 @@ pub fn encode_crowd(hair: &[HairCheckpoint]) -> Vec<u8> {
 }
 
 /// Reads [`encode_crowd`]'s section.
-pub fn decode_crowd(bytes: &[u8]) -> Result<Vec<HairCheckpoint>, String> {
+pub fn decode_crowd(bytes: &[u8]) -> Result<Vec<HairCheckpoint>, DecodeError> {
     let mut i = In(bytes);
     let n = i.len(8)?;
     let mut out = Vec::with_capacity(n);
@@ -251,8 +268,8 @@ fn put_field<T: GridValue>(o: &mut Out, f: &Field<T>, put: fn(&mut Out, T)) {
 fn get_field<'a, T: GridValue>(
     i: &mut In<'a>,
     topo: &Topology,
-    get: impl Fn(&mut In<'a>) -> Result<T, String>,
-) -> Result<Field<T>, String> {
+    get: impl Fn(&mut In<'a>) -> Result<T, DecodeError>,
+) -> Result<Field<T>, DecodeError> {
     let mut f = Field::new(topo, get(i)?);
     for t in f.tiles_mut() {
         for v in t.iter_mut() {
@@ -268,7 +285,7 @@ fn put_vec3(o: &mut Out, v: Vec3) {
     o.f32(v.z);
 }
 
-fn get_vec3(i: &mut In) -> Result<Vec3, String> {
+fn get_vec3(i: &mut In) -> Result<Vec3, DecodeError> {
     Ok(Vec3::new(i.f32()?, i.f32()?, i.f32()?))
 }
 
@@ -300,7 +317,7 @@ pub fn encode_pyro(s: &PyroState) -> Vec<u8> {
 }
 
 /// Reads the pyro section back: the same tiles in the same slots.
-pub fn decode_pyro(bytes: &[u8]) -> Result<PyroState, String> {
+pub fn decode_pyro(bytes: &[u8]) -> Result<PyroState, DecodeError> {
     let mut i = In(bytes);
     let voxel_size = i.f32()?;
     let origin = get_vec3(&mut i)?;
@@ -317,7 +334,7 @@ pub fn decode_pyro(bytes: &[u8]) -> Result<PyroState, String> {
         // One at a time: each new tile takes the next slot.
         topo.insert_tiles_masked([(c, Mask(m))]);
         if topo.len() != slot + 1 {
-            return Err(format!("tile {c} appears twice in the checkpoint"));
+            return Err(DecodeError::TileTwice(c));
         }
     }
     let mut s = PyroState::new(topo.transform);

@@ -15,23 +15,45 @@ use crate::grid::{Mask, TILE_VOXELS};
 // Vector tiles cross the boundary as 1536 interleaved floats.
 const _: () = assert!(std::mem::size_of::<[Vec3; TILE_VOXELS]>() == 3 * 4 * TILE_VOXELS);
 
+/// Why a call into the OpenVDB shim failed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FfiError {
+    /// The shim's (or OpenVDB's) own message.
+    #[error("{0}")]
+    Shim(String),
+    /// A name or value with a NUL byte cannot cross into C.
+    #[error("`{0}` contains a NUL byte")]
+    Nul(String),
+    /// A path with a NUL byte cannot cross into C.
+    #[error("path contains a NUL byte")]
+    NulPath,
+    /// A leaf's values could not be allocated.
+    #[error("out of memory at leaf {leaf} of {count}")]
+    OutOfMemory {
+        /// The leaf.
+        leaf: u64,
+        /// The grid's leaves.
+        count: u64,
+    },
+}
+
 /// Turns a shim status into a `Result` with its message.
-fn check(rc: i32) -> Result<(), String> {
+fn check(rc: i32) -> Result<(), FfiError> {
     if rc as u32 == sys::FH_VDB_OK {
         return Ok(());
     }
     // SAFETY: the shim returns a NUL-terminated thread-local string.
     let msg = unsafe { CStr::from_ptr(sys::fh_vdb_last_error()) };
-    Err(msg.to_string_lossy().into_owned())
+    Err(FfiError::Shim(msg.to_string_lossy().into_owned()))
 }
 
-pub(super) fn cstring(s: &str) -> Result<CString, String> {
-    CString::new(s).map_err(|_| format!("`{}` contains a NUL byte", s.escape_debug()))
+pub(super) fn cstring(s: &str) -> Result<CString, FfiError> {
+    CString::new(s).map_err(|_| FfiError::Nul(s.escape_debug().to_string()))
 }
 
-pub(super) fn path_cstring(p: &Path) -> Result<CString, String> {
+pub(super) fn path_cstring(p: &Path) -> Result<CString, FfiError> {
     use std::os::unix::ffi::OsStrExt;
-    CString::new(p.as_os_str().as_bytes()).map_err(|_| "path contains a NUL byte".to_string())
+    CString::new(p.as_os_str().as_bytes()).map_err(|_| FfiError::NulPath)
 }
 
 fn text(p: *const std::os::raw::c_char) -> String {
@@ -46,7 +68,7 @@ fn text(p: *const std::os::raw::c_char) -> String {
 pub(super) struct Meta<'a>(*mut sys::FhVdbMeta, PhantomData<&'a mut ()>);
 
 impl Meta<'_> {
-    pub fn set(&mut self, name: &str, value: &MetaValue) -> Result<(), String> {
+    pub fn set(&mut self, name: &str, value: &MetaValue) -> Result<(), FfiError> {
         let n = cstring(name)?;
         // SAFETY: self.0 is a live table (borrowed from its owner); strings outlive the call.
         check(unsafe {
@@ -61,7 +83,7 @@ impl Meta<'_> {
         })
     }
 
-    pub fn entries(&self) -> Result<Vec<(String, MetaValue)>, String> {
+    pub fn entries(&self) -> Result<Vec<(String, MetaValue)>, FfiError> {
         // SAFETY: live table; each entry's strings are copied before the next call.
         let count = unsafe { sys::fh_vdb_meta_count(self.0) };
         let mut out = Vec::with_capacity(count);
@@ -97,7 +119,7 @@ impl Grid {
         voxel_size: f64,
         translation: [f64; 3],
         background: [f32; 3],
-    ) -> Result<Self, String> {
+    ) -> Result<Self, FfiError> {
         let ty = if vector {
             sys::FH_VDB_TYPE_VEC3F
         } else {
@@ -117,25 +139,25 @@ impl Grid {
         Ok(Grid(g))
     }
 
-    pub fn set_name(&mut self, name: &str) -> Result<(), String> {
+    pub fn set_name(&mut self, name: &str) -> Result<(), FfiError> {
         let n = cstring(name)?;
         check(unsafe { sys::fh_vdb_grid_set_name(self.0, n.as_ptr()) })
     }
 
-    pub fn set_class(&mut self, class: i32) -> Result<(), String> {
+    pub fn set_class(&mut self, class: i32) -> Result<(), FfiError> {
         check(unsafe { sys::fh_vdb_grid_set_class(self.0, class) })
     }
 
-    pub fn set_vector_type(&mut self, ty: i32) -> Result<(), String> {
+    pub fn set_vector_type(&mut self, ty: i32) -> Result<(), FfiError> {
         check(unsafe { sys::fh_vdb_grid_set_vector_type(self.0, ty) })
     }
 
-    pub fn set_save_half(&mut self, half: bool) -> Result<(), String> {
+    pub fn set_save_half(&mut self, half: bool) -> Result<(), FfiError> {
         check(unsafe { sys::fh_vdb_grid_set_save_half(self.0, half as i32) })
     }
 
     /// Adds one leaf; `values` holds 512 (scalar) or 1536 (vector) floats.
-    pub fn add_leaf(&mut self, origin: IVec3, values: &[f32], mask: &Mask) -> Result<(), String> {
+    pub fn add_leaf(&mut self, origin: IVec3, values: &[f32], mask: &Mask) -> Result<(), FfiError> {
         let o = origin.to_array();
         // SAFETY: the shim reads exactly `values.len()` floats (it checks the count) and 8 words.
         check(unsafe {
@@ -150,7 +172,7 @@ impl Grid {
     }
 
     /// Describes the grid (splitting active tiles into leaves first).
-    pub fn info(&mut self) -> Result<sys::FhVdbGridInfo, String> {
+    pub fn info(&mut self) -> Result<sys::FhVdbGridInfo, FfiError> {
         let mut info = std::mem::MaybeUninit::<sys::FhVdbGridInfo>::zeroed();
         check(unsafe { sys::fh_vdb_grid_info(self.0, info.as_mut_ptr()) })?;
         // SAFETY: filled by the shim on success (and zeroed before).
@@ -158,7 +180,7 @@ impl Grid {
     }
 
     /// Reads leaf `index` into `values` (512 or 1536 floats); returns origin and mask.
-    pub fn read_leaf(&mut self, index: u64, values: &mut [f32]) -> Result<(IVec3, Mask), String> {
+    pub fn read_leaf(&mut self, index: u64, values: &mut [f32]) -> Result<(IVec3, Mask), FfiError> {
         let mut origin = [0i32; 3];
         let mut mask = Mask::EMPTY;
         // SAFETY: the shim writes exactly `values.len()` floats (it checks the count) and 8 words.
@@ -190,14 +212,14 @@ impl Drop for Writer {
 }
 
 impl Writer {
-    pub fn new() -> Result<Self, String> {
+    pub fn new() -> Result<Self, FfiError> {
         let mut w = std::ptr::null_mut();
         check(unsafe { sys::fh_vdb_writer_new(&mut w) })?;
         Ok(Writer(w))
     }
 
     /// Shares `grid` with the writer (the C side keeps it alive).
-    pub fn add(&mut self, grid: &Grid) -> Result<(), String> {
+    pub fn add(&mut self, grid: &Grid) -> Result<(), FfiError> {
         check(unsafe { sys::fh_vdb_writer_add_grid(self.0, grid.0) })
     }
 
@@ -205,7 +227,7 @@ impl Writer {
         Meta(unsafe { sys::fh_vdb_writer_meta(self.0) }, PhantomData)
     }
 
-    pub fn write(&self, path: &Path, compression: u32) -> Result<(), String> {
+    pub fn write(&self, path: &Path, compression: u32) -> Result<(), FfiError> {
         let p = path_cstring(path)?;
         check(unsafe { sys::fh_vdb_writer_write(self.0, p.as_ptr(), compression) })
     }
@@ -223,7 +245,7 @@ impl Drop for File {
 impl File {
     /// Opens and reads `path`, refusing a grid over `max_grid_bytes` or a
     /// file over `max_file_bytes` of memory (worked out before reading).
-    pub fn open(path: &Path, max_grid_bytes: u64, max_file_bytes: u64) -> Result<Self, String> {
+    pub fn open(path: &Path, max_grid_bytes: u64, max_file_bytes: u64) -> Result<Self, FfiError> {
         let p = path_cstring(path)?;
         let mut f = std::ptr::null_mut();
         check(unsafe {
@@ -232,7 +254,7 @@ impl File {
         Ok(File(f))
     }
 
-    pub fn grids(&self) -> Result<Vec<Grid>, String> {
+    pub fn grids(&self) -> Result<Vec<Grid>, FfiError> {
         let n = unsafe { sys::fh_vdb_file_grid_count(self.0) };
         (0..n)
             .map(|i| {
@@ -287,10 +309,11 @@ mod tests {
         // OpenVDB's own writer (an unchecked std::ofstream) reported success here.
         let (w, _g) = writer_of_one_leaf();
         let err = w.write(Path::new("/dev/full"), 0).unwrap_err();
-        assert_eq!(err, "No space left on device (os error 28)");
+        assert_eq!(err.to_string(), "No space left on device (os error 28)");
         let err = w
             .write(Path::new("/nonexistent-fh-dir/f.vdb"), 0)
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(
             err.starts_with("cannot create the file: No such file or directory"),
             "{err}"

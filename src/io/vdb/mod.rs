@@ -53,7 +53,7 @@ use serde::Serialize;
 
 pub use inspect::{holds_fire, inspect, FileReport, GridReport};
 pub use read::{matrix_text, read, Leaf, Leaves, VdbFile, VdbGrid};
-pub use uuid::{frame_uuid, set_file_uuid};
+pub use uuid::{frame_uuid, set_file_uuid, UuidError};
 pub use write::{
     clip_masks, prepare, write, write_with, FileOptions, GridData, GridToWrite, PreparedFile,
     RESERVED_FILE_KEYS,

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use glam::{IVec3, Vec3};
 use openvdb_sys as sys;
 
-use super::ffi::{self, Grid};
+use super::ffi::{self, FfiError, Grid};
 use super::{GridClass, MetaValue, ValueType, VdbError, VectorType};
 use crate::grid::{Field, GridValue, Mask, Topology, Transform, TILE_LOG2, TILE_VOXELS};
 use crate::io::output::Compression;
@@ -244,16 +244,17 @@ fn read_within(path: &Path, max_grid_bytes: u64, max_file_bytes: u64) -> Result<
     };
     // OpenVDB opens the file by name: a FIFO would block it.
     crate::files::regular::check(path).map_err(|e| fail(e.to_string()))?;
-    let mut file = ffi::File::open(path, max_grid_bytes, max_file_bytes).map_err(fail)?;
-    let metadata = file.meta().entries().map_err(fail)?;
+    let shim = |e: FfiError| fail(e.to_string());
+    let mut file = ffi::File::open(path, max_grid_bytes, max_file_bytes).map_err(shim)?;
+    let metadata = file.meta().entries().map_err(shim)?;
     let compression_flags = file.compression();
-    let handles = file.grids().map_err(fail)?;
+    let handles = file.grids().map_err(shim)?;
     // Each grid's OpenVDB tree is freed once copied (the handles hold the
     // last references), so the copies never hold every grid twice.
     drop(file);
     let grids = handles
         .into_iter()
-        .map(|g| read_grid(g).map_err(fail))
+        .map(|g| read_grid(g).map_err(shim))
         .collect::<Result<_, _>>()?;
     Ok(VdbFile {
         path: path.to_path_buf(),
@@ -263,7 +264,7 @@ fn read_within(path: &Path, max_grid_bytes: u64, max_file_bytes: u64) -> Result<
     })
 }
 
-fn read_grid(mut g: Grid) -> Result<VdbGrid, String> {
+fn read_grid(mut g: Grid) -> Result<VdbGrid, FfiError> {
     let info = g.info()?;
     let n = info.leaf_count;
     let leaves = match info.value_type as u32 {
@@ -309,11 +310,10 @@ fn read_leaves<T: GridValue>(
     g: &mut Grid,
     count: u64,
     floats: impl Fn(&mut [T; TILE_VOXELS]) -> &mut [f32],
-) -> Result<Vec<Leaf<T>>, String> {
+) -> Result<Vec<Leaf<T>>, FfiError> {
     (0..count)
         .map(|i| {
-            let mut values = try_leaf_box::<T>()
-                .ok_or_else(|| format!("out of memory at leaf {i} of {count}"))?;
+            let mut values = try_leaf_box::<T>().ok_or(FfiError::OutOfMemory { leaf: i, count })?;
             let (origin, mask) = g.read_leaf(i, floats(&mut values))?;
             Ok(Leaf {
                 origin,

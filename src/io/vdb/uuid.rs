@@ -17,7 +17,7 @@
 //! ```
 
 use std::io::{Read, Seek, SeekFrom, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Where the UUID sits in an OpenVDB file header.
 pub const UUID_OFFSET: u64 = 21;
@@ -63,28 +63,72 @@ fn looks_like_uuid(b: &[u8]) -> bool {
 /// Replaces the UUID in the header of the OpenVDB file at `path` with
 /// `uuid` (36 characters) and syncs the file. Refuses a file whose header
 /// has no UUID where OpenVDB puts it.
-pub fn set_file_uuid(path: &Path, uuid: &str) -> Result<(), String> {
+pub fn set_file_uuid(path: &Path, uuid: &str) -> Result<(), UuidError> {
     if !looks_like_uuid(uuid.as_bytes()) {
-        return Err(format!("{uuid:?} is not a UUID"));
+        return Err(UuidError::NotAUuid(uuid.to_string()));
     }
+    let path_buf = || path.to_path_buf();
     let mut f = std::fs::OpenOptions::new()
         .read(true)
         .write(true)
         .open(path)
-        .map_err(|e| format!("cannot open {} to set its UUID: {e}", path.display()))?;
+        .map_err(|e| UuidError::Open {
+            path: path_buf(),
+            reason: e.to_string(),
+        })?;
     let mut head = [0u8; UUID_OFFSET as usize + UUID_LEN];
-    f.read_exact(&mut head)
-        .map_err(|e| format!("{}: header too short: {e}", path.display()))?;
+    f.read_exact(&mut head).map_err(|e| UuidError::Short {
+        path: path_buf(),
+        reason: e.to_string(),
+    })?;
     if head[..4] != [0x20, 0x42, 0x44, 0x56] || !looks_like_uuid(&head[UUID_OFFSET as usize..]) {
-        return Err(format!(
-            "{}: no OpenVDB file UUID at byte {UUID_OFFSET}",
-            path.display()
-        ));
+        return Err(UuidError::NoUuid { path: path_buf() });
     }
     f.seek(SeekFrom::Start(UUID_OFFSET))
         .and_then(|_| f.write_all(uuid.as_bytes()))
         .and_then(|_| f.sync_data())
-        .map_err(|e| format!("cannot set the UUID of {}: {e}", path.display()))
+        .map_err(|e| UuidError::Write {
+            path: path_buf(),
+            reason: e.to_string(),
+        })
+}
+
+/// Why a file's UUID cannot be set.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum UuidError {
+    /// The new UUID is not one.
+    #[error("{0:?} is not a UUID")]
+    NotAUuid(String),
+    /// The file cannot be opened.
+    #[error("cannot open {} to set its UUID: {reason}", .path.display())]
+    Open {
+        /// The file.
+        path: PathBuf,
+        /// The system's reason.
+        reason: String,
+    },
+    /// The file is shorter than a header.
+    #[error("{}: header too short: {reason}", .path.display())]
+    Short {
+        /// The file.
+        path: PathBuf,
+        /// The system's reason.
+        reason: String,
+    },
+    /// No UUID where OpenVDB writes it.
+    #[error("{}: no OpenVDB file UUID at byte {UUID_OFFSET}", .path.display())]
+    NoUuid {
+        /// The file.
+        path: PathBuf,
+    },
+    /// Writing or syncing failed.
+    #[error("cannot set the UUID of {}: {reason}", .path.display())]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The system's reason.
+        reason: String,
+    },
 }
 
 #[cfg(test)]
@@ -112,7 +156,10 @@ mod tests {
             b"not a vdb file at all, but long enough to hold a whole header",
         )
         .unwrap();
-        assert!(set_file_uuid(&path, &u).unwrap_err().contains("no OpenVDB"));
+        assert!(set_file_uuid(&path, &u)
+            .unwrap_err()
+            .to_string()
+            .contains("no OpenVDB"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

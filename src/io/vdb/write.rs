@@ -22,9 +22,9 @@ use glam::Vec3;
 use openvdb_sys as sys;
 use rayon::prelude::*;
 
-use super::ffi::{Grid, Writer};
+use super::ffi::{FfiError, Grid, Writer};
 use super::{GridClass, MetaValue, VdbError, VectorType};
-use crate::files::atomic::{write_atomic_with, WriteError};
+use crate::files::atomic::{write_atomic_with, HookError, WriteError};
 use crate::grid::{offset_to_local, tile_origin, Field, GridValue, Mask, Topology, TILE_VOXELS};
 use crate::io::output::Compression;
 
@@ -220,7 +220,7 @@ pub fn write_with(
     path: &Path,
     grids: &[GridToWrite],
     options: &FileOptions,
-    before_rename: impl FnOnce() -> Result<(), String>,
+    before_rename: impl FnOnce() -> Result<(), HookError>,
 ) -> Result<(), VdbError> {
     prepare(path, grids, options)?.commit_with(before_rename)
 }
@@ -265,7 +265,7 @@ impl PreparedFile {
     /// As [`commit`](Self::commit), with a hook before the rename.
     pub fn commit_with(
         self,
-        before_rename: impl FnOnce() -> Result<(), String>,
+        before_rename: impl FnOnce() -> Result<(), HookError>,
     ) -> Result<(), VdbError> {
         let (writer, flags) = (&self.writer, self.flags);
         write_atomic_with(&self.path, |tmp| writer.write(tmp, flags), before_rename)?;
@@ -280,10 +280,10 @@ pub fn prepare(
     grids: &[GridToWrite],
     options: &FileOptions,
 ) -> Result<PreparedFile, VdbError> {
-    let fail = |reason: String| {
+    let fail = |e: FfiError| {
         VdbError::Write(WriteError {
             path: path.to_path_buf(),
-            reason,
+            reason: e.to_string(),
         })
     };
     validate(path, grids, options)?;
@@ -293,9 +293,9 @@ pub fn prepare(
     let built: Vec<BuiltGrid> = grids
         .par_iter()
         .map(|g| {
-            build(g).map(BuiltGrid).map_err(|reason| VdbError::Grid {
+            build(g).map(BuiltGrid).map_err(|e| VdbError::Grid {
                 grid: g.name.clone(),
-                reason,
+                reason: e.to_string(),
             })
         })
         .collect::<Result<_, _>>()?;
@@ -414,7 +414,7 @@ fn check_values<T: GridValue>(path: &Path, g: &GridToWrite, f: &Field<T>) -> Res
 }
 
 /// The OpenVDB grid of one [`GridToWrite`], filled leaf by leaf.
-fn build(g: &GridToWrite) -> Result<Grid, String> {
+fn build(g: &GridToWrite) -> Result<Grid, FfiError> {
     let t = g.topology.transform;
     let translation = t.origin.as_dvec3().to_array();
     let (vector, background) = match g.data {
