@@ -52,6 +52,58 @@ pub struct Topology {
     vertex_tris: Vec<u32>,
 }
 
+/// Why polygons or a scalp do not make a body's surface.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum MeshError {
+    /// A polygon of fewer than three vertices.
+    #[error("face {face} has {n} vertices (at least 3 needed)")]
+    FewVertices {
+        /// The face (from 0).
+        face: usize,
+        /// Its vertex count.
+        n: i32,
+    },
+    /// The counts ask for more indices than there are.
+    #[error("faceVertexCounts add up to more than the {0} faceVertexIndices")]
+    CountsPastIndices(usize),
+    /// An index past the points.
+    #[error("face {face} uses point {point}, out of range (the mesh has {points} points)")]
+    PointOutOfRange {
+        /// The face (from 0).
+        face: usize,
+        /// The index.
+        point: i32,
+        /// The number of points.
+        points: usize,
+    },
+    /// The counts leave indices over.
+    #[error("faceVertexCounts add up to {sum}, but there are {indices} faceVertexIndices")]
+    CountsMismatch {
+        /// The sum of the counts.
+        sum: usize,
+        /// The number of indices.
+        indices: usize,
+    },
+    /// An empty scalp.
+    #[error("the scalp has no faces")]
+    NoScalpFaces,
+    /// A scalp edge without exactly one face across it.
+    #[error(
+        "the mesh is open or non-manifold at the scalp: the edge between points {a} and {b} of \
+         scalp face {face} has {across} face across it; the collider needs a closed surface there"
+    )]
+    OpenScalp {
+        /// One end of the edge.
+        a: u32,
+        /// The other end.
+        b: u32,
+        /// The scalp face (from 0).
+        face: usize,
+        /// "no" or "no single".
+        across: &'static str,
+    },
+}
+
 impl Topology {
     /// The triangles of polygons given as USD's `faceVertexCounts` and
     /// `faceVertexIndices` over `vertex_count` points. Errors: a polygon of
@@ -61,26 +113,25 @@ impl Topology {
         counts: &[i32],
         indices: &[i32],
         vertex_count: usize,
-    ) -> Result<Topology, String> {
+    ) -> Result<Topology, MeshError> {
         let mut triangles = Vec::new();
         let mut face_triangles = Vec::with_capacity(counts.len() + 1);
         let mut at = 0usize;
         for (f, &n) in counts.iter().enumerate() {
             face_triangles.push(triangles.len() as u32);
             if n < 3 {
-                return Err(format!("face {f} has {n} vertices (at least 3 needed)"));
+                return Err(MeshError::FewVertices { face: f, n });
             }
             let n = n as usize;
             let Some(poly) = indices.get(at..at + n) else {
-                return Err(format!(
-                    "faceVertexCounts add up to more than the {} faceVertexIndices",
-                    indices.len()
-                ));
+                return Err(MeshError::CountsPastIndices(indices.len()));
             };
             if let Some(&bad) = poly.iter().find(|&&i| i < 0 || i as usize >= vertex_count) {
-                return Err(format!(
-                    "face {f} uses point {bad}, out of range (the mesh has {vertex_count} points)"
-                ));
+                return Err(MeshError::PointOutOfRange {
+                    face: f,
+                    point: bad,
+                    points: vertex_count,
+                });
             }
             for k in 1..n - 1 {
                 triangles.push([poly[0] as u32, poly[k] as u32, poly[k + 1] as u32]);
@@ -88,10 +139,10 @@ impl Topology {
             at += n;
         }
         if at != indices.len() {
-            return Err(format!(
-                "faceVertexCounts add up to {at}, but there are {} faceVertexIndices",
-                indices.len()
-            ));
+            return Err(MeshError::CountsMismatch {
+                sum: at,
+                indices: indices.len(),
+            });
         }
         face_triangles.push(triangles.len() as u32);
         Ok(Self::from_triangles(
@@ -456,15 +507,19 @@ mod tests {
     fn bad_polygons_are_refused() {
         assert!(Topology::from_polygons(&[2], &[0, 1], 3)
             .unwrap_err()
+            .to_string()
             .contains("face 0 has 2"));
         assert!(Topology::from_polygons(&[3], &[0, 1, 5], 3)
             .unwrap_err()
+            .to_string()
             .contains("point 5"));
         assert!(Topology::from_polygons(&[3], &[0, 1, 2, 0], 3)
             .unwrap_err()
+            .to_string()
             .contains("add up to 3"));
         assert!(Topology::from_polygons(&[4], &[0, 1, 2], 3)
             .unwrap_err()
+            .to_string()
             .contains("more than"));
     }
 

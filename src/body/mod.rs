@@ -47,7 +47,7 @@ use openusd::schemas::skel::SkinningResolver;
 pub use parameters::{ShotParameters, UpAxis};
 pub use surface::{Closest, SweptSurface};
 
-use mesh::{Bvh, Topology, NONE};
+use mesh::{Bvh, MeshError, Topology, NONE};
 
 /// Most points a body mesh may have.
 pub const MAX_BODY_POINTS: usize = 2_000_000;
@@ -434,7 +434,7 @@ impl Body {
         for &f in &scalp_faces {
             scalp.extend(topology.triangles_of_face(f as usize).map(|k| k as u32));
         }
-        check_scalp(&topology, &scalp).map_err(setup)?;
+        check_scalp(&topology, &scalp).map_err(|e| setup(e.to_string()))?;
         // Finite but absurd points (a corrupt value of 1e30) overflow every
         // squared distance: refused for every frame the shot reads.
         for k in 0..deformer.frame_count() {
@@ -654,21 +654,24 @@ impl Body {
 
 /// The scalp must be a manifold patch on a body closed around it: every
 /// edge of a scalp triangle has exactly one triangle across it.
-fn check_scalp(topology: &Topology, scalp: &[u32]) -> Result<(), String> {
+fn check_scalp(topology: &Topology, scalp: &[u32]) -> Result<(), MeshError> {
     if scalp.is_empty() {
-        return Err("the scalp has no faces".into());
+        return Err(MeshError::NoScalpFaces);
     }
     for &k in scalp {
         if let Some(e) = topology.across[k as usize].iter().position(|&o| o == NONE) {
             let t = topology.triangles[k as usize];
             let face = topology.face_triangles.partition_point(|&f| f <= k) - 1;
-            return Err(format!(
-                "the mesh is open or non-manifold at the scalp: the edge between points {} and {} of \
-                 scalp face {face} has {} face across it; the collider needs a closed surface there",
-                t[e],
-                t[(e + 1) % 3],
-                if topology.non_manifold_edges > 0 { "no single" } else { "no" }
-            ));
+            return Err(MeshError::OpenScalp {
+                a: t[e],
+                b: t[(e + 1) % 3],
+                face,
+                across: if topology.non_manifold_edges > 0 {
+                    "no single"
+                } else {
+                    "no"
+                },
+            });
         }
     }
     Ok(())

@@ -33,12 +33,26 @@ use crate::files::obj::{read_text, ObjData, MAX_OBJ_BYTES};
 
 const KEY: &str = "shot.obj_sequence";
 
+/// Why an OBJ sequence's pattern or scalp group cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SequenceError {
+    /// A pattern without `#`.
+    #[error("`{0}` has no `#` for the frame number (body.####.obj)")]
+    NoFrameNumber(String),
+    /// No group of the scalp's name.
+    #[error("has no group `{0}` (the scalp faces: `g {0}` before them; shot.scalp_subset)")]
+    NoGroup(String),
+    /// The scalp's group has no faces.
+    #[error("group `{0}` holds no faces")]
+    EmptyGroup(String),
+}
+
 /// The file of frame number `n`: the last run of `#` replaced by `n`,
 /// zero-padded to the run's length.
-pub fn frame_path(pattern: &str, n: i64) -> Result<String, String> {
+pub fn frame_path(pattern: &str, n: i64) -> Result<String, SequenceError> {
     let end = pattern
         .rfind('#')
-        .ok_or_else(|| format!("`{pattern}` has no `#` for the frame number (body.####.obj)"))?
+        .ok_or_else(|| SequenceError::NoFrameNumber(pattern.to_string()))?
         + 1;
     let start = pattern[..end].trim_end_matches('#').len();
     let width = end - start;
@@ -67,7 +81,7 @@ pub fn read(shot: &ShotParameters, frames: RangeInclusive<i64>) -> Result<BodyRe
     let numbers: Vec<i64> = frames.map(|f| f + offset as i64).collect();
     let paths: Vec<String> = numbers
         .iter()
-        .map(|&n| frame_path(pattern, n).map_err(|m| err(pattern, m)))
+        .map(|&n| frame_path(pattern, n).map_err(|e| err(pattern, e.to_string())))
         .collect::<Result<_, _>>()?;
     let load = |path: &String| -> Result<ObjData, BodyError> {
         check_regular_file(path).map_err(|e| err(path, e.to_string()))?;
@@ -100,7 +114,8 @@ pub fn read(shot: &ShotParameters, frames: RangeInclusive<i64>) -> Result<BodyRe
     if tris.is_empty() {
         return Err(err(&paths[0], "has no faces".into()));
     }
-    let scalp_faces = scalp_faces(&first, &shot.scalp_subset).map_err(|m| err(&paths[0], m))?;
+    let scalp_faces =
+        scalp_faces(&first, &shot.scalp_subset).map_err(|e| err(&paths[0], e.to_string()))?;
     let faces: Vec<u32> = (0..=tris.len() as u32).collect();
     let topology = Topology::from_triangles(tris, faces, n);
     let to_shot = |p: Vec3| {
@@ -145,10 +160,9 @@ pub fn read(shot: &ShotParameters, frames: RangeInclusive<i64>) -> Result<BodyRe
 /// Triangles of the faces written under the group `name` (`g name` or
 /// `o name`; Blender's OBJ exporter writes a vertex group as `g` before the
 /// faces it holds).
-fn scalp_faces(obj: &ObjData, name: &str) -> Result<Vec<u32>, String> {
-    let group = obj.groups.iter().position(|(g, _)| g == name).ok_or_else(|| {
-        format!("has no group `{name}` (the scalp faces: `g {name}` before them; shot.scalp_subset)")
-    })?;
+fn scalp_faces(obj: &ObjData, name: &str) -> Result<Vec<u32>, SequenceError> {
+    let group = (obj.groups.iter().position(|(g, _)| g == name))
+        .ok_or_else(|| SequenceError::NoGroup(name.to_string()))?;
     let faces: Vec<u32> = obj
         .triangle_groups
         .iter()
@@ -157,7 +171,7 @@ fn scalp_faces(obj: &ObjData, name: &str) -> Result<Vec<u32>, String> {
         .map(|(k, _)| k as u32)
         .collect();
     if faces.is_empty() {
-        return Err(format!("group `{name}` holds no faces"));
+        return Err(SequenceError::EmptyGroup(name.to_string()));
     }
     Ok(faces)
 }

@@ -269,7 +269,7 @@ pub fn read_obj_sequence(
     };
     let first = *frames.start();
     let paths: Vec<String> = frames
-        .map(|f| frame_path(pattern, f + offset as i64).map_err(|m| err(pattern, m)))
+        .map(|f| frame_path(pattern, f + offset as i64).map_err(|e| err(pattern, e.to_string())))
         .collect::<Result<_, _>>()?;
     let to_shot = |p: Vec3| {
         let p = p * shot.obj_scale;

@@ -55,7 +55,7 @@ pub fn read(
     let (stage, units) = (&open.stage, open.units);
     let time_code = |f: i64| open.time_code(f);
     let path = match shot.body_prim.as_str() {
-        "" => find_body(stage, &shot.scalp_subset).map_err(file_err)?,
+        "" => find_body(stage, &shot.scalp_subset).map_err(|e| file_err(e.to_string()))?,
         p => p.to_string(),
     };
     let at = At {
@@ -94,7 +94,8 @@ pub fn read(
             rest.len()
         )));
     }
-    let topology = Topology::from_polygons(&counts, &indices, rest.len()).map_err(|e| at.err(e))?;
+    let topology = Topology::from_polygons(&counts, &indices, rest.len())
+        .map_err(|e| at.err(e.to_string()))?;
     let scalp_faces = match scalp_primvar(
         &at,
         &prim,
@@ -146,14 +147,42 @@ pub fn read(
     })
 }
 
+/// Why no one body mesh is found by its scalp subset.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FindBodyError {
+    /// The stage cannot be walked.
+    #[error("cannot read the stage: {0}")]
+    Read(String),
+    /// No mesh has the subset.
+    #[error(
+        "no Mesh has a `{subset}` subset (meshes: {meshes}); set shot.body_prim and shot.scalp_subset"
+    )]
+    None {
+        /// The subset's name.
+        subset: String,
+        /// The stage's meshes, or "none".
+        meshes: String,
+    },
+    /// Several meshes have it.
+    #[error("{count} meshes have a `{subset}` subset ({meshes}); set shot.body_prim")]
+    Several {
+        /// How many.
+        count: usize,
+        /// The subset's name.
+        subset: String,
+        /// Those meshes.
+        meshes: String,
+    },
+}
+
 /// The one `Mesh` with a child subset named `subset`.
-fn find_body(stage: &Stage, subset: &str) -> Result<String, String> {
+fn find_body(stage: &Stage, subset: &str) -> Result<String, FindBodyError> {
     let mut meshes = Vec::new();
     stage
         .traverse(openusd::usd::PrimPredicate::DEFAULT, |p| {
             meshes.push(p.clone())
         })
-        .map_err(|e| format!("cannot read the stage: {e}"))?;
+        .map_err(|e| FindBodyError::Read(e.to_string()))?;
     meshes.retain(|p| matches!(Mesh::get(stage, p.clone()), Ok(Some(_))));
     let with: Vec<&sdf::Path> = meshes
         .iter()
@@ -164,19 +193,26 @@ fn find_body(stage: &Stage, subset: &str) -> Result<String, String> {
         .collect();
     match with.as_slice() {
         [one] => Ok(one.as_str().to_string()),
-        [] => Err(format!(
-            "no Mesh has a `{subset}` subset (meshes: {}); set shot.body_prim and shot.scalp_subset",
-            if meshes.is_empty() {
-                "none".to_string()
-            } else {
-                meshes.iter().map(|p| p.as_str()).collect::<Vec<_>>().join(", ")
-            }
-        )),
-        many => Err(format!(
-            "{} meshes have a `{subset}` subset ({}); set shot.body_prim",
-            many.len(),
-            many.iter().map(|p| p.as_str()).collect::<Vec<_>>().join(", ")
-        )),
+        [] => Err(FindBodyError::None {
+            subset: subset.to_string(),
+            meshes: match meshes.is_empty() {
+                true => "none".to_string(),
+                false => meshes
+                    .iter()
+                    .map(|p| p.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            },
+        }),
+        many => Err(FindBodyError::Several {
+            count: many.len(),
+            subset: subset.to_string(),
+            meshes: many
+                .iter()
+                .map(|p| p.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+        }),
     }
 }
 

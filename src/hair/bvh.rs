@@ -252,35 +252,44 @@ mod tests {
 
     const MOTION: &str = "MOTION Frames: 1 Frame Time: 0.1 0 0 0";
 
-    fn one_joint(channels: &str, motion: &str) -> Result<Bvh, String> {
+    fn one_joint(channels: &str, motion: &str) -> Result<Bvh, BvhError> {
         let text = format!("HIERARCHY ROOT A {{ OFFSET 0 0 0 {channels} }} {motion}");
-        Bvh::parse(&text).map_err(|e| e.to_string())
+        Bvh::parse(&text)
     }
 
     #[test]
     fn a_hierarchy_without_channels_is_refused() {
         // Panicked in joint_world (no frame to read) before.
-        let e = one_joint("", "MOTION Frames: 1 Frame Time: 0.1").unwrap_err();
+        let e = one_joint("", "MOTION Frames: 1 Frame Time: 0.1")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("no joint has CHANNELS"), "{e}");
     }
 
     #[test]
     fn channel_and_frame_counts_are_bounded() {
         // `CHANNELS 1e30` read 1e30 as usize::MAX channel names (a hang).
-        let e = one_joint("CHANNELS 1e30 Xrotation", MOTION).unwrap_err();
+        let e = one_joint("CHANNELS 1e30 Xrotation", MOTION)
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("CHANNELS count: `1e30` is not a whole number"),
             "{e}"
         );
-        let e = one_joint("CHANNELS 7 Xrotation", MOTION).unwrap_err();
+        let e = one_joint("CHANNELS 7 Xrotation", MOTION)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("over the limit of 6"), "{e}");
-        let e = one_joint("CHANNELS 1 Wrotation", MOTION).unwrap_err();
+        let e = one_joint("CHANNELS 1 Wrotation", MOTION)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`Wrotation` is not one of"), "{e}");
         let e = one_joint(
             "CHANNELS 3 Xrotation Yrotation Zrotation",
             "MOTION Frames: 99999999999 Frame Time: 0.1 0 0 0",
         )
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("Frames"), "{e}");
         assert!(one_joint("CHANNELS 3 Xrotation Yrotation Zrotation", MOTION).is_ok());
     }

@@ -69,12 +69,106 @@ fn fmt_num(v: f64) -> String {
     }
 }
 
+/// Why a TOML value cannot be a parameter's value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ValueError {
+    /// Another type or shape than the parameter's.
+    #[error("expected {expected}, found {found}")]
+    Expected {
+        /// What the parameter takes.
+        expected: String,
+        /// What was given (its type, or the value).
+        found: String,
+    },
+    /// A negative integer (or one too large) for a count.
+    #[error("{0} does not fit a non-negative integer")]
+    NotNonNegative(i64),
+    /// A string that is not one of the names the parameter takes.
+    #[error("\"{value}\" is not one of {names}")]
+    NotOneOf {
+        /// The string.
+        value: String,
+        /// The names, comma-separated.
+        names: String,
+    },
+    /// An item of a list or vector (`item 2`, `in [x, y, z]`, `ramp point 1`).
+    #[error("{at}: {error}")]
+    In {
+        /// Which item.
+        at: String,
+        /// What is wrong with it.
+        error: Box<ValueError>,
+    },
+    /// A ramp table that is not one.
+    #[error(transparent)]
+    Ramp(#[from] RampError),
+    /// The value is outside the parameter's range (the value as written).
+    #[error("{0} is out of range")]
+    OutOfRange(String),
+}
+
+/// Why a table is not a ramp ([`ramp::Ramp`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RampError {
+    /// `points` is not a list.
+    #[error("ramp points must be a list")]
+    PointsNotAList,
+    /// A point of the wrong width.
+    #[error("ramp point {point} needs {needed} numbers [u, value…], found {found}")]
+    Width {
+        /// The point (1-based).
+        point: usize,
+        /// How many numbers a point has.
+        needed: usize,
+        /// How many it has.
+        found: usize,
+    },
+    /// A point's position outside 0 to 1.
+    #[error("ramp point {point}: position {u} is outside 0 to 1")]
+    Position {
+        /// The point (1-based).
+        point: usize,
+        /// Its position.
+        u: f32,
+    },
+    /// A point with a NaN or an infinity.
+    #[error("ramp point {0} is not finite")]
+    NotFinite(usize),
+    /// `points = []`.
+    #[error("a ramp needs at least one point")]
+    NoPoint,
+    /// A key other than `interpolation` and `points`.
+    #[error("unknown ramp key `{0}` (allowed: interpolation, points)")]
+    UnknownKey(String),
+    /// No `points` key.
+    #[error("a ramp needs `points`")]
+    NoPoints,
+}
+
+impl ValueError {
+    /// `expected` something else than `found`.
+    pub fn expected(expected: impl Into<String>, found: impl ToString) -> Self {
+        ValueError::Expected {
+            expected: expected.into(),
+            found: found.to_string(),
+        }
+    }
+
+    /// This error about item `at` of a list.
+    pub fn within(self, at: impl Into<String>) -> Self {
+        ValueError::In {
+            at: at.into(),
+            error: Box::new(self),
+        }
+    }
+}
+
 /// A value type a scene parameter may have.
 pub trait ParamValue: Sized {
     /// Human name of the accepted TOML type.
     fn type_name() -> String;
     /// Converts from TOML, or says what is wrong.
-    fn from_toml(v: &toml::Value) -> Result<Self, String>;
+    fn from_toml(v: &toml::Value) -> Result<Self, ValueError>;
     /// Converts to TOML (for printing the commented scene).
     fn to_toml(&self) -> toml::Value;
     /// The numbers the parameter's range applies to.
@@ -87,17 +181,17 @@ impl ParamValue for f32 {
     fn type_name() -> String {
         "number".into()
     }
-    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+    fn from_toml(v: &toml::Value) -> Result<Self, ValueError> {
         let x = match v {
             toml::Value::Float(f) => *f as f32,
             toml::Value::Integer(i) => *i as f32,
-            other => return Err(format!("expected a number, found {}", other.type_str())),
+            other => return Err(ValueError::expected("a number", other.type_str())),
         };
         // NaN and ±inf (also a float too large for f32) never enter a scene.
         if x.is_finite() {
             Ok(x)
         } else {
-            Err(format!("expected a finite number, found {}", v))
+            Err(ValueError::expected("a finite number", v))
         }
     }
     fn to_toml(&self) -> toml::Value {
@@ -113,12 +207,12 @@ impl ParamValue for u32 {
     fn type_name() -> String {
         "integer".into()
     }
-    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+    fn from_toml(v: &toml::Value) -> Result<Self, ValueError> {
         match v {
             toml::Value::Integer(i) => {
-                u32::try_from(*i).map_err(|_| format!("{i} does not fit a non-negative integer"))
+                u32::try_from(*i).map_err(|_| ValueError::NotNonNegative(*i))
             }
-            other => Err(format!("expected an integer, found {}", other.type_str())),
+            other => Err(ValueError::expected("an integer", other.type_str())),
         }
     }
     fn to_toml(&self) -> toml::Value {
@@ -133,12 +227,12 @@ impl ParamValue for u64 {
     fn type_name() -> String {
         "integer".into()
     }
-    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+    fn from_toml(v: &toml::Value) -> Result<Self, ValueError> {
         match v {
             toml::Value::Integer(i) => {
-                u64::try_from(*i).map_err(|_| format!("{i} does not fit a non-negative integer"))
+                u64::try_from(*i).map_err(|_| ValueError::NotNonNegative(*i))
             }
-            other => Err(format!("expected an integer, found {}", other.type_str())),
+            other => Err(ValueError::expected("an integer", other.type_str())),
         }
     }
     fn to_toml(&self) -> toml::Value {
@@ -153,9 +247,9 @@ impl ParamValue for bool {
     fn type_name() -> String {
         "boolean".into()
     }
-    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+    fn from_toml(v: &toml::Value) -> Result<Self, ValueError> {
         v.as_bool()
-            .ok_or_else(|| format!("expected true or false, found {}", v.type_str()))
+            .ok_or_else(|| ValueError::expected("true or false", v.type_str()))
     }
     fn to_toml(&self) -> toml::Value {
         toml::Value::Boolean(*self)
@@ -166,10 +260,10 @@ impl ParamValue for String {
     fn type_name() -> String {
         "string".into()
     }
-    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+    fn from_toml(v: &toml::Value) -> Result<Self, ValueError> {
         v.as_str()
             .map(str::to_owned)
-            .ok_or_else(|| format!("expected a string, found {}", v.type_str()))
+            .ok_or_else(|| ValueError::expected("a string", v.type_str()))
     }
     fn to_toml(&self) -> toml::Value {
         toml::Value::String(self.clone())
@@ -180,16 +274,16 @@ impl ParamValue for Vec3 {
     fn type_name() -> String {
         "[x, y, z]".into()
     }
-    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+    fn from_toml(v: &toml::Value) -> Result<Self, ValueError> {
         let arr = v
             .as_array()
-            .ok_or_else(|| format!("expected [x, y, z], found {}", v.type_str()))?;
+            .ok_or_else(|| ValueError::expected("[x, y, z]", v.type_str()))?;
         if arr.len() != 3 {
-            return Err(format!("expected 3 numbers [x, y, z], found {}", arr.len()));
+            return Err(ValueError::expected("3 numbers [x, y, z]", arr.len()));
         }
         let mut out = [0.0f32; 3];
         for (o, item) in out.iter_mut().zip(arr) {
-            *o = f32::from_toml(item).map_err(|e| format!("in [x, y, z]: {e}"))?;
+            *o = f32::from_toml(item).map_err(|e| e.within("in [x, y, z]"))?;
         }
         Ok(Vec3::from(out))
     }
@@ -205,13 +299,13 @@ impl<T: ParamValue> ParamValue for Vec<T> {
     fn type_name() -> String {
         format!("list of {}", T::type_name())
     }
-    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+    fn from_toml(v: &toml::Value) -> Result<Self, ValueError> {
         let arr = v
             .as_array()
-            .ok_or_else(|| format!("expected a list, found {}", v.type_str()))?;
+            .ok_or_else(|| ValueError::expected("a list", v.type_str()))?;
         arr.iter()
             .enumerate()
-            .map(|(i, item)| T::from_toml(item).map_err(|e| format!("item {}: {e}", i + 1)))
+            .map(|(i, item)| T::from_toml(item).map_err(|e| e.within(format!("item {}", i + 1))))
             .collect()
     }
     fn to_toml(&self) -> toml::Value {
@@ -242,9 +336,9 @@ pub enum SetError {
     /// No parameter of that name in the section.
     UnknownKey,
     /// The value has the wrong type or shape.
-    Type(String),
+    Type(ValueError),
     /// The value is outside the allowed range.
-    Range(String),
+    Range(ValueError),
 }
 
 /// Checks a value against a parameter's range. Used by the generated setters.
@@ -252,7 +346,7 @@ pub enum SetError {
 /// A documented end is allowed exactly as written: the value (an `f32` for
 /// number parameters) is also compared with the ends rounded to `f32`, so
 /// `0.01` passes a range that starts at 0.01 although `0.01f32 < 0.01f64`.
-pub fn check_range<T: ParamValue>(value: &T, range: Option<(f64, f64)>) -> Result<(), String> {
+pub fn check_range<T: ParamValue>(value: &T, range: Option<(f64, f64)>) -> Result<(), ValueError> {
     let Some((lo, hi)) = range else {
         return Ok(());
     };
@@ -261,7 +355,7 @@ pub fn check_range<T: ParamValue>(value: &T, range: Option<(f64, f64)>) -> Resul
         let below = v < lo && v < lo32;
         let above = v > hi && v > hi32;
         if !v.is_finite() || below || above {
-            return Err(format!("{} is out of range", fmt_value(v)));
+            return Err(ValueError::OutOfRange(fmt_value(v)));
         }
     }
     Ok(())
@@ -399,16 +493,18 @@ macro_rules! param_enum {
             fn type_name() -> String {
                 format!("one of {}", Self::NAMES.join(", "))
             }
-            fn from_toml(v: &toml::Value) -> Result<Self, String> {
+            fn from_toml(v: &toml::Value) -> Result<Self, $crate::params::ValueError> {
+                use $crate::params::ValueError;
+                let names = || Self::NAMES.join(", ");
                 let s = v.as_str().ok_or_else(|| {
-                    format!("expected one of {}, found {}", Self::NAMES.join(", "), v.type_str())
+                    ValueError::expected(format!("one of {}", names()), v.type_str())
                 })?;
                 match s {
                     $( $text => Ok(Self::$variant), )+
-                    other => Err(format!(
-                        "\"{other}\" is not one of {}",
-                        Self::NAMES.join(", ")
-                    )),
+                    other => Err(ValueError::NotOneOf {
+                        value: other.to_string(),
+                        names: names(),
+                    }),
                 }
             }
             fn to_toml(&self) -> toml::Value {

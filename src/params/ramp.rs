@@ -17,7 +17,7 @@
 
 use glam::Vec3;
 
-use super::ParamValue;
+use super::{ParamValue, RampError, ValueError};
 use crate::param_enum;
 
 param_enum! {
@@ -149,56 +149,47 @@ impl<T: RampValue> ParamValue for Ramp<T> {
         }
     }
 
-    fn from_toml(v: &toml::Value) -> Result<Self, String> {
+    fn from_toml(v: &toml::Value) -> Result<Self, ValueError> {
         let table = v
             .as_table()
-            .ok_or_else(|| format!("expected a ramp table, found {}", v.type_str()))?;
+            .ok_or_else(|| ValueError::expected("a ramp table", v.type_str()))?;
         let mut interpolation = Interpolation::Linear;
         let mut points = None;
         for (key, item) in table {
             match key.as_str() {
                 "interpolation" => interpolation = Interpolation::from_toml(item)?,
                 "points" => {
-                    let arr = item
-                        .as_array()
-                        .ok_or_else(|| "ramp points must be a list".to_string())?;
+                    let arr = item.as_array().ok_or(RampError::PointsNotAList)?;
                     let mut pts = Vec::with_capacity(arr.len());
                     for (n, row) in arr.iter().enumerate() {
                         let nums = Vec::<f32>::from_toml(row)
-                            .map_err(|e| format!("ramp point {}: {e}", n + 1))?;
+                            .map_err(|e| e.within(format!("ramp point {}", n + 1)))?;
+                        let point = n + 1;
                         if nums.len() != 1 + T::WIDTH {
-                            return Err(format!(
-                                "ramp point {} needs {} numbers [u, value…], found {}",
-                                n + 1,
-                                1 + T::WIDTH,
-                                nums.len()
-                            ));
+                            return Err(RampError::Width {
+                                point,
+                                needed: 1 + T::WIDTH,
+                                found: nums.len(),
+                            }
+                            .into());
                         }
                         if !(0.0..=1.0).contains(&nums[0]) {
-                            return Err(format!(
-                                "ramp point {}: position {} is outside 0 to 1",
-                                n + 1,
-                                nums[0]
-                            ));
+                            return Err(RampError::Position { point, u: nums[0] }.into());
                         }
                         if nums.iter().any(|x| !x.is_finite()) {
-                            return Err(format!("ramp point {} is not finite", n + 1));
+                            return Err(RampError::NotFinite(point).into());
                         }
                         pts.push((nums[0], T::from_slice(&nums[1..])));
                     }
                     if pts.is_empty() {
-                        return Err("a ramp needs at least one point".into());
+                        return Err(RampError::NoPoint.into());
                     }
                     points = Some(pts);
                 }
-                other => {
-                    return Err(format!(
-                        "unknown ramp key `{other}` (allowed: interpolation, points)"
-                    ))
-                }
+                other => return Err(RampError::UnknownKey(other.to_string()).into()),
             }
         }
-        let points = points.ok_or_else(|| "a ramp needs `points`".to_string())?;
+        let points = points.ok_or(RampError::NoPoints)?;
         Ok(Ramp::new(interpolation, points))
     }
 
@@ -287,8 +278,9 @@ mod tests {
         assert_eq!(back, r);
         let bad: toml::Value =
             toml::from_str::<toml::Table>("r = { points = [[1.5, 1.0]] }").unwrap()["r"].clone();
-        assert!(Ramp::<f32>::from_toml(&bad)
-            .unwrap_err()
-            .contains("outside 0 to 1"));
+        assert_eq!(
+            Ramp::<f32>::from_toml(&bad).unwrap_err().to_string(),
+            "ramp point 1: position 1.5 is outside 0 to 1"
+        );
     }
 }

@@ -355,7 +355,7 @@ fn read_part_tiles(
     }
     let scalar = |name: &str| -> Result<&Vec<Leaf<f32>>, MergeError> {
         let g = (file.grid(name)).ok_or_else(|| bad(format!("no grid \"{name}\"")))?;
-        check_lattice(&file, g, transform).map_err(bad)?;
+        check_lattice(&file, g, transform)?;
         match &g.leaves {
             Leaves::Scalar(l) => Ok(l),
             _ => Err(bad(format!("grid \"{name}\" is not a float grid"))),
@@ -408,15 +408,19 @@ fn read_part_tiles(
     Ok(tiles)
 }
 
-/// Whether grid `g` of `file` lies on the lattice of `transform`.
-fn check_lattice(file: &VdbFile, g: &VdbGrid, transform: Transform) -> Result<(), String> {
-    let t = g.transform().map_err(|e| e.to_string())?;
+/// Refuses grid `g` of `file` unless it lies on the lattice of `transform`.
+fn check_lattice(file: &VdbFile, g: &VdbGrid, transform: Transform) -> Result<(), MergeError> {
+    let bad = |reason: String| MergeError::Cache {
+        path: file.path.clone(),
+        reason,
+    };
+    let t = g.transform().map_err(|e| bad(e.to_string()))?;
     match t == transform {
         true => Ok(()),
-        false => Err(format!(
+        false => Err(bad(format!(
             "grid \"{}\" of {} is on another lattice than the scene's",
             g.name,
             file.path.display()
-        )),
+        ))),
     }
 }
