@@ -38,7 +38,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Farm { action } => cli::farm::run(action, quiet),
         Command::ProbeStage(args) => cli::stage_probe::run(args),
         Command::Inspect(args) => cli::inspect::run(&args),
-        Command::Render(args) => cli::render::run(&args, quiet),
+        Command::Render(args) => cli::render::run(&args, &cli::score::sheet_label, quiet),
         Command::Score(args) => cli::score::run(args),
     }
 }

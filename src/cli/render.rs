@@ -50,9 +50,14 @@ pub struct RenderArgs {
     pub threads: Option<usize>,
 }
 
-/// Runs `firehair render`: bad input (a missing folder, a bad scene,
-/// colliding outputs) exits 2, a failed read, render or write 1.
-pub fn run(args: &RenderArgs, quiet: bool) -> Result<(), CliError> {
+/// Runs `firehair render`, a sheet cell labelled by `label`: bad input (a
+/// missing folder, a bad scene, colliding outputs) exits 2, a failed read,
+/// render or write 1.
+pub fn run(
+    args: &RenderArgs,
+    label: &dyn Fn(&Path, u32) -> String,
+    quiet: bool,
+) -> Result<(), CliError> {
     let ranges = args.frames.as_deref().map(parse_frame_list).transpose()?;
     thread_pool(args.threads)?;
     render(&RenderJob {
@@ -62,7 +67,7 @@ pub fn run(args: &RenderArgs, quiet: bool) -> Result<(), CliError> {
         overrides: &args.set,
         out: &args.out,
         sheet: args.sheet.as_deref(),
-        label: &super::score::sheet_label,
+        label,
         mode: progress_mode(quiet),
     })
 }

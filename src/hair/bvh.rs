@@ -341,6 +341,13 @@ mod tests {
         )
         .unwrap();
         let e = b.check_joint("B", 1.0).unwrap_err();
-        assert!(e.contains("non-finite") && e.contains("frame 1"), "{e}");
+        assert_eq!(
+            e,
+            JointError::NotFinite {
+                name: "B".into(),
+                frame: 1
+            }
+        );
+        assert!(e.to_string().contains("non-finite"), "{e}");
     }
 }

@@ -661,8 +661,6 @@ mod tests {
             .to_string()
             .contains("increase"));
         p.keyframes.clear();
-        assert!(Character::new(&p)
-            .unwrap_err()
-            .contains("needs character.keyframes"));
+        assert_eq!(Character::new(&p).unwrap_err(), CharacterError::NoKeyframes);
     }
 }

@@ -132,13 +132,14 @@ mod tests {
             "{\"strands\": [{\"velocities\": [[1, 2]]}]}",
         )
         .unwrap();
-        let e = read_sidecar(&obj).unwrap_err();
+        let e = read_sidecar(&obj).unwrap_err().to_string();
         assert!(
             e.contains("a_hair.0001.json") && e.contains("[x, y, z]"),
             "{e}"
         );
         std::fs::write(dir.join("a_hair.0001.json"), "nope").unwrap();
-        assert!(read_sidecar(&obj).unwrap_err().contains("not JSON"));
+        let e = read_sidecar(&obj).unwrap_err();
+        assert!(e.reason.starts_with("not JSON"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

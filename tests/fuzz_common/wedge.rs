@@ -206,7 +206,9 @@ impl InProcess for WedgeTarget {
         };
         let p = match plan(&args) {
             Ok(p) => p,
-            Err(e) if e.trim().is_empty() => return Err("an empty error".into()),
+            Err(e) if e.message.trim().is_empty() => return Err("an empty error".into()),
+            // Planning only checks the user's input: every refusal exits 2.
+            Err(e) if e.exit_code() != 2 => return Err(format!("not an input error: {e}")),
             Err(_) => return Ok(false),
         };
         let n = p.manifest.variants.len();

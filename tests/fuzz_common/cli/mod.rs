@@ -1,8 +1,9 @@
 //! The binary's wedge planning (`src/cli/wedge.rs`, compiled here as it
-//! is) for the `wedge` fuzz target, with `src/cli/child.rs` and
-//! `src/cli/frames.rs` as they are and stand-ins for the two other binary
-//! modules it names: `out` (its `err_line!` prints nothing) and `score`
-//! (the sheet's score label, empty: no sheet is drawn).
+//! is) for the `wedge` fuzz target, with `src/cli/child.rs`,
+//! `src/cli/error.rs` and `src/cli/frames.rs` as they are and stand-ins
+//! for the two other binary modules it names: `out` (its `err_line!`
+//! prints nothing) and `score` (the sheet's score label, empty: no sheet
+//! is drawn).
 
 /// Stand-in for `src/cli/out.rs`.
 pub mod out {
@@ -27,6 +28,11 @@ pub mod score {
 #[allow(dead_code)]
 #[path = "../../../src/cli/child.rs"]
 pub mod child;
+
+#[allow(dead_code)]
+#[path = "../../../src/cli/error.rs"]
+pub mod error;
+pub use error::CliError;
 
 #[allow(dead_code)]
 #[path = "../../../src/cli/frames.rs"]
