@@ -21,7 +21,7 @@ use crate::files::obj::ObjData;
 use crate::hair::crowd::characters_at_frames;
 use crate::hair::frame_files::{obj_path, read_sidecar, read_strands};
 use crate::hair::CharacterAtFrames;
-use crate::io::output::CacheGrid;
+use crate::io::output::{CacheGrid, OutputParameters};
 use crate::render::character::head_mesh_file;
 use crate::render::shot_camera::follow_offsets;
 use crate::scene::Scene;
@@ -262,8 +262,27 @@ fn top_layer(
         ("upAxis", Value::token("Y")),
     ]);
     l.open("def Xform", "Shot", &[("kind", Value::token("assembly"))]);
+    fire_prims(&mut l, scene, fire_frames);
+    hair_prim(&mut l, o, counts, widths, frames);
+    // The character: the colliders, posed on the pipeline's clock, or the
+    // studio's body; a crowd's characters one by one under `Crowd`.
+    match characters {
+        [one] => character_prims(&mut l, "Character", one, head, frames),
+        many => {
+            l.open("def Xform", "Crowd", &[]);
+            for (k, c) in many.iter().enumerate() {
+                character_prims(&mut l, &format!("Character_{:02}", k + 1), c, head, frames);
+            }
+            l.close();
+        }
+    }
+    camera_prim(&mut l, scene, characters, frames);
+    l.finish()
+}
 
-    // The fire: one OpenVDB field per cached grid, its file per frame.
+/// The fire: one OpenVDB field per cached grid, its file per frame.
+fn fire_prims(l: &mut Layer, scene: &Scene, fire_frames: &[u32]) {
+    let o = &scene.output;
     l.open("def Volume", "Fire", &[]);
     let p = &scene.pyro;
     l.attribute(
@@ -293,8 +312,10 @@ fn top_layer(
         l.close();
     }
     l.close();
+}
 
-    // The strands: static topology and widths here, motion in the clips.
+/// The strands: static topology and widths here, motion in the clips.
+fn hair_prim(l: &mut Layer, o: &OutputParameters, counts: &[i64], widths: &[f32], frames: &[u32]) {
     let clip = |what: &str| format!("./{}/{}_hair.{what}.usda", clip_folder(&o.name), o.name);
     // Explicit clips (one asset per frame, active from its frame on); a
     // template path would also do, but tools that gather a stage's assets
@@ -346,21 +367,11 @@ fn top_layer(
         &[("interpolation", Value::token("vertex"))],
     );
     l.close();
+}
 
-    // The character: the colliders, posed on the pipeline's clock, or the
-    // studio's body; a crowd's characters one by one under `Crowd`.
-    match characters {
-        [one] => character_prims(&mut l, "Character", one, head, frames),
-        many => {
-            l.open("def Xform", "Crowd", &[]);
-            for (k, c) in many.iter().enumerate() {
-                character_prims(&mut l, &format!("Character_{:02}", k + 1), c, head, frames);
-            }
-            l.close();
-        }
-    }
-
-    // The render camera.
+/// The render camera: still, or sampled where the renders put it.
+fn camera_prim(l: &mut Layer, scene: &Scene, characters: &[CharacterAtFrames], frames: &[u32]) {
+    let o = &scene.output;
     let r = &scene.render;
     let focal = 50.0f32;
     let vertical = 2.0 * focal * (0.5 * r.fov.to_radians()).tan();
@@ -390,12 +401,11 @@ fn top_layer(
                 .iter()
                 .map(|&f| (f as f64, Value::Matrix(cam(at(f)))))
                 .collect();
-            transform_op(&mut l, Transform::Samples(&samples));
+            transform_op(l, Transform::Samples(&samples));
         }
-        _ => transform_op(&mut l, Transform::Constant(Value::Matrix(cam(Vec3::ZERO)))),
+        _ => transform_op(l, Transform::Constant(Value::Matrix(cam(Vec3::ZERO)))),
     }
     l.close();
-    l.finish()
 }
 
 /// A clip set's `active` pairs (frame, clip index) or `times` pairs (stage
