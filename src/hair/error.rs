@@ -9,7 +9,87 @@
 //! ```
 
 use crate::files::atomic::WriteError;
+use crate::files::obj::ObjFileError;
 use crate::hair::bvh::{BvhFileError, JointError};
+
+/// Why the strands cannot be groomed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GroomError {
+    /// `groom.mesh_group` names no group of the mesh.
+    #[error("groom.mesh_group: the mesh has no group `{0}`")]
+    NoGroup(String),
+    /// The group has no vertex.
+    #[error("groom.mesh_group: group `{0}` has no vertices")]
+    EmptyGroup(String),
+    /// More vertices (one strand each) than allowed.
+    #[error(
+        "groom.mesh_group: group `{group}` has {vertices} vertices, over {most} (one strand each)"
+    )]
+    LargeGroup {
+        /// The group.
+        group: String,
+        /// Its vertices.
+        vertices: usize,
+        /// The most allowed.
+        most: usize,
+    },
+    /// No face of the mesh in the scalp cap.
+    #[error("groom: no mesh faces inside the scalp cap")]
+    NoCapFaces,
+    /// OBJ strands without a file.
+    #[error("hair.source = \"obj\" needs hair.curve_file")]
+    NoCurveFile,
+    /// The strand's OBJ cannot be read.
+    #[error("hair.curve_file: {0}")]
+    CurveFile(ObjFileError),
+    /// The strand's OBJ has no polyline.
+    #[error("hair.curve_file: {0} has no `l` polyline")]
+    NoPolyline(String),
+    /// A mesh scalp without a mesh.
+    #[error("groom.scalp = \"mesh\" needs groom.mesh")]
+    NoMesh,
+    /// The scalp mesh cannot be read.
+    #[error("groom.mesh: {0}")]
+    Mesh(ObjFileError),
+    /// The artist's curves cannot be evaluated.
+    #[error(transparent)]
+    Curves(#[from] crate::body::BodyError),
+    /// An artist curve of no length.
+    #[error("{curves}: curve {curve} has no length")]
+    NoLength {
+        /// The curves, as their reader describes them.
+        curves: String,
+        /// The curve (from 0).
+        curve: usize,
+    },
+    /// A body without triangles.
+    #[error("the body has no triangles")]
+    NoTriangles,
+    /// An artist curve's root off the skin.
+    #[error(
+        "{curves}: curve {curve}'s root is {gap_mm:.1} mm from the body's skin at the start frame \
+         (at most {most_mm:.0} mm): author the groom on the body as it is at the shot's start frame"
+    )]
+    RootGap {
+        /// The curves, as their reader describes them.
+        curves: String,
+        /// The curve (from 0).
+        curve: usize,
+        /// The root's distance from the skin (mm).
+        gap_mm: f32,
+        /// The most allowed (mm).
+        most_mm: f32,
+    },
+    /// An artist strand of fewer than two distinct points.
+    #[error("the artist strand needs at least two distinct points")]
+    ShortArtistStrand,
+    /// Artist curves without the studio's body.
+    #[error(
+        "shot.groom_curves is the groom of the studio's character: the shot needs its body too \
+         (shot.usd_file)"
+    )]
+    CurvesWithoutBody,
+}
 
 /// Why a character cannot be built from `[character]`.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

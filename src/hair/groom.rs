@@ -15,6 +15,7 @@
 
 use glam::{Quat, Vec3};
 
+use super::error::GroomError;
 use super::helix::{arc_length, artist_strand, helix, resample, HelixShape};
 use super::mesh_shape::MeshShape;
 use super::parameters::{CurveLength, GroomParameters, HairParameters, Scalp, StrandSource};
@@ -83,7 +84,7 @@ pub fn mesh_roots(
     cap_deg: f32,
     count: u32,
     seed: u64,
-) -> Result<Vec<Root>, String> {
+) -> Result<Vec<Root>, GroomError> {
     // Area-weighted vertex normals.
     let mut vn = vec![Vec3::ZERO; obj.vertices.len()];
     for t in &obj.triangles {
@@ -103,15 +104,16 @@ pub fn mesh_roots(
     if !group.is_empty() {
         let g = obj
             .group(group)
-            .ok_or_else(|| format!("groom.mesh_group: the mesh has no group `{group}`"))?;
+            .ok_or_else(|| GroomError::NoGroup(group.to_string()))?;
         if g.is_empty() {
-            return Err(format!("groom.mesh_group: group `{group}` has no vertices"));
+            return Err(GroomError::EmptyGroup(group.to_string()));
         }
         if g.len() > MAX_MESH_ROOTS {
-            return Err(format!(
-                "groom.mesh_group: group `{group}` has {} vertices, over {MAX_MESH_ROOTS} (one strand each)",
-                g.len()
-            ));
+            return Err(GroomError::LargeGroup {
+                group: group.to_string(),
+                vertices: g.len(),
+                most: MAX_MESH_ROOTS,
+            });
         }
         return Ok(g
             .iter()
@@ -139,7 +141,7 @@ pub fn mesh_roots(
         }
     }
     if total.is_nan() || total <= 0.0 {
-        return Err("groom: no mesh faces inside the scalp cap".into());
+        return Err(GroomError::NoCapFaces);
     }
     Ok(area_picks(&cum, count, seed)
         .map(|(k, u, v)| {
@@ -162,19 +164,18 @@ fn vary(base: f32, fraction: f32, seed: u64, index: u64) -> f32 {
 }
 
 /// The artist strand of a non-helix source, in the strand frame (axis +z).
-fn artist_points(hair: &HairParameters) -> Result<Option<Vec<Vec3>>, String> {
+fn artist_points(hair: &HairParameters) -> Result<Option<Vec<Vec3>>, GroomError> {
     let pts = match hair.source {
         StrandSource::Helix => return Ok(None),
         StrandSource::Points => hair.curve_points.clone(),
         StrandSource::Obj => {
             if hair.curve_file.is_empty() {
-                return Err("hair.source = \"obj\" needs hair.curve_file".into());
+                return Err(GroomError::NoCurveFile);
             }
             let obj = ObjData::load(std::path::Path::new(&hair.curve_file))
-                .map_err(|e| format!("hair.curve_file: {e}"))?;
-            let first = obj.polylines().into_iter().next().ok_or_else(|| {
-                format!("hair.curve_file: {} has no `l` polyline", hair.curve_file)
-            })?;
+                .map_err(GroomError::CurveFile)?;
+            let first = (obj.polylines().into_iter().next())
+                .ok_or_else(|| GroomError::NoPolyline(hair.curve_file.clone()))?;
             first.iter().map(|&i| obj.vertices[i]).collect()
         }
     };
@@ -190,7 +191,7 @@ pub fn groom(
     hair: &HairParameters,
     head_centre: Vec3,
     head_radius: f32,
-) -> Result<Vec<GroomedStrand>, String> {
+) -> Result<Vec<GroomedStrand>, GroomError> {
     groom_checked(groom, hair, head_centre, head_radius).map(|(strands, _)| strands)
 }
 
@@ -202,7 +203,7 @@ pub fn groom_checked(
     hair: &HairParameters,
     head_centre: Vec3,
     head_radius: f32,
-) -> Result<(Vec<GroomedStrand>, Vec<String>), String> {
+) -> Result<(Vec<GroomedStrand>, Vec<String>), GroomError> {
     let mut warnings = Vec::new();
     let roots = match groom.scalp {
         Scalp::Sphere => sphere_roots(
@@ -215,10 +216,9 @@ pub fn groom_checked(
         ),
         Scalp::Mesh => {
             if groom.mesh.is_empty() {
-                return Err("groom.scalp = \"mesh\" needs groom.mesh".into());
+                return Err(GroomError::NoMesh);
             }
-            let obj = ObjData::load(std::path::Path::new(&groom.mesh))
-                .map_err(|e| format!("groom.mesh: {e}"))?;
+            let obj = ObjData::load(std::path::Path::new(&groom.mesh)).map_err(GroomError::Mesh)?;
             let shape = MeshShape::of(&obj.vertices, &obj.triangles);
             warnings.extend(shape.warning(&groom.mesh, groom.mesh_collider));
             mesh_roots(
@@ -288,7 +288,7 @@ pub fn groom_body(
     groom: &GroomParameters,
     hair: &HairParameters,
     body: &Body,
-) -> Result<Vec<GroomedStrand>, String> {
+) -> Result<Vec<GroomedStrand>, GroomError> {
     groom_roots(groom, hair, &body_roots(body, groom.strands, groom.seed))
 }
 
@@ -306,7 +306,7 @@ pub fn groom_curves(
     hair: &HairParameters,
     body: &Body,
     fps: f32,
-) -> Result<Vec<GroomedStrand>, String> {
+) -> Result<Vec<GroomedStrand>, GroomError> {
     let n = hair.divisions as usize;
     let shortest = (0..curves.len())
         .map(|c| curves.segments(c))
@@ -316,9 +316,7 @@ pub fn groom_curves(
         CurveKind::Linear => 1,
         CurveKind::Cubic(_) => (4 * n).div_ceil(shortest.max(1)),
     };
-    let strands = curves
-        .strands(body.rest_frame(), per_segment, fps)
-        .map_err(|e| e.to_string())?;
+    let strands = curves.strands(body.rest_frame(), per_segment, fps)?;
     let (surface, s) = body.surface_at(0.0);
     strands
         .iter()
@@ -326,20 +324,22 @@ pub fn groom_curves(
         .map(|(i, c)| {
             let length = arc_length(&c.points);
             if length.is_nan() || length <= 0.0 {
-                return Err(format!("{}: curve {i} has no length", curves.description()));
+                return Err(GroomError::NoLength {
+                    curves: curves.description().to_string(),
+                    curve: i,
+                });
             }
             let points = resample(&c.points, n);
             let on = surface
                 .closest(points[0], s)
-                .ok_or_else(|| "the body has no triangles".to_string())?;
+                .ok_or(GroomError::NoTriangles)?;
             if on.distance.abs() > MAX_ROOT_GAP {
-                return Err(format!(
-                    "{}: curve {i}'s root is {:.1} mm from the body's skin at the start frame \
-                     (at most {:.0} mm): author the groom on the body as it is at the shot's start frame",
-                    curves.description(),
-                    1000.0 * on.distance.abs(),
-                    1000.0 * MAX_ROOT_GAP
-                ));
+                return Err(GroomError::RootGap {
+                    curves: curves.description().to_string(),
+                    curve: i,
+                    gap_mm: 1000.0 * on.distance.abs(),
+                    most_mm: 1000.0 * MAX_ROOT_GAP,
+                });
             }
             Ok(GroomedStrand {
                 root: Root {
@@ -357,7 +357,7 @@ fn groom_roots(
     groom: &GroomParameters,
     hair: &HairParameters,
     roots: &[Root],
-) -> Result<Vec<GroomedStrand>, String> {
+) -> Result<Vec<GroomedStrand>, GroomError> {
     let artist = artist_points(hair)?;
     // The length every strand is varied around: `hair.length`, or an artist
     // curve's own arc length when it is kept.
@@ -387,9 +387,7 @@ fn groom_roots(
                     };
                     helix(&shape, &hair.profile)
                 }
-                Some(p) => artist_strand(p, length, n).ok_or_else(|| {
-                    "the artist strand needs at least two distinct points".to_string()
-                })?,
+                Some(p) => artist_strand(p, length, n).ok_or(GroomError::ShortArtistStrand)?,
             };
             // The leaving direction: the normal bent toward the comb.
             // A comb pointing into the head would grow the strand inside the

@@ -47,6 +47,7 @@ use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
 use super::character::Character;
+use super::error::GroomError;
 pub use super::error::HairError;
 use super::frame_files::write_hair_frame;
 use super::given::{given_key, GivenHair};
@@ -193,9 +194,7 @@ impl HairSimulation {
                 .map_err(|e| HairError::Setup(e.to_string()))?;
                 groom_curves(&curves, hp, body, sections.fps)
             }
-            None if !sections.shot.groom_curves.is_empty() => Err(
-                "shot.groom_curves is the groom of the studio's character: the shot needs its body too (shot.usd_file)".to_string(),
-            ),
+            None if !sections.shot.groom_curves.is_empty() => Err(GroomError::CurvesWithoutBody),
             Some(body) => groom_body(sections.groom, hp, body),
             None => groom(
                 sections.groom,

@@ -141,9 +141,14 @@ pub fn render_vdb_with_figure_and_motion(
 
 /// The `.vdb` files of a cache folder whose frame number (`None` without
 /// one) `keep` accepts, sorted by frame, then path.
-pub fn vdb_files(dir: &Path, keep: impl Fn(Option<u32>) -> bool) -> Result<Vec<PathBuf>, String> {
-    let entries = std::fs::read_dir(dir)
-        .map_err(|e| format!("{}: cannot read the cache folder: {e}", dir.display()))?;
+pub fn vdb_files(
+    dir: &Path,
+    keep: impl Fn(Option<u32>) -> bool,
+) -> Result<Vec<PathBuf>, CacheDirError> {
+    let entries = std::fs::read_dir(dir).map_err(|e| CacheDirError {
+        dir: dir.to_path_buf(),
+        reason: e.to_string(),
+    })?;
     let mut files: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "vdb"))
@@ -151,6 +156,16 @@ pub fn vdb_files(dir: &Path, keep: impl Fn(Option<u32>) -> bool) -> Result<Vec<P
         .collect();
     files.sort_by_key(|p| (frame_of(p), p.clone()));
     Ok(files)
+}
+
+/// A cache folder that cannot be listed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{}: cannot read the cache folder: {reason}", .dir.display())]
+pub struct CacheDirError {
+    /// The folder.
+    pub dir: PathBuf,
+    /// The system's reason.
+    pub reason: String,
 }
 
 /// The frame number of `<name>.<frame>.vdb`, if the name has one.

@@ -20,7 +20,7 @@
 use glam::Vec3;
 
 use super::Scene;
-use crate::hair::{HairSections, HairSimulation};
+use crate::hair::{HairError, HairSections, HairSimulation};
 
 /// Samples of each strand segment tested against the box.
 const SAMPLES: usize = 4;
@@ -28,7 +28,7 @@ const SAMPLES: usize = 4;
 /// How much of the fuel source at the first frame the box can hold: `None`
 /// when it can hold some (or the source emits nothing, so no box would
 /// help), else the world bounds of the source.
-pub(super) fn fuel_outside_box(scene: &Scene) -> Result<Option<(Vec3, Vec3)>, String> {
+pub(super) fn fuel_outside_box(scene: &Scene) -> Result<Option<(Vec3, Vec3)>, HairError> {
     let f = &scene.fuel;
     if f.fuel <= 0.0 && f.temperature <= 0.0 && f.density <= 0.0 {
         return Ok(None);
@@ -41,9 +41,9 @@ pub(super) fn fuel_outside_box(scene: &Scene) -> Result<Option<(Vec3, Vec3)>, St
         hair: &hp,
         ..scene.hair_sections()
     };
-    let mut hair = HairSimulation::new(sections).map_err(|e| e.to_string())?;
+    let mut hair = HairSimulation::new(sections)?;
     let t = hair.frame_time(scene.output.frame_start);
-    let strands = &hair.advance_to(t).map_err(|e| e.to_string())?.strands;
+    let strands = &hair.advance_to(t)?.strands;
     let p = &scene.pyro;
     let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
     for s in strands {

@@ -286,7 +286,7 @@ impl Scene {
                             .into(),
                     ));
                 }
-                groom_body(&self.groom, &self.hair, &body).map_err(|e| err(None, e))?;
+                groom_body(&self.groom, &self.hair, &body).map_err(|e| err(None, e.to_string()))?;
                 let rest = body.frame_points(body.rest_frame());
                 let topo = body.topology();
                 let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
@@ -300,7 +300,7 @@ impl Scene {
             }
             None => {
                 let (_, w) = groom_checked(&self.groom, &self.hair, c.head_centre, c.head_radius)
-                    .map_err(|e| err(None, e))?;
+                    .map_err(|e| err(None, e.to_string()))?;
                 warnings = w;
                 (
                     character.pose(0.0).point(c.head_centre),
@@ -331,7 +331,9 @@ impl Scene {
         // The hair is near the box, but the box must hold some of its fuel.
         let outside = match crowd {
             true => None,
-            false => super::fuel_box::fuel_outside_box(self).map_err(|e| err(None, e))?,
+            false => {
+                super::fuel_box::fuel_outside_box(self).map_err(|e| err(None, e.to_string()))?
+            }
         };
         if let Some((lo, hi)) = outside {
             return Err(err(
