@@ -26,6 +26,7 @@
 //! ```
 
 pub mod curves;
+mod error;
 pub mod mesh;
 pub mod obj_sequence;
 pub mod parameters;
@@ -41,6 +42,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use glam::{Quat, Vec3};
 
 use crate::files::regular::RegularFileError;
+pub use error::{BodyError, ProbeError, UnreadableFile};
 use openusd::gf;
 use openusd::schemas::skel::SkinningResolver;
 
@@ -80,29 +82,6 @@ const POSE_TRIANGLES: usize = 64;
 /// refused instead. Its arguments are those of [`usd_stage::read`]; `Err`
 /// says why the stage cannot be read.
 pub type StageProbe = fn(&ShotParameters, f32, i64, i64) -> Result<(), ProbeError>;
-
-/// Why the [`StageProbe`] refused a stage.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ProbeError {
-    /// The check could not be started.
-    #[error("cannot start the stage check: {0}")]
-    Start(String),
-    /// Reading the stage took longer than the check allows.
-    #[error("cannot read the stage: reading it took over {0} s (a corrupt file?)")]
-    TimedOut(u64),
-    /// The check's own process could not be watched.
-    #[error("cannot check the stage: {0}")]
-    Check(String),
-    /// The reader crashed (a panic, an abort, or out of its memory).
-    #[error(
-        "cannot read the stage: the USD reader crashed on it (a corrupt file, or one over \
-         {memory_gib} GiB of memory)"
-    )]
-    Crashed {
-        /// The memory the check allows, in GiB.
-        memory_gib: u64,
-    },
-}
 
 static STAGE_PROBE: OnceLock<StageProbe> = OnceLock::new();
 
@@ -197,44 +176,6 @@ pub fn load_curves(
     })
 }
 
-/// Why a body cannot be read: always the user's input.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum BodyError {
-    /// Something about one prim of the stage.
-    #[error("shot.usd_file: {file}: {prim}: {message}")]
-    Stage {
-        /// The stage file.
-        file: String,
-        /// The prim path.
-        prim: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// A whole file (missing, unreadable, corrupt), or an OBJ of the sequence.
-    #[error("{key}: {file}: {message}")]
-    File {
-        /// The scene key naming the file.
-        key: &'static str,
-        /// The file.
-        file: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// The scene's `[shot]` keys do not fit together.
-    #[error("{0}")]
-    Setup(String),
-}
-
-impl BodyError {
-    pub(crate) fn file(file: &str, message: String) -> BodyError {
-        BodyError::File {
-            key: "shot.usd_file",
-            file: file.to_string(),
-            message,
-        }
-    }
-}
-
 /// Refuses a path that is not a regular file (a directory, a FIFO that
 /// would block the open, a device), saying what it is
 /// ([`crate::files::regular::check`]).
@@ -244,17 +185,6 @@ pub(crate) fn check_regular_file(path: &str) -> Result<(), UnreadableFile> {
         Err(e) => Err(UnreadableFile::NotRegular(e)),
         Ok(_) => Ok(()),
     }
-}
-
-/// Why an input file of the body cannot be read (the caller names it).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum UnreadableFile {
-    /// The system refused it.
-    #[error("cannot read: {0}")]
-    Io(String),
-    /// Not a regular file (a folder, a FIFO, a device; or nothing there).
-    #[error(transparent)]
-    NotRegular(RegularFileError),
 }
 
 /// Where a body came from, for the output USD stage.
