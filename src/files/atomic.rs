@@ -23,21 +23,14 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// A failed write: which file and why.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("cannot write {}: {reason}", .path.display())]
 pub struct WriteError {
     /// The final path that was not written.
     pub path: PathBuf,
     /// Why.
     pub reason: String,
 }
-
-impl fmt::Display for WriteError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "cannot write {}: {}", self.path.display(), self.reason)
-    }
-}
-
-impl std::error::Error for WriteError {}
 
 /// What a hook between the write and the rename may fail with (tests
 /// simulate a crash there; the cache writer sets the file's UUID).
