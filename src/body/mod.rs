@@ -26,6 +26,7 @@
 //! ```
 
 pub mod curves;
+mod error;
 pub mod mesh;
 pub mod obj_sequence;
 pub mod parameters;
@@ -39,13 +40,16 @@ pub mod usd_stage;
 use std::sync::{Arc, Mutex, OnceLock};
 
 use glam::{Quat, Vec3};
+
+use crate::files::regular::RegularFileError;
+pub use error::{BodyError, ProbeError, UnreadableFile};
 use openusd::gf;
 use openusd::schemas::skel::SkinningResolver;
 
 pub use parameters::{ShotParameters, UpAxis};
 pub use surface::{Closest, SweptSurface};
 
-use mesh::{Bvh, Topology, NONE};
+use mesh::{Bvh, MeshError, Topology, NONE};
 
 /// Most points a body mesh may have.
 pub const MAX_BODY_POINTS: usize = 2_000_000;
@@ -77,7 +81,7 @@ const POSE_TRIANGLES: usize = 64;
 /// the USD reader (a panic, or an allocation of petabytes that aborts) is
 /// refused instead. Its arguments are those of [`usd_stage::read`]; `Err`
 /// says why the stage cannot be read.
-pub type StageProbe = fn(&ShotParameters, f32, i64, i64) -> Result<(), String>;
+pub type StageProbe = fn(&ShotParameters, f32, i64, i64) -> Result<(), ProbeError>;
 
 static STAGE_PROBE: OnceLock<StageProbe> = OnceLock::new();
 
@@ -96,7 +100,8 @@ fn read_stage(
     last: i64,
 ) -> Result<BodyRead, BodyError> {
     if let Some(probe) = STAGE_PROBE.get() {
-        probe(shot, fps, first, last).map_err(|m| BodyError::file(&shot.usd_file, m))?;
+        probe(shot, fps, first, last)
+            .map_err(|e| BodyError::file(&shot.usd_file, e.to_string()))?;
     }
     guarded(&shot.usd_file, || usd_stage::read(shot, fps, first..=last))
 }
@@ -139,7 +144,8 @@ pub fn load_camera(
     last: i64,
 ) -> Result<usd_camera::ShotCamera, BodyError> {
     if let Some(probe) = STAGE_PROBE.get() {
-        probe(shot, fps, first, last).map_err(|m| BodyError::file(&shot.usd_file, m))?;
+        probe(shot, fps, first, last)
+            .map_err(|e| BodyError::file(&shot.usd_file, e.to_string()))?;
     }
     guarded(&shot.usd_file, || usd_camera::read(shot, fps, first..=last))
 }
@@ -162,58 +168,21 @@ pub fn load_curves(
         _ => &shot.hair_curves,
     };
     if let Some(probe) = STAGE_PROBE.get() {
-        probe(shot, fps, first, last).map_err(|m| BodyError::file(&shot.usd_file, m))?;
+        probe(shot, fps, first, last)
+            .map_err(|e| BodyError::file(&shot.usd_file, e.to_string()))?;
     }
     guarded(&shot.usd_file, || {
         usd_curves::read(shot, prim, key, fps, first..=last)
     })
 }
 
-/// Why a body cannot be read: always the user's input.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum BodyError {
-    /// Something about one prim of the stage.
-    #[error("shot.usd_file: {file}: {prim}: {message}")]
-    Stage {
-        /// The stage file.
-        file: String,
-        /// The prim path.
-        prim: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// A whole file (missing, unreadable, corrupt), or an OBJ of the sequence.
-    #[error("{key}: {file}: {message}")]
-    File {
-        /// The scene key naming the file.
-        key: &'static str,
-        /// The file.
-        file: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// The scene's `[shot]` keys do not fit together.
-    #[error("{0}")]
-    Setup(String),
-}
-
-impl BodyError {
-    pub(crate) fn file(file: &str, message: String) -> BodyError {
-        BodyError::File {
-            key: "shot.usd_file",
-            file: file.to_string(),
-            message,
-        }
-    }
-}
-
 /// Refuses a path that is not a regular file (a directory, a FIFO that
 /// would block the open, a device), saying what it is
 /// ([`crate::files::regular::check`]).
-pub(crate) fn check_regular_file(path: &str) -> Result<(), String> {
+pub(crate) fn check_regular_file(path: &str) -> Result<(), UnreadableFile> {
     match crate::files::regular::check(std::path::Path::new(path)) {
-        Err(crate::files::regular::RegularFileError::Io(e)) => Err(format!("cannot read: {e}")),
-        Err(e) => Err(e.to_string()),
+        Err(RegularFileError::Io(e)) => Err(UnreadableFile::Io(e)),
+        Err(e) => Err(UnreadableFile::NotRegular(e)),
         Ok(_) => Ok(()),
     }
 }
@@ -395,7 +364,7 @@ impl Body {
         for &f in &scalp_faces {
             scalp.extend(topology.triangles_of_face(f as usize).map(|k| k as u32));
         }
-        check_scalp(&topology, &scalp).map_err(setup)?;
+        check_scalp(&topology, &scalp).map_err(|e| setup(e.to_string()))?;
         // Finite but absurd points (a corrupt value of 1e30) overflow every
         // squared distance: refused for every frame the shot reads.
         for k in 0..deformer.frame_count() {
@@ -615,21 +584,24 @@ impl Body {
 
 /// The scalp must be a manifold patch on a body closed around it: every
 /// edge of a scalp triangle has exactly one triangle across it.
-fn check_scalp(topology: &Topology, scalp: &[u32]) -> Result<(), String> {
+fn check_scalp(topology: &Topology, scalp: &[u32]) -> Result<(), MeshError> {
     if scalp.is_empty() {
-        return Err("the scalp has no faces".into());
+        return Err(MeshError::NoScalpFaces);
     }
     for &k in scalp {
         if let Some(e) = topology.across[k as usize].iter().position(|&o| o == NONE) {
             let t = topology.triangles[k as usize];
             let face = topology.face_triangles.partition_point(|&f| f <= k) - 1;
-            return Err(format!(
-                "the mesh is open or non-manifold at the scalp: the edge between points {} and {} of \
-                 scalp face {face} has {} face across it; the collider needs a closed surface there",
-                t[e],
-                t[(e + 1) % 3],
-                if topology.non_manifold_edges > 0 { "no single" } else { "no" }
-            ));
+            return Err(MeshError::OpenScalp {
+                a: t[e],
+                b: t[(e + 1) % 3],
+                face,
+                across: if topology.non_manifold_edges > 0 {
+                    "no single"
+                } else {
+                    "no"
+                },
+            });
         }
     }
     Ok(())

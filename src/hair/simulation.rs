@@ -47,6 +47,7 @@ use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
 use super::character::Character;
+use super::error::GroomError;
 pub use super::error::HairError;
 use super::frame_files::write_hair_frame;
 use super::given::{given_key, GivenHair};
@@ -90,9 +91,9 @@ pub const HEAD_MESH_CELLS: u32 = 64;
 /// grid instead of the head sphere.
 pub fn character_of(sections: &HairSections) -> Result<Character, HairError> {
     let character = Character::new(sections.character)
-        .map_err(HairError::Setup)?
+        .map_err(HairError::setup)?
         .with_placement(sections.placement);
-    if let Some(body) = super::character::body_of(sections).map_err(HairError::Setup)? {
+    if let Some(body) = super::character::body_of(sections).map_err(HairError::setup)? {
         if sections.groom.scalp == Scalp::Mesh {
             return Err(HairError::Setup(
                 "groom.scalp = \"mesh\" and a [shot] body both give the head: the hair grows on the body's scalp (shot.scalp_subset); leave groom.scalp at \"sphere\"".into(),
@@ -106,7 +107,7 @@ pub fn character_of(sections: &HairSections) -> Result<Character, HairError> {
         return Ok(character);
     }
     let bad = |e: String| HairError::Setup(format!("groom.mesh: {e}"));
-    let obj = ObjData::load(Path::new(&g.mesh)).map_err(bad)?;
+    let obj = ObjData::load(Path::new(&g.mesh)).map_err(|e| bad(e.to_string()))?;
     let sdf = MeshSdf::build(&obj.vertices, &obj.triangles, HEAD_MESH_CELLS)
         .map_err(|e| bad(format!("{}: {e}", g.mesh)))?;
     Ok(character.with_head_mesh(Arc::new(sdf)))
@@ -193,9 +194,7 @@ impl HairSimulation {
                 .map_err(|e| HairError::Setup(e.to_string()))?;
                 groom_curves(&curves, hp, body, sections.fps)
             }
-            None if !sections.shot.groom_curves.is_empty() => Err(
-                "shot.groom_curves is the groom of the studio's character: the shot needs its body too (shot.usd_file)".to_string(),
-            ),
+            None if !sections.shot.groom_curves.is_empty() => Err(GroomError::CurvesWithoutBody),
             Some(body) => groom_body(sections.groom, hp, body),
             None => groom(
                 sections.groom,
@@ -204,7 +203,7 @@ impl HairSimulation {
                 sections.character.head_radius,
             ),
         }
-        .map_err(HairError::Setup)?;
+        .map_err(HairError::setup)?;
         let fps = sections.fps as f64;
         let substeps = substeps_per_frame(hp);
         let h = 1.0 / (fps * substeps as f64);
