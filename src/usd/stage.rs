@@ -13,6 +13,7 @@
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
+use rayon::prelude::*;
 
 use super::prims::{camera_matrix, character_prims, transform_op, Transform};
 use super::usda::{Layer, Value};
@@ -92,20 +93,29 @@ pub fn write_stage(dir: &Path, scene: &Scene) -> Result<StageReport, UsdError> {
 
     // The strands: per-frame layers (value clips) keep the top layer small.
     let widths = strand_widths(dir, name, first, scene)?;
-    let mut counts: Option<Vec<i64>> = None;
+    let counts: Vec<i64> = widths.iter().map(|w| w.len() as i64).collect();
+    let vertices = counts.iter().sum::<i64>() as usize;
+    // Each frame's clip is read, made and written on its own, frames in
+    // parallel (reading the hair files and syncing the clips is most of the
+    // stage's time); the first failure in frame order is the one reported.
+    let written: Vec<Result<u64, UsdError>> = frames
+        .par_iter()
+        .map(|&f| {
+            let s = hair_sample(dir, name, f, &widths)?;
+            if s.points.len() != vertices {
+                return Err(UsdError::Input(format!(
+                    "{}: the strands changed their vertex count from frame {first}",
+                    obj_path(dir, name, f).display()
+                )));
+            }
+            let text = hair_clip(f, &s);
+            write_bytes(&clips.join(format!("{name}_hair.{f:04}.usda")), &text)?;
+            Ok(text.len() as u64)
+        })
+        .collect();
     let mut clip_bytes = 0;
-    for &f in &frames {
-        let s = hair_sample(dir, name, f, &widths)?;
-        let c = &counts.get_or_insert_with(|| widths.iter().map(|w| w.len() as i64).collect());
-        if s.points.len() != c.iter().sum::<i64>() as usize {
-            return Err(UsdError::Input(format!(
-                "{}: the strands changed their vertex count from frame {first}",
-                obj_path(dir, name, f).display()
-            )));
-        }
-        let text = hair_clip(f, &s);
-        clip_bytes += text.len() as u64;
-        write_bytes(&clips.join(format!("{name}_hair.{f:04}.usda")), &text)?;
+    for bytes in written {
+        clip_bytes += bytes?;
     }
     let manifest = hair_manifest();
     clip_bytes += manifest.len() as u64;
@@ -126,7 +136,7 @@ pub fn write_stage(dir: &Path, scene: &Scene) -> Result<StageReport, UsdError> {
         scene,
         (first, last),
         &fire_frames,
-        &counts.unwrap_or_default(),
+        &counts,
         &widths.concat(),
         (&characters, head.as_ref()),
         &frames,
@@ -137,7 +147,7 @@ pub fn write_stage(dir: &Path, scene: &Scene) -> Result<StageReport, UsdError> {
         stage,
         frames: frames.len() as u32,
         fire_frames: fire_frames
-            .iter()
+            .par_iter()
             .filter(|f| crate::io::vdb::holds_fire(&dir.join(o.frame_file(**f))))
             .count() as u32,
         stage_bytes: top.len() as u64,
