@@ -256,13 +256,35 @@ pub fn decode_crowd(bytes: &[u8]) -> Result<Vec<HairCheckpoint>, DecodeError> {
     Ok(out)
 }
 
-fn put_field<T: GridValue>(o: &mut Out, f: &Field<T>, put: fn(&mut Out, T)) {
-    put(o, f.background);
-    for t in f.tiles() {
-        for &v in t.iter() {
-            put(o, v);
-        }
+/// Appends `values`, `SIZE` bytes each as `bytes` lays them out: one resize
+/// and a tight loop, not a push per number (a frame's state is about a
+/// million numbers, encoded on the fire's path every checkpoint).
+fn put_values<T: Copy, const SIZE: usize>(o: &mut Out, values: &[T], bytes: fn(T) -> [u8; SIZE]) {
+    let start = o.0.len();
+    o.0.resize(start + values.len() * SIZE, 0);
+    for (dst, &v) in o.0[start..].chunks_exact_mut(SIZE).zip(values) {
+        dst.copy_from_slice(&bytes(v));
     }
+}
+
+fn put_field<T: GridValue, const SIZE: usize>(
+    o: &mut Out,
+    f: &Field<T>,
+    bytes: fn(T) -> [u8; SIZE],
+) {
+    put_values(o, &[f.background], bytes);
+    for t in f.tiles() {
+        put_values(o, &t[..], bytes);
+    }
+}
+
+/// A `Vec3` as [`put_vec3`] writes it: x, y, z, little-endian.
+fn vec3_bytes(v: Vec3) -> [u8; 12] {
+    let mut b = [0; 12];
+    for (d, c) in b.chunks_exact_mut(4).zip(v.to_array()) {
+        d.copy_from_slice(&c.to_le_bytes());
+    }
+    b
 }
 
 fn get_field<'a, T: GridValue>(
@@ -309,9 +331,9 @@ pub fn encode_pyro(s: &PyroState) -> Vec<u8> {
             o.u64(w);
         }
     }
-    put_field(&mut o, &s.vel, put_vec3);
+    put_field(&mut o, &s.vel, vec3_bytes);
     for f in s.scalars() {
-        put_field(&mut o, f, Out::f32);
+        put_field(&mut o, f, f32::to_le_bytes);
     }
     o.0
 }
