@@ -386,3 +386,58 @@ fn a_tracking_camera_is_sampled_where_the_renders_put_it() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A dolly (`render.camera_dolly`) is time-sampled on the stage where the
+/// renders put the camera, and moves it along its view.
+#[test]
+fn a_dolly_is_sampled_where_the_renders_put_it() {
+    use firehair::render::shot_camera::FrameCameras;
+    let dir = temp("dolly");
+    let d = dir.to_str().unwrap();
+    let dolly =
+        "render.camera_dolly={ interpolation = \"linear\", points = [[0.0, 1.0], [1.0, 0.5]] }";
+    let mut args = vec!["simulate", "-q", "-o", d, "--frames", "1-6", "--set", dolly];
+    args.extend(COARSE);
+    let out = firehair(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stage = dir.join("firehair.usda");
+    let text = run_source(
+        &dir.join("read_camera"),
+        "import sys\nfrom pxr import Usd, UsdGeom\n\
+         s = Usd.Stage.Open(sys.argv[1])\n\
+         c = UsdGeom.Xformable(s.GetPrimAtPath('/Shot/Camera'))\n\
+         for f in range(1, 7):\n    print(*c.ComputeLocalToWorldTransform(f).ExtractTranslation())\n",
+        &[stage.to_str().unwrap()],
+    );
+    let scene = firehair::scene::Scene::load(&dir.join("firehair.scene.toml")).unwrap();
+    let o = &scene.output;
+    let cams = FrameCameras::still().dollied(&scene.render, o.frame_start, o.frame_end);
+    let staged: Vec<glam::Vec3> = text
+        .lines()
+        .map(|l| {
+            let v: Vec<f32> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            glam::Vec3::new(v[0], v[1], v[2])
+        })
+        .collect();
+    assert_eq!(staged.len(), 6, "{text}");
+    for (k, p) in staged.iter().enumerate() {
+        let want = cams.params_at(&scene.render, k as u32 + 1).camera_position;
+        assert!(
+            p.distance(want) < 1e-4,
+            "frame {}: stage {p}, renders {want}",
+            k + 1
+        );
+    }
+    // Halfway to its look-at point by the last frame.
+    let r = &scene.render;
+    let (first, last) = (
+        staged[0].distance(r.camera_look_at),
+        staged[5].distance(r.camera_look_at),
+    );
+    assert!((last / first - 0.5).abs() < 1e-3, "{first} -> {last}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

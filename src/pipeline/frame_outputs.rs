@@ -46,6 +46,7 @@ pub fn render_cameras(scene: &Scene) -> Result<FrameCameras, PipelineError> {
             scene.character.head_centre,
             o.frame_start..=o.frame_end + 1,
         )
+        .map(|c| c.dollied(&scene.render, o.frame_start, o.frame_end))
         .map_err(|e| HairError::Setup(e.to_string()).into())
 }
 

@@ -50,6 +50,11 @@ parameters! {
         /// tracking shot that keeps the head where it was at the start frame (its x and z followed,
         /// not its bob; a crowd's mean head). It moves the shot's camera too.
         camera_follow: f32 = 0.0, "", 0.0 => 1.0;
+        /// A dolly: the camera's distance to its look-at point over the shot, as a fraction of
+        /// its own (below 1 moves in, above 1 pulls back), over u from 0 at `output.frame_start`
+        /// to 1 at `output.frame_end`. The look-at point, the up direction and the field of view
+        /// stay; it moves a tracking or the shot's camera too. The USD stage's camera follows it.
+        camera_dolly: Ramp = Ramp::constant(1.0), "", 0.05 => 20.0;
         /// Primary ray step, in voxels.
         step: f32 = 0.5, "voxels", 0.05 => 8.0;
         /// Step of the rays toward the light that precompute smoke shadows, in voxels.

@@ -31,6 +31,7 @@ use super::{MotionParameters, RenderError, RenderParameters};
 use crate::body::usd_camera::ShotCamera;
 use crate::body::{load_camera, BodyError, ShotParameters};
 use crate::hair::CharacterAtFrames;
+use crate::params::ramp::Ramp;
 
 /// The camera's move of a tracking shot from frame `first` on: offset `k`
 /// is frame `first + k`'s.
@@ -40,11 +41,40 @@ struct Follow {
     offsets: Vec<Vec3>,
 }
 
+/// A dolly (`render.camera_dolly`) over frames `first..=last`.
+#[derive(Debug, Clone, PartialEq)]
+struct Dolly {
+    first: u32,
+    last: u32,
+    ramp: Ramp,
+}
+
 /// The renders' camera at every frame.
 #[derive(Debug, Clone, Default)]
 pub struct FrameCameras {
     shot: Option<Arc<ShotCamera>>,
     follow: Option<Arc<Follow>>,
+    dolly: Option<Arc<Dolly>>,
+}
+
+/// The dolly `ramp` (`render.camera_dolly`) at `frame` of a shot of frames
+/// `first..=last`: the fraction of its distance to the look-at point the
+/// camera keeps.
+pub fn dolly_at(ramp: &Ramp, first: u32, last: u32, frame: u32) -> f32 {
+    let u = match last > first {
+        true => frame.saturating_sub(first) as f32 / (last - first) as f32,
+        false => 0.0,
+    };
+    ramp.eval(u.clamp(0.0, 1.0))
+}
+
+/// The camera at `position` moved toward (or away from) `look_at` to
+/// `dolly` of its distance (`position` itself, to the bit, at 1).
+pub fn dollied(position: Vec3, look_at: Vec3, dolly: f32) -> Vec3 {
+    match dolly == 1.0 {
+        true => position,
+        false => look_at + (position - look_at) * dolly,
+    }
 }
 
 /// How far a tracking camera moves at each of `frames`: `follow` times the
@@ -77,6 +107,7 @@ impl FrameCameras {
         Self {
             shot: None,
             follow: None,
+            dolly: None,
         }
     }
 
@@ -126,7 +157,22 @@ impl FrameCameras {
         Ok(Self {
             shot: Some(Arc::new(camera)),
             follow: None,
+            dolly: None,
         })
+    }
+
+    /// `self` with `params.camera_dolly` over frames `first..=last` (none
+    /// when the ramp holds the camera where it is).
+    pub fn dollied(mut self, params: &RenderParameters, first: u32, last: u32) -> Self {
+        let still = params.camera_dolly == Ramp::constant(1.0);
+        self.dolly = (!still).then(|| {
+            Arc::new(Dolly {
+                first,
+                last,
+                ramp: params.camera_dolly.clone(),
+            })
+        });
+        self
     }
 
     /// Whether the camera is the shot's.
@@ -154,6 +200,10 @@ impl FrameCameras {
             p.camera_position += f.offsets[k];
             p.camera_look_at += f.offsets[k];
         }
+        if let Some(d) = &self.dolly {
+            let k = dolly_at(&d.ramp, d.first, d.last, frame);
+            p.camera_position = dollied(p.camera_position, p.camera_look_at, k);
+        }
         p
     }
 
@@ -166,7 +216,7 @@ impl FrameCameras {
         fps: f32,
     ) -> Result<MotionParameters, RenderError> {
         let motion = MotionParameters::at_fps(fps)?;
-        if self.shot.is_none() && self.follow.is_none() {
+        if self.shot.is_none() && self.follow.is_none() && self.dolly.is_none() {
             return Ok(motion);
         }
         let next = Camera::new(&self.params_at(base, frame + 1))?;
@@ -178,6 +228,37 @@ impl FrameCameras {
 mod tests {
     use super::*;
     use crate::hair::{CharacterParameters, GroomParameters, HairParameters, HairSections};
+
+    #[test]
+    fn a_dolly_moves_the_camera_along_its_view_by_the_ramp() {
+        use crate::params::ramp::Interpolation;
+        let p = RenderParameters {
+            camera_position: Vec3::new(0.0, 1.8, 2.0),
+            camera_look_at: Vec3::new(0.0, 1.8, 0.0),
+            // Held at 1 to frame 11 (u = 0.25 of 1..=41), in to 0.8 by frame 21 (u = 0.5).
+            camera_dolly: Ramp::new(
+                Interpolation::Linear,
+                vec![(0.0, 1.0), (0.25, 1.0), (0.5, 0.8), (1.0, 0.8)],
+            ),
+            ..Default::default()
+        };
+        let cams = FrameCameras::still().dollied(&p, 1, 41);
+        let at = |f: u32| cams.params_at(&p, f);
+        assert_eq!(at(1), p);
+        assert_eq!(at(11).camera_position, p.camera_position);
+        let z = |f: u32| at(f).camera_position.z;
+        assert!((z(16) - 1.8).abs() < 1e-5, "{}", z(16));
+        assert!((z(21) - 1.6).abs() < 1e-5 && (z(41) - 1.6).abs() < 1e-5);
+        // Only the position moves, along the view.
+        assert_eq!(at(30).camera_look_at, p.camera_look_at);
+        assert_eq!(at(30).camera_position.x, 0.0);
+        assert_eq!(at(30).camera_position.y, 1.8);
+        // A moving camera gives the motion vectors the next frame's camera.
+        assert!(cams.motion_at(&p, 16, 24.0).is_ok());
+        // The constant 1 is no dolly at all.
+        let still = FrameCameras::still().dollied(&RenderParameters::default(), 1, 41);
+        assert!(still.dolly.is_none());
+    }
 
     #[test]
     fn a_tracking_camera_keeps_a_walking_head_in_its_place() {
