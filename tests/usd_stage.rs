@@ -325,6 +325,44 @@ fn frames_with_fire_are_frames_whose_cache_burns() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The stage's camera position at frames 1–6 as usd-core computes it (and
+/// what it printed).
+fn staged_camera(dir: &Path, stage: &Path) -> (Vec<glam::Vec3>, String) {
+    let text = run_source(
+        &dir.join("read_camera"),
+        "import sys\nfrom pxr import Usd, UsdGeom\n\
+         s = Usd.Stage.Open(sys.argv[1])\n\
+         c = UsdGeom.Xformable(s.GetPrimAtPath('/Shot/Camera'))\n\
+         for f in range(1, 7):\n    print(*c.ComputeLocalToWorldTransform(f).ExtractTranslation())\n",
+        &[stage.to_str().unwrap()],
+    );
+    let staged: Vec<glam::Vec3> = text
+        .lines()
+        .map(|l| {
+            let v: Vec<f32> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            glam::Vec3::new(v[0], v[1], v[2])
+        })
+        .collect();
+    assert_eq!(staged.len(), 6, "{text}");
+    (staged, text)
+}
+
+/// Each of `staged` (frames 1, 2, …) is where the renders put the camera.
+fn assert_at_the_renders_camera(
+    staged: &[glam::Vec3],
+    cams: &firehair::render::shot_camera::FrameCameras,
+    render: &firehair::render::RenderParameters,
+) {
+    for (k, p) in staged.iter().enumerate() {
+        let want = cams.params_at(render, k as u32 + 1).camera_position;
+        assert!(
+            p.distance(want) < 1e-4,
+            "frame {}: stage {p}, renders {want}",
+            k + 1
+        );
+    }
+}
+
 /// A tracking camera (`render.camera_follow`) is time-sampled on the stage
 /// where the renders put it at every frame.
 #[test]
@@ -344,14 +382,7 @@ fn a_tracking_camera_is_sampled_where_the_renders_put_it() {
         String::from_utf8_lossy(&out.stderr)
     );
     let stage = dir.join("stiff_short_walk.usda");
-    let text = run_source(
-        &dir.join("read_camera"),
-        "import sys\nfrom pxr import Usd, UsdGeom\n\
-         s = Usd.Stage.Open(sys.argv[1])\n\
-         c = UsdGeom.Xformable(s.GetPrimAtPath('/Shot/Camera'))\n\
-         for f in range(1, 7):\n    print(*c.ComputeLocalToWorldTransform(f).ExtractTranslation())\n",
-        &[stage.to_str().unwrap()],
-    );
+    let (staged, text) = staged_camera(&dir, &stage);
     let scene = firehair::scene::Scene::load(&scene_file).unwrap();
     assert_eq!(scene.render.camera_follow, 1.0);
     let o = &scene.output;
@@ -363,22 +394,7 @@ fn a_tracking_camera_is_sampled_where_the_renders_put_it() {
             o.frame_start..=o.frame_end + 1,
         )
         .unwrap();
-    let staged: Vec<glam::Vec3> = text
-        .lines()
-        .map(|l| {
-            let v: Vec<f32> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
-            glam::Vec3::new(v[0], v[1], v[2])
-        })
-        .collect();
-    assert_eq!(staged.len(), 6, "{text}");
-    for (k, p) in staged.iter().enumerate() {
-        let want = cams.params_at(&scene.render, k as u32 + 1).camera_position;
-        assert!(
-            p.distance(want) < 1e-4,
-            "frame {}: stage {p}, renders {want}",
-            k + 1
-        );
-    }
+    assert_at_the_renders_camera(&staged, &cams, &scene.render);
     // The walk moved it (0.8 m/s for 5 frames at 24 fps).
     assert!(
         (staged[5].z - staged[0].z - 0.8 * 5.0 / 24.0).abs() < 0.02,
@@ -405,33 +421,11 @@ fn a_dolly_is_sampled_where_the_renders_put_it() {
         String::from_utf8_lossy(&out.stderr)
     );
     let stage = dir.join("firehair.usda");
-    let text = run_source(
-        &dir.join("read_camera"),
-        "import sys\nfrom pxr import Usd, UsdGeom\n\
-         s = Usd.Stage.Open(sys.argv[1])\n\
-         c = UsdGeom.Xformable(s.GetPrimAtPath('/Shot/Camera'))\n\
-         for f in range(1, 7):\n    print(*c.ComputeLocalToWorldTransform(f).ExtractTranslation())\n",
-        &[stage.to_str().unwrap()],
-    );
+    let (staged, _) = staged_camera(&dir, &stage);
     let scene = firehair::scene::Scene::load(&dir.join("firehair.scene.toml")).unwrap();
     let o = &scene.output;
     let cams = FrameCameras::still().dollied(&scene.render, o.frame_start, o.frame_end);
-    let staged: Vec<glam::Vec3> = text
-        .lines()
-        .map(|l| {
-            let v: Vec<f32> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
-            glam::Vec3::new(v[0], v[1], v[2])
-        })
-        .collect();
-    assert_eq!(staged.len(), 6, "{text}");
-    for (k, p) in staged.iter().enumerate() {
-        let want = cams.params_at(&scene.render, k as u32 + 1).camera_position;
-        assert!(
-            p.distance(want) < 1e-4,
-            "frame {}: stage {p}, renders {want}",
-            k + 1
-        );
-    }
+    assert_at_the_renders_camera(&staged, &cams, &scene.render);
     // Halfway to its look-at point by the last frame.
     let r = &scene.render;
     let (first, last) = (
