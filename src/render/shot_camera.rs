@@ -60,7 +60,7 @@ pub struct FrameCameras {
 /// The dolly `ramp` (`render.camera_dolly`) at `frame` of a shot of frames
 /// `first..=last`: the fraction of its distance to the look-at point the
 /// camera keeps.
-pub fn dolly_at(ramp: &Ramp, first: u32, last: u32, frame: u32) -> f32 {
+fn dolly_at(ramp: &Ramp, first: u32, last: u32, frame: u32) -> f32 {
     let u = match last > first {
         true => frame.saturating_sub(first) as f32 / (last - first) as f32,
         false => 0.0,
@@ -70,7 +70,7 @@ pub fn dolly_at(ramp: &Ramp, first: u32, last: u32, frame: u32) -> f32 {
 
 /// The camera at `position` moved toward (or away from) `look_at` to
 /// `dolly` of its distance (`position` itself, to the bit, at 1).
-pub fn dollied(position: Vec3, look_at: Vec3, dolly: f32) -> Vec3 {
+fn dollied(position: Vec3, look_at: Vec3, dolly: f32) -> Vec3 {
     match dolly == 1.0 {
         true => position,
         false => look_at + (position - look_at) * dolly,
@@ -175,6 +175,12 @@ impl FrameCameras {
         self
     }
 
+    /// Whether the camera moves from frame to frame (the shot's, a
+    /// tracking one or a dolly).
+    pub fn moves(&self) -> bool {
+        self.shot.is_some() || self.follow.is_some() || self.dolly.is_some()
+    }
+
     /// Whether the camera is the shot's.
     pub fn is_shot(&self) -> bool {
         self.shot.is_some()
@@ -216,7 +222,7 @@ impl FrameCameras {
         fps: f32,
     ) -> Result<MotionParameters, RenderError> {
         let motion = MotionParameters::at_fps(fps)?;
-        if self.shot.is_none() && self.follow.is_none() && self.dolly.is_none() {
+        if !self.moves() {
             return Ok(motion);
         }
         let next = Camera::new(&self.params_at(base, frame + 1))?;

@@ -23,9 +23,8 @@ use crate::hair::crowd::characters_at_frames;
 use crate::hair::frame_files::{obj_path, read_sidecar, read_strands};
 use crate::hair::CharacterAtFrames;
 use crate::io::output::{CacheGrid, OutputParameters};
-use crate::params::ramp::Ramp;
 use crate::render::character::head_mesh_file;
-use crate::render::shot_camera::{dollied, dolly_at, follow_offsets};
+use crate::render::shot_camera::{follow_offsets, FrameCameras};
 use crate::scene::Scene;
 
 /// The root prim (the stage's default prim).
@@ -396,36 +395,38 @@ fn camera_prim(l: &mut Layer, scene: &Scene, characters: &[CharacterAtFrames], f
         &Value::Float(vertical * r.width as f32 / r.height.max(1) as f32),
     );
     l.attribute("float2", "clippingRange", &Value::Float2([0.01, 1000.0]));
-    // Moved by `offset` (a tracking camera), at `dolly` of its distance.
-    let cam = |offset: Vec3, dolly: f32| {
-        let look_at = r.camera_look_at + offset;
-        let position = dollied(r.camera_position + offset, look_at, dolly);
-        camera_matrix(position, look_at, r.camera_up)
+    // A tracking camera (`render.camera_follow`) or a dolly
+    // (`render.camera_dolly`): sampled where the renders put it, by the
+    // renders' own cameras.
+    let start = o.frame_start;
+    let end = frames.last().map_or(start, |&f| f.max(start));
+    let follow = match r.camera_follow > 0.0 {
+        true => follow_offsets(
+            characters,
+            scene.character.head_centre,
+            r.camera_follow,
+            start..=end,
+        ),
+        false => Vec::new(),
     };
-    let moving = r.camera_follow > 0.0 || r.camera_dolly != Ramp::constant(1.0);
-    match (moving, frames.last()) {
-        // A tracking camera (`render.camera_follow`) or a dolly
-        // (`render.camera_dolly`): sampled where the renders put it.
-        (true, Some(&end)) => {
-            let start = o.frame_start;
-            let moves = match r.camera_follow > 0.0 {
-                true => follow_offsets(
-                    characters,
-                    scene.character.head_centre,
-                    r.camera_follow,
-                    start..=end.max(start),
-                ),
-                false => vec![Vec3::ZERO],
-            };
-            let at = |f: u32| moves[(f.saturating_sub(start) as usize).min(moves.len() - 1)];
-            let dolly = |f: u32| dolly_at(&r.camera_dolly, start, o.frame_end, f);
-            let samples: Vec<(f64, Value)> = frames
-                .iter()
-                .map(|&f| (f as f64, Value::Matrix(cam(at(f), dolly(f)))))
-                .collect();
+    let cameras = FrameCameras::still()
+        .following(start, follow)
+        .dollied(r, start, o.frame_end);
+    let matrix = |f: u32| {
+        let p = cameras.params_at(r, f);
+        Value::Matrix(camera_matrix(
+            p.camera_position,
+            p.camera_look_at,
+            p.camera_up,
+        ))
+    };
+    match cameras.moves() && !frames.is_empty() {
+        true => {
+            let samples: Vec<(f64, Value)> =
+                frames.iter().map(|&f| (f as f64, matrix(f))).collect();
             transform_op(l, Transform::Samples(&samples));
         }
-        _ => transform_op(l, Transform::Constant(Value::Matrix(cam(Vec3::ZERO, 1.0)))),
+        false => transform_op(l, Transform::Constant(matrix(start))),
     }
     l.close();
 }
