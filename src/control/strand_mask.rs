@@ -30,7 +30,7 @@
 //! use firehair::control::ControlParameters;
 //! use firehair::grid::Transform;
 //! use firehair::tools::tile_bins::TileBins;
-//! use glam::{IVec3, Vec2, Vec3, Vec4};
+//! use glam::{IVec3, Vec3};
 //! let p = ControlParameters { tube_shape: firehair::params::ramp::Ramp::constant(1.0), ..Default::default() };
 //! let strands = vec![vec![Vec3::ZERO, Vec3::Y * 0.3]];
 //! let (topo, m) = strand_mask(&strands, &p, Transform::new(0.01, Vec3::ZERO), &mut TileBins::new());
@@ -78,9 +78,7 @@ impl TubeSegment {
         let r = self.ra + (self.rb - self.ra) * t;
         p.distance(self.a + ab * t) / r.max(1e-9)
     }
-}
 
-impl TubeSegment {
     /// [`Self::scaled_distance`] of the eight points `(x, y, z[k])` (the
     /// voxels of a tile row along z, as two lanes of four), the same bits
     /// lane by lane: each lane does the scalar operations in their order.
@@ -183,11 +181,15 @@ pub fn strand_mask<S: AsRef<[Vec3]>>(
             // Each segment visits only the voxels of its reach box: beyond it
             // its scaled distance is over `outer`, where the mask is 1 anyway.
             let mut nearest = [f32::INFINITY; TILE_VOXELS];
-            // World coordinates of the tile's voxel planes (index_to_world).
-            let axis = |a: usize| -> [f32; 8] {
-                std::array::from_fn(|k| transform.origin[a] + (origin[a] + k as i32) as f32 * dx)
-            };
-            let (xs, ys, z) = (axis(0), axis(1), axis(2));
+            // World coordinates of the tile's voxel planes: voxel
+            // (k, k, k) of the tile's centre, axis by axis.
+            let planes: [Vec3; 8] =
+                std::array::from_fn(|k| transform.index_to_world(origin + IVec3::splat(k as i32)));
+            let (xs, ys, z) = (
+                planes.map(|p| p.x),
+                planes.map(|p| p.y),
+                planes.map(|p| p.z),
+            );
             let zs = [Vec4::from_slice(&z[..4]), Vec4::from_slice(&z[4..])];
             for &i in bins.items(b) {
                 let seg = &segments[i as usize];

@@ -5,7 +5,8 @@
 //!
 //! A counting sort: a parallel pass finds each item's tiles, a serial one
 //! records the (tile, item) pairs in item order, bins are ordered by tile
-//! coordinate, and items land in each bin in ascending order. Owns its scratch memory, so rebuilding every step reuses it.
+//! coordinate, and items land in each bin in ascending order. Owns its
+//! scratch memory, so rebuilding every step reuses it.
 //!
 //! ```
 //! use firehair::tools::tile_bins::TileBins;
