@@ -278,7 +278,7 @@ fn put_field<T: GridValue, const SIZE: usize>(
     }
 }
 
-/// A `Vec3` as [`put_vec3`] writes it: x, y, z, little-endian.
+/// A `Vec3` as a checkpoint holds it: x, y, z, little-endian.
 fn vec3_bytes(v: Vec3) -> [u8; 12] {
     let mut b = [0; 12];
     for (d, c) in b.chunks_exact_mut(4).zip(v.to_array()) {
@@ -302,9 +302,7 @@ fn get_field<'a, T: GridValue>(
 }
 
 fn put_vec3(o: &mut Out, v: Vec3) {
-    o.f32(v.x);
-    o.f32(v.y);
-    o.f32(v.z);
+    o.0.extend_from_slice(&vec3_bytes(v));
 }
 
 fn get_vec3(i: &mut In) -> Result<Vec3, DecodeError> {

@@ -1,17 +1,17 @@
 //! Curl noise for a run of nearby points with its three potentials side by
-//! side: lane k of every `[f32; 4]` is potential component ψₖ (lane 3 idles).
+//! side: lane k of every `Vec4` is potential component ψₖ (lane 3 idles).
 //!
 //! Why in lanes (glam's `Vec4`, four `f32` in one SSE register on x86-64):
-//! the control field evaluates the curl at every point of its
-//! cloud (about 1,500 points a strand, three gradient noises each), the pyro
-//! turbulence at every voxel, the procedural look at every sample. One
-//! potential is about 200 dependent scalar operations; the three are the
-//! same operations on different numbers, so they run as packed
-//! instructions, three potentials for the price of one (left to itself the
-//! compiler kept the scalar form's lane loops scalar). Each lane performs exactly the scalar operations of
-//! [`super::perlin_with_gradient`], in its order and without fused
-//! multiply-adds, so the result is the same bits as [`super::curl`] (tested
-//! below on walks that stay in a cell, cross cells and jump).
+//! the control field evaluates the curl at every point of its cloud (about
+//! 1,500 points a strand, three gradient noises each), the pyro turbulence
+//! at every voxel, the procedural look at every sample. One potential is
+//! about 200 dependent scalar operations; the three are the same operations
+//! on different numbers, so they run as packed instructions, three
+//! potentials for the price of one (left to itself the compiler kept plain
+//! `[f32; 4]` lane loops scalar). Each lane performs exactly the scalar
+//! operations of [`super::perlin_with_gradient`], in its order and without
+//! fused multiply-adds, so the result is the same bits as [`super::curl`]
+//! (tested below on walks that stay in a cell, cross cells and jump).
 //!
 //! Each potential keeps the corner gradients of the last lattice cell it
 //! was asked about, stored lane-wise: consecutive points mostly fall in the
