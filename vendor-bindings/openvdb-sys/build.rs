@@ -6,6 +6,7 @@ fn main() {
     println!("cargo:rerun-if-changed=shim/firehair_vdb.cpp");
     println!("cargo:rerun-if-changed=shim/layout_check.hpp");
     println!("cargo:rerun-if-changed=shim/archive_writer.hpp");
+    println!("cargo:rerun-if-changed=shim/window_buf.hpp");
     println!("cargo:rerun-if-changed=include/firehair_vdb.h");
     cc::Build::new()
         .cpp(true)

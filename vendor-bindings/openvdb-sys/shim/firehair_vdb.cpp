@@ -7,7 +7,7 @@
 // before its destructor runs (release_trees), and reading splits active
 // tiles on the calling thread, so no std::bad_alloc is thrown where it
 // cannot be caught (a destructor, a TBB worker). Files are checked before
-// OpenVDB reads them (layout_check.hpp); files are written by the checked
+// OpenVDB reads them (layout_check.hpp, reading through window_buf.hpp); files are written by the checked
 // writer (archive_writer.hpp).
 
 #include "firehair_vdb.h"
@@ -28,6 +28,7 @@
 #include <mutex>
 #include <set>
 #include <string>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <vector>
 
@@ -198,6 +199,8 @@ void prepare_leaves(FhVdbGrid &h, int type) {
 std::string os_error(int e) { return std::string(std::strerror(e)) + " (os error " + std::to_string(e) + ")"; }
 
 #include "archive_writer.hpp"
+
+#include "window_buf.hpp"
 
 #include "layout_check.hpp"
 

@@ -34,8 +34,8 @@ struct LayoutCheck : openvdb::io::Archive {
     uint64_t max_file_bytes = UINT64_MAX;
 
     void check(const std::string &path) {
-        std::ifstream is(path, std::ios_base::in | std::ios_base::binary);
-        if (!is) fail("cannot open the file: " + os_error(errno));
+        WindowBuf buf(path); // seeks within its window cost no system call
+        std::istream is(&buf);
         is.seekg(0, std::ios_base::end);
         size_ = static_cast<int64_t>(is.tellg());
         end_ = size_;
