@@ -132,6 +132,31 @@ fn an_injected_full_disk_stops_the_run_naming_the_cache_file() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The hair files and the cache of a frame are written at once: a failed
+/// hair file removes the frame's cache, written meanwhile.
+#[test]
+fn a_failed_hair_write_stops_the_run_and_takes_the_frames_cache_with_it() {
+    let dir = scratch("inject-hair");
+    let out = Command::new(EXE)
+        .args(simulate_args(&dir, "1-5"))
+        .env("FIREHAIR_TEST_FAIL_WRITE", "firehair_hair.0003.json")
+        .output()
+        .unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!(
+            "cannot write {}",
+            dir.join("firehair_hair.0003.json").display()
+        )) && err
+            .trim_end()
+            .ends_with("No space left on device (os error 28)"),
+        "{err}"
+    );
+    check_aftermath(&dir, 3);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn a_failed_checkpoint_write_stops_the_run_naming_the_checkpoint() {
     let dir = scratch("checkpoint");

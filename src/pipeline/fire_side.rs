@@ -161,8 +161,8 @@ impl FireSide<'_> {
         };
         line.checkpoint_seconds = checkpoint_clock.elapsed().as_secs_f64();
         // 4. The previous frame's files finished while this one was
-        // simulated; this frame's hair files, cache and checkpoint are
-        // written (each atomically, synced, in that order) off the
+        // simulated; this frame's hair files and cache, then its
+        // checkpoint, are written (each atomically and synced) off the
         // simulation's path, and the previous frame's line follows once its
         // files are complete (a failed job's error first).
         let files = FrameFiles {

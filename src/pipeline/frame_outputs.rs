@@ -278,8 +278,8 @@ impl<'a> FrameCaches<'a> {
     }
 }
 
-/// Where a frame's files go: its hair OBJ and sidecar, its cache and its
-/// checkpoint, written in that order off the simulation's path.
+/// Where a frame's files go: its hair OBJ and sidecar and its cache (at
+/// once), then its checkpoint, off the simulation's path.
 pub(super) struct FrameFiles {
     pub(super) dir: PathBuf,
     pub(super) name: String,
@@ -290,8 +290,8 @@ pub(super) struct FrameFiles {
 impl FrameFiles {
     /// The write-behind job of the frame's strands `hair`, its prepared
     /// cache `file` and its `checkpoint` (when one is due): each written
-    /// atomically and synced; a failure before the cache is down removes
-    /// the frame's hair files, so a frame is all there or not at all.
+    /// atomically and synced; a failure of either the hair files or the
+    /// cache removes the other, so a frame is all there or not at all.
     pub(super) fn job(
         self,
         hair: HairFrame,
@@ -306,10 +306,26 @@ impl FrameFiles {
                 scene_hash,
             } = self;
             let own = ["obj", "json"].map(|x| dir.join(format!("{name}_hair.{frame:04}.{x}")));
-            let done = write_hair_frame(&dir, &name, frame, &hair)
+            // The hair files and the cache are independent: written at once
+            // (their syncs overlap), the checkpoint after both.
+            let (hair_done, cache_done) = std::thread::scope(|s| {
+                let hair_files = s.spawn(|| write_hair_frame(&dir, &name, frame, &hair));
+                let cache = resume::commit_cache(file, scene_hash, frame);
+                let hair = hair_files
+                    .join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+                (hair, cache)
+            });
+            // A frame is all there or not at all: a failed cache removes the
+            // hair files, failed hair files remove the cache just written.
+            let mut written_files = own.to_vec();
+            if let (Err(_), Ok(cache)) = (&hair_done, &cache_done) {
+                written_files.push(cache.path.clone());
+            }
+            let done = hair_done
                 .map_err(PipelineError::from)
-                .and_then(|()| resume::commit_cache(file, scene_hash, frame));
-            let written = crate::io::write_behind::or_remove(done, &own)?;
+                .and_then(|()| cache_done);
+            let written = crate::io::write_behind::or_remove(done, &written_files)?;
             if let Some(c) = checkpoint {
                 c.write().map_err(|e| PipelineError::Checkpoint {
                     frame,
