@@ -199,7 +199,7 @@ parameters! {
         max_strain: f32 = 0.005, "", 0.0 => 0.5;
         /// Make the groomed shape the equilibrium under gravity (rest curvature compensates the weight).
         sag_free: bool = true, "";
-        /// Sag-free refinement passes on the solver's own fixed point (each settles the strand for 0.4 s
+        /// Sag-free refinement passes on the solver's own fixed point (each settles the strand for 0.2 s
         /// at init). 0 uses the analytic weight moments alone.
         sag_free_passes: u32 = 3, "", 0 => 20;
     }

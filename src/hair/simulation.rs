@@ -63,6 +63,12 @@ use super::strand::{HairFrame, Strand};
 use crate::body::{Body, RootBinding};
 use crate::files::obj::ObjData;
 
+/// How long each sag-free pass settles a strand (s), with the head still and
+/// damping 40/s. 0.2 s leaves the default groom as still as 0.4 s did: held
+/// still for 48 frames its tips drift 0.019 mm with either (0.048 mm at
+/// 0.15 s), and a run's start takes half as long.
+const SAG_FREE_SETTLE_SECONDS: f64 = 0.2;
+
 /// Solver substeps per frame: `hair.substeps`, whatever the vertices per
 /// strand, so the hair stage's work grows linearly with `hair.divisions`.
 ///
@@ -244,7 +250,7 @@ impl HairSimulation {
                         &env,
                         h,
                         hp.iterations,
-                        (0.4 / h) as u32,
+                        (SAG_FREE_SETTLE_SECONDS / h) as u32,
                         hp.sag_free_passes,
                     );
                 }
