@@ -254,6 +254,35 @@ impl File {
         Ok(File(f))
     }
 
+    /// As [`Self::open`], reading only the first grid of each of `names`
+    /// (in file order; names the file lacks are skipped). The whole file's
+    /// layout and budgets are checked as by [`Self::open`].
+    pub fn open_grids(
+        path: &Path,
+        max_grid_bytes: u64,
+        max_file_bytes: u64,
+        names: &[&str],
+    ) -> Result<Self, FfiError> {
+        let p = path_cstring(path)?;
+        let names: Vec<CString> = names
+            .iter()
+            .map(|n| CString::new(*n).map_err(|_| FfiError::Nul(n.to_string())))
+            .collect::<Result<_, _>>()?;
+        let ptrs: Vec<*const std::os::raw::c_char> = names.iter().map(|n| n.as_ptr()).collect();
+        let mut f = std::ptr::null_mut();
+        check(unsafe {
+            sys::fh_vdb_file_open_grids(
+                p.as_ptr(),
+                max_grid_bytes,
+                max_file_bytes,
+                ptrs.as_ptr(),
+                ptrs.len(),
+                &mut f,
+            )
+        })?;
+        Ok(File(f))
+    }
+
     pub fn grids(&self) -> Result<Vec<Grid>, FfiError> {
         let n = unsafe { sys::fh_vdb_file_grid_count(self.0) };
         (0..n)

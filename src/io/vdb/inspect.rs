@@ -103,7 +103,8 @@ pub fn inspect(path: &Path) -> Result<FileReport, VdbError> {
 /// its `temperature` or `flame` grid above zero (what the preview draws as
 /// flame). A cut or garbage file holds none.
 pub fn holds_fire(path: &Path) -> bool {
-    let Ok(file) = read(path) else {
+    // Only the two grids looked at are read (the whole file is checked).
+    let Ok(file) = super::read::read_grids(path, &["temperature", "flame"]) else {
         return false;
     };
     file.grids.iter().any(|g| match &g.leaves {

@@ -52,7 +52,7 @@ use glam::IVec3;
 use serde::Serialize;
 
 pub use inspect::{holds_fire, inspect, FileReport, GridReport};
-pub use read::{matrix_text, read, Leaf, Leaves, VdbFile, VdbGrid};
+pub use read::{matrix_text, read, read_grids, Leaf, Leaves, VdbFile, VdbGrid};
 pub use uuid::{frame_uuid, set_file_uuid, UuidError};
 pub use write::{
     clip_masks, prepare, write, write_with, FileOptions, GridData, GridToWrite, PreparedFile,

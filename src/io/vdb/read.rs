@@ -234,10 +234,27 @@ fn to_field<T: GridValue>(
 /// before anything is read, as is a file whose masks, lengths or value
 /// blocks are impossible (`truncated or corrupt: …`).
 pub fn read(path: &Path) -> Result<VdbFile, VdbError> {
-    read_within(path, super::MAX_GRID_BYTES, super::MAX_FILE_BYTES)
+    read_within(path, super::MAX_GRID_BYTES, super::MAX_FILE_BYTES, None)
 }
 
-fn read_within(path: &Path, max_grid_bytes: u64, max_file_bytes: u64) -> Result<VdbFile, VdbError> {
+/// As [`read`], with only the grids named in `names`: the first grid of
+/// each, in file order (a name the file lacks is skipped). The whole file
+/// is checked as by [`read`], so a damaged file fails the same way.
+pub fn read_grids(path: &Path, names: &[&str]) -> Result<VdbFile, VdbError> {
+    read_within(
+        path,
+        super::MAX_GRID_BYTES,
+        super::MAX_FILE_BYTES,
+        Some(names),
+    )
+}
+
+fn read_within(
+    path: &Path,
+    max_grid_bytes: u64,
+    max_file_bytes: u64,
+    names: Option<&[&str]>,
+) -> Result<VdbFile, VdbError> {
     let fail = |reason: String| VdbError::Read {
         path: path.to_path_buf(),
         reason,
@@ -245,7 +262,11 @@ fn read_within(path: &Path, max_grid_bytes: u64, max_file_bytes: u64) -> Result<
     // OpenVDB opens the file by name: a FIFO would block it.
     crate::files::regular::check(path).map_err(|e| fail(e.to_string()))?;
     let shim = |e: FfiError| fail(e.to_string());
-    let mut file = ffi::File::open(path, max_grid_bytes, max_file_bytes).map_err(shim)?;
+    let mut file = match names {
+        None => ffi::File::open(path, max_grid_bytes, max_file_bytes),
+        Some(n) => ffi::File::open_grids(path, max_grid_bytes, max_file_bytes, n),
+    }
+    .map_err(shim)?;
     let metadata = file.meta().entries().map_err(shim)?;
     let compression_flags = file.compression();
     let handles = file.grids().map_err(shim)?;
@@ -356,7 +377,7 @@ mod tests {
         // One leaf of 4-byte values (2,048 + 96 bytes) under one 16³ node
         // (4,096 8-byte slots + 1,024) under one 32³ node (32,768 + 8,192).
         let density = 2144 + 33792 + 270336;
-        let err = read_within(&path, density - 1, u64::MAX)
+        let err = read_within(&path, density - 1, u64::MAX, None)
             .unwrap_err()
             .to_string();
         assert_eq!(
@@ -369,12 +390,12 @@ mod tests {
             )
         );
         assert!(
-            read_within(&path, density, density).is_err(),
+            read_within(&path, density, density, None).is_err(),
             "vel is over the file budget"
         );
         // 12-byte values: a 6,240-byte leaf, 12-byte node slots.
         let vel = 6240 + 50176 + 401408;
-        let err = read_within(&path, vel, density + vel - 1)
+        let err = read_within(&path, vel, density + vel - 1, None)
             .unwrap_err()
             .to_string();
         assert!(
@@ -387,7 +408,44 @@ mod tests {
             )),
             "{err}"
         );
-        assert!(read_within(&path, vel, density + vel).is_ok());
+        assert!(read_within(&path, vel, density + vel, None).is_ok());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn read_grids_reads_the_named_grids_alone_in_file_order_and_checks_the_whole_file() {
+        let mut topo = Topology::new(Transform::new(0.1, Vec3::ZERO));
+        topo.insert_tiles([IVec3::ZERO, IVec3::X]);
+        let (d, t) = (Field::new(&topo, 0.5f32), Field::new(&topo, 2.0f32));
+        let v = Field::new(&topo, Vec3::X);
+        let dir = std::env::temp_dir().join(format!("fh-vdb-some-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("fire.0001.vdb");
+        let grids = [
+            GridToWrite::scalar("density", &topo, &d),
+            GridToWrite::vector("vel", &topo, &v),
+            GridToWrite::scalar("temperature", &topo, &t),
+        ];
+        write(&path, &grids, &FileOptions::new(1, 24.0, "h")).unwrap();
+        let all = read(&path).unwrap();
+        let some = read_grids(&path, &["temperature", "absent", "density"]).unwrap();
+        let names: Vec<&str> = some.grids.iter().map(|g| g.name.as_str()).collect();
+        assert_eq!(names, ["density", "temperature"]);
+        for g in &some.grids {
+            let same = all.grids.iter().find(|a| a.name == g.name).unwrap();
+            let (Leaves::Scalar(a), Leaves::Scalar(b)) = (&same.leaves, &g.leaves) else {
+                panic!("scalar grids")
+            };
+            assert_eq!(a.len(), b.len());
+            assert!(a.iter().zip(b).all(|(x, y)| x.values == y.values && x.mask == y.mask));
+        }
+        assert_eq!(some.metadata, all.metadata);
+        assert!(read_grids(&path, &[]).unwrap().grids.is_empty());
+        // A cut file fails as a whole, whichever grids are asked for.
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::write(&path, &bytes[..bytes.len() - 100]).unwrap();
+        let cut = read_grids(&path, &["density"]).unwrap_err().to_string();
+        assert!(cut.contains("truncated or corrupt"), "{cut}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -163,6 +163,13 @@ int fh_vdb_writer_write(const FhVdbWriter *writer, const char *path, uint32_t co
  * OpenVDB allocates it, naming the grid and both numbers. Messages are at
  * most about 1000 bytes of printable ASCII. */
 int fh_vdb_file_open(const char *path, uint64_t max_grid_bytes, uint64_t max_file_bytes, FhVdbFile **out);
+/* As fh_vdb_file_open, reading only the grids named in `names` (`count`
+ * NUL-terminated names; the first grid of each name, in file order; a name
+ * the file lacks is skipped). The whole layout is checked as for
+ * fh_vdb_file_open, so a damaged file fails the same way; the budgets apply
+ * to every grid of the file. */
+int fh_vdb_file_open_grids(const char *path, uint64_t max_grid_bytes, uint64_t max_file_bytes,
+                           const char *const *names, size_t count, FhVdbFile **out);
 void fh_vdb_file_free(FhVdbFile *file);
 size_t fh_vdb_file_grid_count(const FhVdbFile *file);
 /* A new handle on grid `index` (free it with fh_vdb_grid_free). */

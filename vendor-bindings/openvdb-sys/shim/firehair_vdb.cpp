@@ -456,6 +456,37 @@ int fh_vdb_writer_write(const FhVdbWriter *writer, const char *path, uint32_t co
     });
 }
 
+int fh_vdb_file_open_grids(const char *path, uint64_t max_grid_bytes, uint64_t max_file_bytes,
+                           const char *const *names, size_t count, FhVdbFile **out) {
+    return guard([&] {
+        need(path, "path");
+        need(out, "output handle");
+        if (count) need(names, "grid names");
+        std::set<std::string> wanted;
+        for (size_t i = 0; i < count; ++i) {
+            need(names[i], "grid name");
+            wanted.insert(names[i]);
+        }
+        LayoutCheck layout;
+        layout.max_grid_bytes = max_grid_bytes;
+        layout.max_file_bytes = max_file_bytes;
+        layout.check(path);
+        openvdb::io::File file(path);
+        file.open(/*delayLoad=*/false);
+        auto handle = std::make_unique<FhVdbFile>();
+        handle->meta = file.getMetadata();
+        handle->compression = layout.first_compression;
+        // The first grid of each wanted name, in file order, with its flags.
+        for (const auto &[name, flags] : layout.grid_compression) {
+            if (!wanted.erase(name)) continue;
+            handle->grids.push_back(file.readGrid(name));
+            handle->grid_compression.push_back(flags);
+        }
+        file.close();
+        *out = handle.release();
+    });
+}
+
 int fh_vdb_file_open(const char *path, uint64_t max_grid_bytes, uint64_t max_file_bytes, FhVdbFile **out) {
     return guard([&] {
         need(path, "path");

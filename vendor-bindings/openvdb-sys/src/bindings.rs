@@ -253,6 +253,16 @@ unsafe extern "C" {
     ) -> ::std::os::raw::c_int;
 }
 unsafe extern "C" {
+    pub fn fh_vdb_file_open_grids(
+        path: *const ::std::os::raw::c_char,
+        max_grid_bytes: u64,
+        max_file_bytes: u64,
+        names: *const *const ::std::os::raw::c_char,
+        count: usize,
+        out: *mut *mut FhVdbFile,
+    ) -> ::std::os::raw::c_int;
+}
+unsafe extern "C" {
     pub fn fh_vdb_file_free(file: *mut FhVdbFile);
 }
 unsafe extern "C" {
