@@ -437,7 +437,10 @@ mod tests {
                 panic!("scalar grids")
             };
             assert_eq!(a.len(), b.len());
-            assert!(a.iter().zip(b).all(|(x, y)| x.values == y.values && x.mask == y.mask));
+            assert!(a
+                .iter()
+                .zip(b)
+                .all(|(x, y)| x.values == y.values && x.mask == y.mask));
         }
         assert_eq!(some.metadata, all.metadata);
         assert!(read_grids(&path, &[]).unwrap().grids.is_empty());
