@@ -4,16 +4,19 @@
 use std::path::Path;
 
 use firehair::scene::Scene;
-use firehair::usd::{StageReport, UsdError};
+use firehair::usd::StageReport;
 
 use super::{out, CliError};
 
 /// Runs `firehair usd`: the stage of the cache folder `dir`.
 pub fn run(dir: &Path, name: Option<&str>, quiet: bool) -> Result<(), CliError> {
     let scene = cache_scene(dir, name)?;
-    let report = firehair::usd::write_stage(dir, &scene).map_err(|e| match e {
-        UsdError::Input(m) => CliError::input(m),
-        e => CliError::run(e),
+    let report = firehair::usd::write_stage(dir, &scene).map_err(|e| {
+        if e.is_input() {
+            CliError::input(e)
+        } else {
+            CliError::run(e)
+        }
     })?;
     if !quiet {
         out::err_line!("{}", summary(&report));

@@ -322,9 +322,7 @@ impl FrameFiles {
             if let (Err(_), Ok(cache)) = (&hair_done, &cache_done) {
                 written_files.push(cache.path.clone());
             }
-            let done = hair_done
-                .map_err(PipelineError::from)
-                .and_then(|()| cache_done);
+            let done = hair_done.map_err(PipelineError::from).and(cache_done);
             let written = crate::io::write_behind::or_remove(done, &written_files)?;
             if let Some(c) = checkpoint {
                 c.write().map_err(|e| PipelineError::Checkpoint {

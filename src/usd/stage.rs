@@ -33,12 +33,49 @@ pub const ROOT: &str = "/Shot";
 /// Why no stage was written.
 #[derive(Debug, thiserror::Error)]
 pub enum UsdError {
-    /// The cache folder does not hold what the stage needs (a user error).
-    #[error("{0}")]
-    Input(String),
+    /// The folder holds no hair file of the shot's frames.
+    #[error("{}: no hair files {name}_hair.NNNN.obj for frames {first}-{last} (run `firehair simulate` first)", .dir.display())]
+    NoHair {
+        /// The cache folder.
+        dir: PathBuf,
+        /// The cache's name.
+        name: String,
+        /// The shot's first frame.
+        first: u32,
+        /// The shot's last frame.
+        last: u32,
+    },
+    /// A frame's strands have another vertex count than the first frame's.
+    #[error("{}: the strands changed their vertex count from frame {first}", .path.display())]
+    VertexCount {
+        /// The frame's hair file.
+        path: PathBuf,
+        /// The first frame on the stage.
+        first: u32,
+    },
+    /// A hair file cannot be read.
+    #[error(transparent)]
+    Strands(#[from] crate::hair::frame_files::StrandsError),
+    /// A hair file's velocity sidecar cannot be read.
+    #[error(transparent)]
+    Sidecar(#[from] crate::files::strand_sidecar::SidecarError),
+    /// The crowd's characters cannot be placed.
+    #[error(transparent)]
+    Crowd(#[from] crate::hair::crowd::CrowdError),
+    /// The groom's head mesh cannot be read.
+    #[error("groom.mesh: {0}")]
+    HeadMesh(#[from] crate::files::obj::ObjFileError),
     /// A stage file could not be written.
     #[error(transparent)]
     Write(#[from] WriteError),
+}
+
+impl UsdError {
+    /// Whether the cache folder or the scene is at fault (the user's to
+    /// fix), not the writing of the stage.
+    pub fn is_input(&self) -> bool {
+        !matches!(self, UsdError::Write(_))
+    }
 }
 
 /// What [`write_stage`] wrote.
@@ -78,12 +115,12 @@ pub fn write_stage(dir: &Path, scene: &Scene) -> Result<StageReport, UsdError> {
         .filter(|f| obj_path(dir, name, *f).is_file())
         .collect();
     let (Some(&first), Some(&last)) = (frames.first(), frames.last()) else {
-        return Err(UsdError::Input(format!(
-            "{}: no hair files {name}_hair.NNNN.obj for frames {}-{} (run `firehair simulate` first)",
-            dir.display(),
-            o.frame_start,
-            o.frame_end
-        )));
+        return Err(UsdError::NoHair {
+            dir: dir.to_path_buf(),
+            name: name.clone(),
+            first: o.frame_start,
+            last: o.frame_end,
+        });
     };
     let clips = dir.join(clip_folder(name));
     std::fs::create_dir_all(&clips).map_err(|e| WriteError {
@@ -103,10 +140,10 @@ pub fn write_stage(dir: &Path, scene: &Scene) -> Result<StageReport, UsdError> {
         .map(|&f| {
             let s = hair_sample(dir, name, f, &widths)?;
             if s.points.len() != vertices {
-                return Err(UsdError::Input(format!(
-                    "{}: the strands changed their vertex count from frame {first}",
-                    obj_path(dir, name, f).display()
-                )));
+                return Err(UsdError::VertexCount {
+                    path: obj_path(dir, name, f),
+                    first,
+                });
             }
             let text = hair_clip(f, &s);
             write_bytes(&clips.join(format!("{name}_hair.{f:04}.usda")), &text)?;
@@ -121,12 +158,10 @@ pub fn write_stage(dir: &Path, scene: &Scene) -> Result<StageReport, UsdError> {
     clip_bytes += manifest.len() as u64;
     write_bytes(&clips.join(format!("{name}_hair.manifest.usda")), &manifest)?;
 
-    let characters = characters_at_frames(scene.hair_sections(), &scene.crowd)
-        .map_err(|e| UsdError::Input(e.to_string()))?;
+    let characters = characters_at_frames(scene.hair_sections(), &scene.crowd)?;
     let head = head_mesh_file(&scene.groom)
         .map(ObjData::load)
-        .transpose()
-        .map_err(|e| UsdError::Input(format!("groom.mesh: {e}")))?;
+        .transpose()?;
     let fire_frames: Vec<u32> = frames
         .iter()
         .copied()
@@ -164,11 +199,8 @@ fn strand_widths(
     scene: &Scene,
 ) -> Result<Vec<Vec<f32>>, UsdError> {
     let obj = obj_path(dir, name, frame);
-    let strands = read_strands(&obj).map_err(|e| UsdError::Input(e.to_string()))?;
-    let radii = read_sidecar(&obj)
-        .map_err(|e| UsdError::Input(e.to_string()))?
-        .map(|s| s.radii)
-        .unwrap_or_default();
+    let strands = read_strands(&obj)?;
+    let radii = read_sidecar(&obj)?.map(|s| s.radii).unwrap_or_default();
     let profile = &scene.hair.thickness_profile;
     Ok(strands
         .iter()
@@ -190,10 +222,8 @@ fn hair_sample(
     widths: &[Vec<f32>],
 ) -> Result<HairSample, UsdError> {
     let obj = obj_path(dir, name, frame);
-    let strands = read_strands(&obj).map_err(|e| UsdError::Input(e.to_string()))?;
-    let velocities = read_sidecar(&obj)
-        .map_err(|e| UsdError::Input(e.to_string()))?
-        .map(|s| s.velocities);
+    let strands = read_strands(&obj)?;
+    let velocities = read_sidecar(&obj)?.map(|s| s.velocities);
     let points: Vec<Vec3> = strands.concat();
     let velocities = match velocities {
         Some(v) if v.iter().map(Vec::len).sum::<usize>() == points.len() => v.concat(),
