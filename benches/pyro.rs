@@ -13,6 +13,7 @@ use firehair::pyro::advection::selle2008_maccormack::{
 };
 use firehair::pyro::pcg_projection::{project, Preconditioner, Projection, ProjectionScratch};
 use firehair::pyro::poisson::Cells;
+use firehair::pyro::scratch::PyroScratch;
 use firehair::pyro::{PyroParameters, PyroSolver, PyroState, Scheme, Sources};
 use glam::{IVec3, Vec3};
 
@@ -62,7 +63,7 @@ fn benches(c: &mut Criterion) {
     });
     g.bench_function("advect_five_scalars_fused_maccormack", |b| {
         let mut s = base.clone();
-        let mut scratch: [Field<f32>; 4] = std::array::from_fn(|_| s.density.clone());
+        let mut scratch = PyroScratch::copies(&s.density);
         b.iter(|| {
             advect_scalars(
                 &s.topo,
@@ -93,7 +94,7 @@ fn benches(c: &mut Criterion) {
     });
     g.bench_function("advect_velocity_maccormack", |b| {
         let mut s = base.clone();
-        let mut scratch: [Field<f32>; 4] = std::array::from_fn(|_| s.density.clone());
+        let mut scratch = PyroScratch::copies(&s.density);
         b.iter(|| advect_velocity(&s.topo, &mut s.vel, &mut scratch, 0.5, Scheme::MacCormack))
     });
     for (name, pre) in [
@@ -105,7 +106,7 @@ fn benches(c: &mut Criterion) {
             let s = base.clone();
             let nb = Neighbours::new(&s.topo);
             let cells = Cells::classify(&s.topo, &nb, &[]);
-            let mut scratch: [Field<f32>; 4] = std::array::from_fn(|_| s.density.clone());
+            let mut scratch = PyroScratch::copies(&s.density);
             let mut work = ProjectionScratch::default();
             b.iter(|| {
                 let mut vel = s.vel.clone();

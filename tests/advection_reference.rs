@@ -18,6 +18,7 @@ use firehair::grid::{offset_to_local, tile_origin, Accessor, Field, Topology, Tr
 use firehair::pyro::advection::selle2008_maccormack::{
     advect_scalar, advect_scalars, advect_velocity, Scheme,
 };
+use firehair::pyro::scratch::PyroScratch;
 use firehair::tools::sample::trilinear;
 use glam::{IVec3, Vec3};
 
@@ -193,7 +194,7 @@ fn five_scalars_advected_together_are_each_the_plain_maccormack() {
         .collect();
     for scheme in [Scheme::MacCormack, Scheme::SemiLagrangian] {
         let mut got = fields.clone();
-        let mut scratch: [Field<f32>; 4] = std::array::from_fn(|_| base.clone());
+        let mut scratch = PyroScratch::copies(&base);
         let mut refs: Vec<&mut Field<f32>> = got.iter_mut().collect();
         advect_scalars(&topo, &vel, &mut refs, &mut scratch, 0.8, scheme);
         for (f, (src, out)) in fields.iter().zip(&got).enumerate() {
@@ -212,7 +213,7 @@ fn the_fast_velocity_advection_is_the_plain_maccormack_per_face() {
     for scheme in [Scheme::MacCormack, Scheme::SemiLagrangian] {
         let k = 1.0;
         let mut got = vel.clone();
-        let mut scratch: [Field<f32>; 4] = std::array::from_fn(|_| Field::new(&topo, 0.0));
+        let mut scratch = PyroScratch::new(&topo);
         advect_velocity(&topo, &mut got, &mut scratch, k, scheme);
         for axis in 0..3 {
             let want = reference(&topo, &vel, &vel, axis, Some(axis), k, scheme);

@@ -8,6 +8,7 @@ use firehair::grid::{offset_to_local, tile_origin, Field, Topology, Transform};
 use firehair::pyro::container::centroid;
 use firehair::pyro::pcg_projection::{project, Preconditioner, Projection, ProjectionScratch};
 use firehair::pyro::poisson::{divergence, Cells};
+use firehair::pyro::scratch::PyroScratch;
 use firehair::pyro::{Collider, PyroParameters, PyroSolver, PyroState, Sources, SphereCollider};
 use firehair::tools::noise::random01;
 use glam::{IVec3, Vec3};
@@ -74,7 +75,7 @@ fn multigrid_needs_fewer_iterations_than_tile_cholesky_and_scales() {
                 *v = (1.0 - (w - c).length() / rad).max(0.0) * 50.0;
             }
         }
-        let mut s: [Field<f32>; 4] = std::array::from_fn(|_| target.clone());
+        let mut s = PyroScratch::copies(&target);
         let mut work = ProjectionScratch::default();
         let mut run = |preconditioner| {
             let solve = Projection {
@@ -132,7 +133,7 @@ fn random_velocity_in_an_irregular_region_is_made_divergence_free() {
     let before = norm(&div);
     let mut p = Field::new(&topo, 0.0f32);
     let target = p.clone();
-    let mut s: [Field<f32>; 4] = std::array::from_fn(|_| p.clone());
+    let mut s = PyroScratch::copies(&p);
     let tol = 1e-4;
     let mut work = ProjectionScratch::default();
     let mut vel_jacobi = vel.clone();

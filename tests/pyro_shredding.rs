@@ -5,6 +5,7 @@
 mod pyro_common;
 
 use firehair::grid::{Field, Transform};
+use firehair::pyro::scratch::PyroScratch;
 use firehair::pyro::{forces, PyroParameters, PyroSolver, PyroState};
 use glam::{IVec3, Vec3};
 
@@ -42,7 +43,7 @@ fn shredding_stretches_below_the_threshold_and_squashes_above() {
             *v = 0.5 + grad * w.x;
         }
     }
-    let mut scratch: [Field<f32>; 4] = std::array::from_fn(|_| Field::new(&state.topo, 0.0));
+    let mut scratch = PyroScratch::new(&state.topo);
     let dt = 0.01;
     forces::apply(&p, &mut state, &mut scratch, dt);
     let law = forces::SHRED_FRAME_RATE * p.shredding * grad * dt;

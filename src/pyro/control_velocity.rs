@@ -16,6 +16,7 @@ use glam::Vec3;
 use super::apply_sources::{padded_bbox, tile_overlaps};
 use crate::grid::par::{par_tiles, set_components};
 use crate::grid::{offset_to_local, Accessor, Field};
+use crate::pyro::scratch::PyroScratch;
 use crate::pyro::sources::SourceSampler;
 use crate::pyro::{GuideMode, PyroParameters, PyroState, SourceMode, Sources};
 
@@ -64,7 +65,7 @@ pub(super) fn apply_control(
     p: &PyroParameters,
     state: &mut PyroState,
     src: &Sources,
-    scratch: &mut [Field<f32>; 4],
+    scratch: &mut PyroScratch,
     dt: f32,
 ) {
     let Some(cv) = &src.control_vel else { return };
@@ -97,9 +98,8 @@ pub(super) fn apply_control(
     match p.guide_mode {
         GuideMode::Add => control_faces(state, src, cv, bbox, |v, c, w| v + gain * w * c),
         GuideMode::Direction => {
-            let [sx, sy, sz, _] = scratch;
             let vel = &state.vel;
-            for (a, out) in [sx, sy, sz].into_iter().enumerate() {
+            for (a, out) in scratch.components_mut().into_iter().enumerate() {
                 par_tiles(topo, out, |slot, origin, tile| {
                     let mut va = Accessor::new(topo, vel);
                     let tc = topo.coords()[slot];
@@ -125,8 +125,7 @@ pub(super) fn apply_control(
                     }
                 });
             }
-            let [sx, sy, sz, _] = &*scratch;
-            set_components(topo, &mut state.vel, [sx, sy, sz]);
+            set_components(topo, &mut state.vel, scratch.components());
         }
     }
 }

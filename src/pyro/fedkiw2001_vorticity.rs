@@ -16,6 +16,7 @@ use glam::{IVec3, Vec3};
 use crate::grid::block::{block_index, Block, TileRing, BLOCK_LEN, STRIDE};
 use crate::grid::par::{par_tiles_init, par_tiles_many_init};
 use crate::grid::{offset_to_local, Field, Topology};
+use crate::pyro::scratch::PyroScratch;
 use crate::pyro::state::block_centre_velocity;
 
 /// Force from the gradient of |ω| and ω itself, with strength ε and voxel size dx.
@@ -32,7 +33,7 @@ pub fn confinement_force(grad_mag: Vec3, omega: Vec3, eps: f32, dx: f32) -> Vec3
 pub fn confine(
     topo: &Topology,
     vel: &mut Field<Vec3>,
-    scratch: &mut [Field<f32>; 4],
+    scratch: &mut PyroScratch,
     eps: f32,
     dt: f32,
 ) {
@@ -41,7 +42,7 @@ pub fn confine(
     }
     let dx = topo.transform.voxel_size;
     let inv2dx = 0.5 / dx;
-    let [wx, wy, wz, _] = scratch;
+    let [wx, wy, wz] = scratch.components_mut();
     // ω = ∇ × u by central differences of the cell-centred velocity.
     par_tiles_many_init(
         topo,
@@ -60,7 +61,7 @@ pub fn confine(
             }
         },
     );
-    let [wx, wy, wz, _] = &*scratch;
+    let [wx, wy, wz] = scratch.components();
     // The centre force on the 9³ voxels from local −1 to 7: each face
     // averages the two centres beside it.
     const E: usize = 9;
@@ -115,7 +116,7 @@ mod tests {
         let mut vel = Field::new(&topo, Vec3::ZERO);
         vel.fill(Vec3::new(1.0, 2.0, 3.0));
         let before = vel.clone();
-        let mut s: [Field<f32>; 4] = std::array::from_fn(|_| Field::new(&topo, 0.0));
+        let mut s = PyroScratch::new(&topo);
         confine(&topo, &mut vel, &mut s, 1.0, 0.1);
         // Interior voxel (away from the background edge) is unchanged.
         let ijk = IVec3::new(8, 8, 8);

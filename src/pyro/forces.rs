@@ -35,6 +35,7 @@ use glam::{IVec3, Vec3};
 use crate::grid::block::{block_index, Block, TileRing, STRIDE};
 use crate::grid::par::{par_tiles, par_tiles_init, par_tiles_many_init, set_components};
 use crate::grid::{offset_to_local, Accessor, Field, Topology};
+use crate::pyro::scratch::PyroScratch;
 use crate::pyro::{PyroParameters, PyroState};
 use crate::tools::noise::{random01, CachedCurl};
 
@@ -78,7 +79,7 @@ pub fn disturbance_at(ijk: IVec3, block: u32, step: u64, seed: u32) -> Vec3 {
 
 /// Adds buoyancy, turbulence, disturbance and shredding (dt-scaled) to the
 /// velocity, then drag and viscosity. `scratch` holds the centre forces.
-pub fn apply(p: &PyroParameters, state: &mut PyroState, scratch: &mut [Field<f32>; 4], dt: f32) {
+pub fn apply(p: &PyroParameters, state: &mut PyroState, scratch: &mut PyroScratch, dt: f32) {
     let topo = &state.topo;
     let t = topo.transform;
     let dx = t.voxel_size;
@@ -86,7 +87,7 @@ pub fn apply(p: &PyroParameters, state: &mut PyroState, scratch: &mut [Field<f32
     let step = state.step_index;
     let time = state.time;
     {
-        let [fx, fy, fz, _] = scratch;
+        let [fx, fy, fz] = scratch.components_mut();
         let (temp, dens) = (&state.temperature, &state.density);
         // One pass computes each voxel's force vector once, into three fields.
         let init = || Block::filled(0.0f32);
@@ -134,7 +135,7 @@ pub fn apply(p: &PyroParameters, state: &mut PyroState, scratch: &mut [Field<f32
             }
         });
     }
-    let [fx, fy, fz, _] = &*scratch;
+    let [fx, fy, fz] = scratch.components();
     let drag = (-p.drag * dt).exp();
     let init = || -> [Block<f32>; 3] { std::array::from_fn(|_| Block::filled(0.0)) };
     par_tiles_init(topo, &mut state.vel, init, |fb, slot, _, tile| {
@@ -155,12 +156,11 @@ pub fn apply(p: &PyroParameters, state: &mut PyroState, scratch: &mut [Field<f32
 }
 
 /// Explicit diffusion u += k∇²u (k = ν·dt/dx²), in enough sub-iterations to be stable.
-fn diffuse(topo: &Topology, vel: &mut Field<Vec3>, scratch: &mut [Field<f32>; 4], k: f32) {
+fn diffuse(topo: &Topology, vel: &mut Field<Vec3>, scratch: &mut PyroScratch, k: f32) {
     let iterations = (k / 0.15).ceil().max(1.0) as u32;
     let k = k / iterations as f32;
     for _ in 0..iterations {
-        let [sx, sy, sz, _] = scratch;
-        for (a, out) in [sx, sy, sz].into_iter().enumerate() {
+        for (a, out) in scratch.components_mut().into_iter().enumerate() {
             let v = &*vel;
             par_tiles(topo, out, |_, origin, tile| {
                 let mut acc = Accessor::new(topo, v);
@@ -175,7 +175,6 @@ fn diffuse(topo: &Topology, vel: &mut Field<Vec3>, scratch: &mut [Field<f32>; 4]
                 }
             });
         }
-        let [sx, sy, sz, _] = &*scratch;
-        set_components(topo, vel, [sx, sy, sz]);
+        set_components(topo, vel, scratch.components());
     }
 }

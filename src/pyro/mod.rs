@@ -20,8 +20,8 @@
 //! divides the same bytes by the active voxels): state = vel 12 + density,
 //! temperature, fuel, flame, heat, divergence, pressure 7×4 = 40 bytes; the
 //! solver's scratch is four f32 fields (16 bytes) reused by every stage
-//! (advection's forward pass and results, the CG residual/direction/product,
-//! the force buffers), plus the CG diagonal as bytes (1), per-tile masks and
+//! ([`scratch::PyroScratch`]: advection's backtraced values and corrections,
+//! the CG vectors, the force buffers), plus the CG diagonal as bytes (1), per-tile masks and
 //! neighbour slots (<0.5 byte/voxel), plus the multigrid's coarse levels
 //! (1.7 byte/voxel): ≈ 59.2 bytes while the fields are fitted.
 //!
@@ -48,6 +48,7 @@ pub mod mcadams2010_multigrid;
 pub mod parameters;
 pub mod pcg_projection;
 pub mod poisson;
+pub mod scratch;
 pub mod shaping;
 pub mod solver;
 pub mod sources;

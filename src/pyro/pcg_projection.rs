@@ -39,7 +39,7 @@
 //!     max_iterations: 200,
 //!     preconditioner: Preconditioner::Multigrid,
 //! };
-//! let mut s: [Field<f32>; 4] = std::array::from_fn(|_| p.clone());
+//! let mut s = firehair::pyro::scratch::PyroScratch::new(&topo);
 //! let mut work = ProjectionScratch::default();
 //! let r = project(&solve, &mut vel, &mut p, &mut s, &mut work);
 //! assert!(r.residual <= 1e-6 && r.iterations > 0);
@@ -54,6 +54,7 @@ use crate::grid::{offset_to_local, Field, Topology};
 use crate::pyro::mcadams2010_multigrid::Multigrid;
 pub use crate::pyro::parameters::Preconditioner;
 use crate::pyro::poisson::{self, div_tile, inside, Cells, Diagonal};
+use crate::pyro::scratch::{CgFields, PyroScratch};
 use crate::pyro::sources::Collider;
 
 /// What one pressure solve reads: the region, its cells and colliders,
@@ -302,14 +303,14 @@ fn tile_cholesky(dg: &[f32; 512], r: &[f32; 512], z: &mut [f32; 512]) {
 
 /// Projects `vel` so its divergence on the fluid cells of `solve` equals
 /// its target. `pressure` warm-starts the solve and holds the result;
-/// `scratch` is (residual, direction, preconditioned residual, product);
+/// `scratch` holds the CG vectors ([`CgFields`]);
 /// `work` keeps the diagonal and the multigrid levels (rebuilt
 /// here). Stops at relative residual `solve.tolerance`.
 pub fn project(
     solve: &Projection<'_>,
     vel: &mut Field<Vec3>,
     pressure: &mut Field<f32>,
-    scratch: &mut [Field<f32>; 4],
+    scratch: &mut PyroScratch,
     work: &mut ProjectionScratch,
 ) -> ProjectionReport {
     let Projection {
@@ -325,7 +326,12 @@ pub fn project(
     let dx = topo.transform.voxel_size;
     let inv_dx = 1.0 / dx;
     enforce_solid_faces(topo, nb, cells, colliders, vel);
-    let [r, d, q, w] = scratch;
+    let CgFields {
+        residual: r,
+        direction: d,
+        preconditioned: q,
+        product: w,
+    } = scratch.cg();
     let ProjectionScratch {
         diagonal: dg,
         multigrid: mg,

@@ -31,14 +31,14 @@ use serde::Serialize;
 
 use crate::grid::neighbours::Neighbours;
 use crate::grid::par::tile_max;
-use crate::grid::{Field, Topology};
+use crate::grid::Topology;
 use crate::pyro::advection::selle2008_maccormack::{advect_scalars, advect_velocity};
 use crate::pyro::apply_sources::apply_sources;
 use crate::pyro::control_velocity::apply_control;
 use crate::pyro::pcg_projection::{self, Projection, ProjectionReport, ProjectionScratch};
 use crate::pyro::poisson::Cells;
+use crate::pyro::scratch::PyroScratch;
 use crate::pyro::sources::Collider;
-use crate::pyro::state::fit;
 use crate::pyro::{
     combustion, container, fedkiw2001_vorticity, forces, shaping, strand_confinement,
     PyroParameters, PyroState, SourceMode, Sources,
@@ -192,7 +192,7 @@ pub struct PyroSolver {
     params: PyroParameters,
     /// Resize the container before each substep (off: the region is fixed).
     pub resize_container: bool,
-    scratch: [Field<f32>; 4],
+    scratch: PyroScratch,
     neighbours: Neighbours,
     cells: Cells,
     projection: ProjectionScratch,
@@ -207,7 +207,7 @@ impl PyroSolver {
         Self {
             params: params.clone(),
             resize_container: true,
-            scratch: std::array::from_fn(|_| Field::new(&empty, 0.0)),
+            scratch: PyroScratch::new(&empty),
             neighbours: Neighbours::default(),
             cells: Cells::default(),
             projection: ProjectionScratch::default(),
@@ -223,7 +223,7 @@ impl PyroSolver {
 
     /// Bytes of scratch held.
     pub fn scratch_bytes(&self) -> usize {
-        self.scratch.iter().map(|f| f.bytes()).sum::<usize>()
+        self.scratch.bytes()
             + self.neighbours.bytes()
             + self.cells.bytes()
             + self.projection.bytes()
@@ -449,8 +449,8 @@ impl PyroSolver {
 
         // 7. Shaping: dissipation, cooling, sharpening; strand confinement
         //    (fire off the hair cools and dies).
-        shaping::shape(&p, state, &mut self.scratch[0], dt);
-        strand_confinement::confine(&p, state, sources, &mut self.scratch[0], dt);
+        shaping::shape(&p, state, self.scratch.scalar(), dt);
+        strand_confinement::confine(&p, state, sources, self.scratch.scalar(), dt);
         // Nothing moved past the world box stays there.
         container::clip_to_box(&p, state);
         lap(&mut times.shaping);
@@ -478,10 +478,7 @@ impl PyroSolver {
 
     /// Fits the scratch, neighbour table and cell masks to the topology.
     fn prepare(&mut self, topo: &Topology, colliders: &[&dyn Collider]) {
-        for s in &mut self.scratch {
-            s.resize(topo);
-            fit(s);
-        }
+        self.scratch.fit_to(topo);
         self.neighbours = Neighbours::new(topo);
         self.cells = Cells::classify(topo, &self.neighbours, colliders);
     }

@@ -57,6 +57,7 @@ use crate::grid::block::LEAF_BLOCK_INDEX;
 use crate::grid::field::Tile;
 use crate::grid::par::{par_tiles_many_init, set_components};
 use crate::grid::{offset_to_local, tile_origin, Field, Topology};
+use crate::pyro::scratch::{AdvectFields, PyroScratch};
 
 pub use crate::pyro::parameters::Scheme;
 
@@ -252,14 +253,15 @@ pub fn advect_scalar(
 /// Advects several cell-centred scalars in place, sharing each voxel's
 /// backtrace between them. Semi-Lagrangian takes four at a time (one
 /// scratch field each). MacCormack takes three at a time through the
-/// backward pass (three scratch fields), then corrects the first into the
-/// fourth; swapped into place it frees its old field, so the other two are
-/// corrected together; fewer than three go as one group (two fields each).
+/// backward pass (φ̂ into the three `hat` fields), then corrects the first
+/// into `next`; swapped into place it frees its old field, so the other two
+/// are corrected together (into the first's spent φ̂ and its old field);
+/// fewer than three go as one group (φ̂ and φⁿ⁺¹ in two fields each).
 pub fn advect_scalars(
     topo: &Topology,
     vel: &Field<Vec3>,
     fields: &mut [&mut Field<f32>],
-    scratch: &mut [Field<f32>; 4],
+    scratch: &mut PyroScratch,
     k: f32,
     scheme: Scheme,
 ) {
@@ -281,10 +283,14 @@ pub fn advect_scalars(
             skip.then(|| group.iter().map(|f| empty_tiles(f)).collect());
         let empty = empty.as_deref();
         let axes = [None; MAX_GROUP];
-        let [s0, s1, s2, s3] = &mut *scratch;
+        let AdvectFields {
+            hat: [hat_a, hat_b, hat_c],
+            next,
+        } = scratch.advection();
         if scheme == Scheme::SemiLagrangian {
+            // φ̂ is the result: one field per scalar.
             let srcs: Vec<&Field<f32>> = group.iter().map(|f| &**f).collect();
-            let mut out = vec![s0, s1, s2, s3];
+            let mut out = vec![hat_a, hat_b, hat_c, next];
             out.truncate(n);
             backward(&step, &Group::new(&srcs, &axes[..n], empty), &mut out);
             for (f, o) in group.iter_mut().zip(out) {
@@ -294,22 +300,25 @@ pub fn advect_scalars(
             let [a, b, c] = group else {
                 unreachable!("three fields")
             };
+            let next_a = next;
             {
                 let srcs: [&Field<f32>; 3] = [a, b, c];
                 let g = Group::new(&srcs, &axes[..3], empty);
-                backward(&step, &g, &mut [s0, s1, s2]);
-                correct(&step, &g.part(0..1), &[s0], &mut [s3]);
+                backward(&step, &g, &mut [hat_a, hat_b, hat_c]);
+                correct(&step, &g.part(0..1), &[hat_a], &mut [next_a]);
             }
-            std::mem::swap(*a, s3);
-            // s3 now holds the old `a`: free, as is `s0` (its forward result).
+            std::mem::swap(*a, next_a);
+            // `next_a` now holds the old `a`: free, as is `hat_a` (spent).
+            let (next_b, next_c) = (hat_a, next_a);
             let srcs: [&Field<f32>; 2] = [b, c];
             let g = Group::new(&srcs, &axes[..2], empty.map(|e| &e[1..]));
-            correct(&step, &g, &[s1, s2], &mut [s0, s3]);
-            std::mem::swap(*b, s0);
-            std::mem::swap(*c, s3);
+            correct(&step, &g, &[hat_b, hat_c], &mut [next_b, next_c]);
+            std::mem::swap(*b, next_b);
+            std::mem::swap(*c, next_c);
         } else {
+            // One or two scalars: φ̂ into the first two fields, φⁿ⁺¹ into the others.
             let srcs: Vec<&Field<f32>> = group.iter().map(|f| &**f).collect();
-            let (mut fwd, mut out) = (vec![s0, s1], vec![s2, s3]);
+            let (mut fwd, mut out) = (vec![hat_a, hat_b], vec![hat_c, next]);
             fwd.truncate(n);
             out.truncate(n);
             let g = Group::new(&srcs, &axes[..n], empty);
@@ -325,16 +334,20 @@ pub fn advect_scalars(
 /// backward pass takes all three components at once (one tile loop, one
 /// sweep filling the three component blocks); the correction takes one at
 /// a time, each writing into the scratch field the previous one no longer
-/// needs.
+/// needs (x into `next`, y into x's spent φ̂, z into y's).
 pub fn advect_velocity(
     topo: &Topology,
     vel: &mut Field<Vec3>,
-    scratch: &mut [Field<f32>; 4],
+    scratch: &mut PyroScratch,
     k: f32,
     scheme: Scheme,
 ) {
     let axes = [Some(0), Some(1), Some(2)];
-    {
+    let AdvectFields {
+        hat: [hat_x, hat_y, hat_z],
+        next,
+    } = scratch.advection();
+    let new = {
         let v = &*vel;
         let step = Step {
             topo,
@@ -346,25 +359,24 @@ pub fn advect_velocity(
         let comps = [0, 1, 2].map(|a| Component(v, a, &bg));
         let srcs: Vec<&Component<'_>> = comps.iter().collect();
         let g = Group::new(&srcs, &axes, None);
-        let [s0, s1, s2, s3] = &mut *scratch;
-        backward(&step, &g, &mut [s0, s1, &mut *s2]);
-        if scheme != Scheme::SemiLagrangian {
-            // x: s0 → s3, y: s1 → s0, z: s2 → s1.
+        backward(&step, &g, &mut [&mut *hat_x, &mut *hat_y, &mut *hat_z]);
+        if scheme == Scheme::SemiLagrangian {
+            // φ̂ is the result.
+            [&*hat_x, &*hat_y, &*hat_z]
+        } else {
             let c = |a: usize, fwd: &Field<f32>, out: &mut Field<f32>| {
                 correct(&step, &g.part(a..a + 1), &[fwd], &mut [out])
             };
-            c(0, s0, s3);
-            c(1, s1, s0);
-            c(2, s2, s1);
+            let new_x = next;
+            c(0, hat_x, new_x);
+            let new_y = hat_x; // x's φ̂ is spent
+            c(1, hat_y, new_y);
+            let new_z = hat_y; // y's φ̂ is spent
+            c(2, hat_z, new_z);
+            [&*new_x, &*new_y, &*new_z]
         }
-    }
-    let [s0, s1, s2, s3] = &*scratch;
-    let out = if scheme == Scheme::SemiLagrangian {
-        [s0, s1, s2]
-    } else {
-        [s3, s0, s1]
     };
-    set_components(topo, vel, out);
+    set_components(topo, vel, new);
 }
 
 #[cfg(test)]
@@ -403,7 +415,7 @@ mod tests {
                 *f = out;
             }
             let mut fused = fields.clone();
-            let mut scratch: [Field<f32>; 4] = std::array::from_fn(|_| Field::new(&topo, 0.0));
+            let mut scratch = PyroScratch::new(&topo);
             let [a, b, c] = &mut fused[..] else {
                 unreachable!()
             };
@@ -424,7 +436,7 @@ mod tests {
         topo.insert_tiles((0..27).map(|i| IVec3::new(i % 3, (i / 3) % 3, i / 9)));
         let mut vel = Field::new(&topo, Vec3::ZERO);
         vel.fill(Vec3::new(0.3, -0.2, 0.1));
-        let mut s: [Field<f32>; 4] = std::array::from_fn(|_| Field::new(&topo, 0.0));
+        let mut s = PyroScratch::new(&topo);
         advect_velocity(&topo, &mut vel, &mut s, 1.0, Scheme::MacCormack);
         // Centre tile is far from the edge (background 0) for one step.
         let v = vel.get(&topo, IVec3::new(12, 12, 12));
