@@ -176,6 +176,14 @@ fn missing_folder_broken_file_and_bad_requests_are_named() {
         .unwrap_err()
         .to_string()
         .contains("missing resize"));
+    // As many tiles, but another topology's slots.
+    let mut other = Topology::new(topo.transform);
+    other.insert_tiles(topo.coords().iter().rev().copied());
+    let elsewhere = [GridToWrite::scalar("density", &other, &d)];
+    assert!(vdb::write(&path, &elsewhere, &opts())
+        .unwrap_err()
+        .to_string()
+        .contains("field laid out for topology generation"));
     assert!(!path.exists());
     let err = vdb::read(&junk).unwrap_err();
     eprintln!("broken file: {err}");

@@ -26,8 +26,11 @@ pub struct Accessor<'a, T: GridValue> {
 }
 
 impl<'a, T: GridValue> Accessor<'a, T> {
-    /// An accessor with an empty cache.
+    /// An accessor with an empty cache; panics unless `field` is laid out
+    /// for `topo` ([`Field::assert_on`]).
+    #[track_caller]
     pub fn new(topo: &'a Topology, field: &'a Field<T>) -> Self {
+        field.assert_on(topo);
         let last_tile = IVec3::splat(i32::MIN);
         Self {
             topo,

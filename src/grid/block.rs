@@ -154,14 +154,18 @@ impl<T: GridValue> Block<T> {
     }
 
     /// Copies the centre tile of `ring` and its halo from `f`.
+    #[track_caller]
     pub fn gather(ring: &TileRing<'_>, f: &Field<T>) -> Self {
         let mut b = Self::filled(f.background);
         b.refill(ring, f);
         b
     }
 
-    /// Overwrites this block with the centre tile of `ring` of `f`.
+    /// Overwrites this block with the centre tile of `ring` of `f`; panics
+    /// unless `f` is laid out for the ring's topology.
+    #[track_caller]
     pub fn refill(&mut self, ring: &TileRing<'_>, f: &Field<T>) {
+        f.assert_on(ring.topo);
         const H: usize = HALO as usize;
         let tiles = f.tiles();
         let bg = f.background;

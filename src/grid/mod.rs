@@ -39,7 +39,7 @@ pub mod transform;
 pub use accessor::Accessor;
 pub use field::{Field, GridValue};
 pub use mask::Mask;
-pub use topology::{Remap, Topology};
+pub use topology::{Generation, Remap, Topology};
 pub use transform::Transform;
 
 use glam::IVec3;

@@ -1,6 +1,7 @@
 //! Parallel per-tile loops over the fields of one topology: each tile is
 //! written by one task and sums are combined in slot order, so results never
-//! depend on the thread count.
+//! depend on the thread count. Each loop checks every field it is given is
+//! laid out for its topology ([`Field::assert_on`]).
 //!
 //! ```
 //! use firehair::grid::par::{par_tiles, tile_sums};
@@ -20,11 +21,13 @@ use crate::grid::field::Tile;
 use crate::grid::{tile_origin, Field, GridValue, Topology};
 
 /// Runs `f(slot, tile origin, tile)` over every tile of `out` in parallel.
+#[track_caller]
 pub fn par_tiles<T: GridValue>(
     topo: &Topology,
     out: &mut Field<T>,
     f: impl Fn(usize, IVec3, &mut Tile<T>) + Sync + Send,
 ) {
+    out.assert_on(topo);
     let coords = topo.coords();
     out.tiles_mut()
         .par_iter_mut()
@@ -34,12 +37,14 @@ pub fn par_tiles<T: GridValue>(
 
 /// [`par_tiles`] with scratch `S` made by `init` once per rayon job (not
 /// per tile) and handed to `f` first.
+#[track_caller]
 pub fn par_tiles_init<T: GridValue, S>(
     topo: &Topology,
     out: &mut Field<T>,
     init: impl Fn() -> S + Sync + Send,
     f: impl Fn(&mut S, usize, IVec3, &mut Tile<T>) + Sync + Send,
 ) {
+    out.assert_on(topo);
     let coords = topo.coords();
     out.tiles_mut()
         .par_iter_mut()
@@ -52,6 +57,7 @@ pub fn par_tiles_init<T: GridValue, S>(
 /// Runs `f(slot, tile origin, tiles)` over every tile in parallel, with
 /// that tile of each field of `outs` (in order) writable: one pass that
 /// writes several fields computes their shared inputs once.
+#[track_caller]
 pub fn par_tiles_many<T: GridValue>(
     topo: &Topology,
     outs: &mut [&mut Field<T>],
@@ -62,12 +68,16 @@ pub fn par_tiles_many<T: GridValue>(
 
 /// [`par_tiles_many`] with scratch `S` made by `init` once per rayon job
 /// (not per tile) and handed to `f` first.
+#[track_caller]
 pub fn par_tiles_many_init<T: GridValue, S>(
     topo: &Topology,
     outs: &mut [&mut Field<T>],
     init: impl Fn() -> S + Sync + Send,
     f: impl Fn(&mut S, usize, IVec3, &mut [&mut Tile<T>]) + Sync + Send,
 ) {
+    for o in outs.iter() {
+        o.assert_on(topo);
+    }
     let coords = topo.coords();
     let mut rows: Vec<Vec<&mut Tile<T>>> = (0..coords.len())
         .map(|_| Vec::with_capacity(outs.len()))
@@ -85,7 +95,11 @@ pub fn par_tiles_many_init<T: GridValue, S>(
 }
 
 /// Writes the three component fields `[x, y, z]` into the vector field `v`.
+#[track_caller]
 pub fn set_components(topo: &Topology, v: &mut Field<glam::Vec3>, [x, y, z]: [&Field<f32>; 3]) {
+    for c in [x, y, z] {
+        c.assert_on(topo);
+    }
     par_tiles(topo, v, |s, _, tile| {
         let (x, y, z) = (&x.tiles()[s], &y.tiles()[s], &z.tiles()[s]);
         for (n, v) in tile.iter_mut().enumerate() {

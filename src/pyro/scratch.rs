@@ -93,7 +93,7 @@ impl PyroScratch {
     /// trimming capacity beyond 1/8 of the length.
     pub fn fit_to(&mut self, topo: &Topology) {
         for f in [&mut self.a, &mut self.b, &mut self.c, &mut self.d] {
-            f.resize(topo);
+            f.reuse_for(topo);
             fit(f);
         }
     }

@@ -333,9 +333,9 @@ fn validate(path: &Path, grids: &[GridToWrite], options: &FileOptions) -> Result
         if !(t.voxel_size.is_finite() && t.voxel_size > 0.0 && t.origin.is_finite()) {
             return Err(grid_err(&g.name, format!("invalid transform {t:?}")));
         }
-        let len = match g.data {
-            GridData::Scalar(f) => f.len(),
-            GridData::Vector(f) => f.len(),
+        let (len, layout) = match g.data {
+            GridData::Scalar(f) => (f.len(), f.layout()),
+            GridData::Vector(f) => (f.len(), f.layout()),
         };
         if len != g.topology.len() {
             return Err(grid_err(
@@ -343,6 +343,15 @@ fn validate(path: &Path, grids: &[GridToWrite], options: &FileOptions) -> Result
                 format!(
                     "field has {len} tiles, topology {} (missing resize?)",
                     g.topology.len()
+                ),
+            ));
+        }
+        if layout != g.topology.generation() {
+            return Err(grid_err(
+                &g.name,
+                format!(
+                    "field laid out for topology generation {layout} used with generation {}",
+                    g.topology.generation()
                 ),
             ));
         }
@@ -474,7 +483,11 @@ fn kept<T: GridValue>(tile: &[T; TILE_VOXELS], background: T, clip: f32, mask: &
 /// Per slot of `topology`, the voxels where any of `fields` is farther than
 /// `clip` from its background: what a grid clipped at `clip` would write
 /// of them (for [`GridToWrite::within`]).
+#[track_caller]
 pub fn clip_masks(topology: &Topology, fields: &[&Field<f32>], clip: f32) -> Vec<Mask> {
+    for f in fields {
+        f.assert_on(topology);
+    }
     topology
         .masks()
         .par_iter()
