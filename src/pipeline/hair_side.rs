@@ -50,19 +50,22 @@ pub fn pyro_sources(scene: &Scene, control: &ControlField, fuel: &FuelSource) ->
         topo.union(mask_topo);
     }
     let f = &scene.fuel;
+    // Every field is built on the sources' own topology, the union.
     let mut s = Sources::empty(fuel.topo.transform);
-    s.fuel = Some(fuel.fuel.copied_onto(&fuel.topo, &topo));
-    s.temperature = Some(fuel.temperature.copied_onto(&fuel.topo, &topo));
-    s.density = Some(fuel.density.copied_onto(&fuel.topo, &topo));
-    s.vel = Some(fuel.vel.copied_onto(&fuel.topo, &topo));
+    s.topo = topo;
+    let topo = &s.topo;
+    s.fuel = Some(fuel.fuel.copied_onto(&fuel.topo, topo));
+    s.temperature = Some(fuel.temperature.copied_onto(&fuel.topo, topo));
+    s.density = Some(fuel.density.copied_onto(&fuel.topo, topo));
+    s.vel = Some(fuel.vel.copied_onto(&fuel.topo, topo));
     s.fuel_mode = f.fuel_mode;
     s.temperature_mode = f.temperature_mode;
     s.density_mode = f.density_mode;
     s.vel_mode = f.velocity_mode;
     if scene.control.velocity_mode != SourceMode::None {
-        s.control_vel = Some(control.vel.copied_onto(&control.topo, &topo));
+        s.control_vel = Some(control.vel.copied_onto(&control.topo, topo));
         // The weight is a kernel sum (1–3 inside a tube); the solver wants 0..1.
-        let mut w = control.weight.copied_onto(&control.topo, &topo);
+        let mut w = control.weight.copied_onto(&control.topo, topo);
         for t in w.tiles_mut() {
             for v in t.iter_mut() {
                 *v = v.clamp(0.0, 1.0);
@@ -72,9 +75,8 @@ pub fn pyro_sources(scene: &Scene, control: &ControlField, fuel: &FuelSource) ->
         s.control_mode = scene.control.velocity_mode;
     }
     if let Some((mask_topo, mask)) = &control.mask {
-        s.strand_mask = Some(mask.copied_onto(mask_topo, &topo));
+        s.strand_mask = Some(mask.copied_onto(mask_topo, topo));
     }
-    s.topo = topo;
     s
 }
 

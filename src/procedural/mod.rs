@@ -188,38 +188,35 @@ pub fn state_from_tiles(
     transform: Transform,
     time: f32,
 ) -> PyroState {
-    let mut state = PyroState::new(transform);
-    state.time = time;
-    state
-        .topo
-        .insert_tiles_masked(tiles.iter().map(|t| (t.tile, t.mask)));
-    let topo = &state.topo;
-    let fill = |f: &mut Field<f32>, of: &dyn Fn(&rasterize::FireTile) -> &[f32; 512]| {
-        *f = Field::new(topo, 0.0);
+    let mut topo = Topology::new(transform);
+    topo.insert_tiles_masked(tiles.iter().map(|t| (t.tile, t.mask)));
+    let drawn = |of: &dyn Fn(&rasterize::FireTile) -> &[f32; 512]| {
+        let mut f = Field::new(&topo, 0.0);
         for t in tiles {
             let s = topo.slot(t.tile).expect("tile was just inserted");
             f.tiles_mut()[s] = *of(t);
         }
+        f
     };
-    fill(&mut state.temperature, &|t| &t.temperature);
-    fill(&mut state.heat, &|t| &t.heat);
-    fill(&mut state.density, &|t| &t.density);
-    let mut flame = state.heat.clone();
+    let temperature = drawn(&|t| &t.temperature);
+    let heat = drawn(&|t| &t.heat);
+    let density = drawn(&|t| &t.density);
+    let mut flame = heat.clone();
     for tile in flame.tiles_mut() {
         for v in tile.iter_mut() {
             *v *= p.flame;
         }
     }
-    state.flame = flame;
-    for f in [&mut state.fuel, &mut state.divergence, &mut state.pressure] {
-        *f = Field::new(topo, 0.0);
-    }
-    let mut centred = Field::new(topo, Vec3::ZERO);
+    let zero = || Field::new(&topo, 0.0);
+    let mut centred = Field::new(&topo, Vec3::ZERO);
     for t in tiles {
         let s = topo.slot(t.tile).expect("tile was just inserted");
         centred.tiles_mut()[s] = *t.vel;
     }
-    state.vel = faces_from_centres(topo, &centred);
+    let vel = faces_from_centres(&topo, &centred);
+    let scalars = [density, temperature, zero(), flame, heat, zero(), zero()];
+    let mut state = PyroState::from_parts(topo, vel, scalars);
+    state.time = time;
     state
 }
 

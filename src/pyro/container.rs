@@ -232,6 +232,7 @@ pub fn apply(state: &mut PyroState, wanted: &Topology) -> (usize, usize) {
 
 /// World centre of mass of a non-negative field, if it has any mass.
 pub fn centroid(topo: &Topology, f: &Field<f32>) -> Option<Vec3> {
+    f.assert_on(topo);
     let t = topo.transform;
     let mut m = 0.0f64;
     let mut c = [0.0f64; 3];

@@ -323,6 +323,10 @@ pub fn project(
         max_iterations,
         preconditioner,
     } = *solve;
+    for f in [&*pressure, target] {
+        f.assert_on(topo);
+    }
+    vel.assert_on(topo);
     let dx = topo.transform.voxel_size;
     let inv_dx = 1.0 / dx;
     enforce_solid_faces(topo, nb, cells, colliders, vel);

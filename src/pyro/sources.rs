@@ -85,13 +85,16 @@ pub enum SourceSampler<'a, T: GridValue> {
 
 impl<'a, T: GridValue> SourceSampler<'a, T> {
     /// A sampler of `field` (on `source_topo`) for the pyro tile at tile
-    /// coordinate `tile` of a grid with transform `pyro`.
+    /// coordinate `tile` of a grid with transform `pyro`. Panics unless
+    /// `field` is laid out for `source_topo`.
+    #[track_caller]
     pub fn new(
         source_topo: &'a Topology,
         field: &'a Field<T>,
         pyro: Transform,
         tile: IVec3,
     ) -> Self {
+        field.assert_on(source_topo);
         if source_topo.transform == pyro {
             let at = |d: IVec3| source_topo.slot(tile + d).map(|s| &field.tiles()[s]);
             Self::Aligned {

@@ -4,6 +4,13 @@
 //! value at `(i − ½, j, k)`; the cache gets cell centres from
 //! [`PyroState::cell_centred_vel`].
 //!
+//! Every field is laid out for `topo`'s current generation
+//! ([`crate::grid::Field::layout`]): the tiles change through
+//! [`PyroState::insert_tiles`] and [`PyroState::retain`], which make every
+//! field follow, and a state assembled from fields read or drawn elsewhere
+//! is made by [`PyroState::from_parts`], which checks they lie on its
+//! topology. A field left behind panics at its next use with the topology.
+//!
 //! ```
 //! use firehair::grid::Transform;
 //! use firehair::pyro::PyroState;
@@ -13,6 +20,7 @@
 //! s.vel.fill(Vec3::X);
 //! assert_eq!(s.cell_centred_vel().get(&s.topo, IVec3::new(3, 3, 3)), Vec3::X);
 //! assert!(s.bytes() as f64 / s.topo.active_voxels() as f64 <= 41.0);
+//! assert_eq!(s.density.layout(), s.topo.generation());
 //! ```
 
 use glam::{IVec3, Vec3};
@@ -72,6 +80,31 @@ impl PyroState {
             divergence: z.clone(),
             pressure: z,
             topo,
+            step_index: 0,
+            time: 0.0,
+        }
+    }
+
+    /// A state at step 0, time 0, of fields built on `topo`: the velocity
+    /// and the scalars in [`SCALAR_NAMES`] order. Panics unless every field
+    /// is laid out for `topo` ([`Field::assert_on`]).
+    #[track_caller]
+    pub fn from_parts(topo: Topology, vel: Field<Vec3>, scalars: [Field<f32>; 7]) -> Self {
+        vel.assert_on(&topo);
+        for f in &scalars {
+            f.assert_on(&topo);
+        }
+        let [density, temperature, fuel, flame, heat, divergence, pressure] = scalars;
+        Self {
+            topo,
+            vel,
+            density,
+            temperature,
+            fuel,
+            flame,
+            heat,
+            divergence,
+            pressure,
             step_index: 0,
             time: 0.0,
         }
@@ -218,5 +251,40 @@ pub(crate) fn fit<T: GridValue>(f: &mut Field<T>) {
     let cap = f.bytes() / std::mem::size_of::<crate::grid::field::Tile<T>>();
     if cap > f.len() + f.len() / 8 + 1 {
         f.shrink_to_fit();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parts(topo: &Topology) -> (Field<Vec3>, [Field<f32>; 7]) {
+        let vel = Field::new(topo, Vec3::ZERO);
+        (vel, std::array::from_fn(|_| Field::new(topo, 0.0)))
+    }
+
+    #[test]
+    fn insert_and_retain_keep_every_field_on_the_topology() {
+        let mut s = PyroState::new(Transform::new(0.1, Vec3::ZERO));
+        s.insert_tiles([IVec3::ZERO, IVec3::X, IVec3::Y]);
+        s.retain(|_, c| c != IVec3::X);
+        s.insert_tiles([IVec3::Z]);
+        let g = s.topo.generation();
+        assert_eq!(s.vel.layout(), g);
+        assert!(s.scalars().iter().all(|f| f.layout() == g));
+        let (vel, scalars) = parts(&s.topo);
+        PyroState::from_parts(s.topo.clone(), vel, scalars);
+    }
+
+    #[test]
+    #[should_panic(expected = "field laid out for topology generation")]
+    fn from_parts_refuses_a_field_of_another_topology() {
+        let mut topo = Topology::new(Transform::new(0.1, Vec3::ZERO));
+        topo.insert_tiles([IVec3::ZERO]);
+        let (vel, mut scalars) = parts(&topo);
+        let mut other = topo.clone();
+        other.insert_tiles([IVec3::X]);
+        scalars[3] = Field::new(&other, 0.0);
+        PyroState::from_parts(topo, vel, scalars);
     }
 }

@@ -26,6 +26,7 @@ use glam::{DQuat, DVec3, IVec3, Vec3};
 use crate::grid::{Field, GridValue, Mask, Topology, Transform, TILE_VOXELS};
 use crate::hair::rod::Rod;
 use crate::hair::HairCheckpoint;
+use crate::pyro::state::SCALAR_NAMES;
 use crate::pyro::PyroState;
 
 /// Why a checkpoint section cannot be decoded.
@@ -357,21 +358,14 @@ pub fn decode_pyro(bytes: &[u8]) -> Result<PyroState, DecodeError> {
             return Err(DecodeError::TileTwice(c));
         }
     }
-    let mut s = PyroState::new(topo.transform);
-    s.vel = get_field(&mut i, &topo, get_vec3)?;
-    for f in [
-        &mut s.density,
-        &mut s.temperature,
-        &mut s.fuel,
-        &mut s.flame,
-        &mut s.heat,
-        &mut s.divergence,
-        &mut s.pressure,
-    ] {
-        *f = get_field(&mut i, &topo, In::f32)?;
+    let vel = get_field(&mut i, &topo, get_vec3)?;
+    let mut scalars = Vec::with_capacity(SCALAR_NAMES.len());
+    for _ in SCALAR_NAMES {
+        scalars.push(get_field(&mut i, &topo, In::f32)?);
     }
     i.end()?;
-    s.topo = topo;
+    let scalars = scalars.try_into().expect("one field per scalar name");
+    let mut s = PyroState::from_parts(topo, vel, scalars);
     s.step_index = step_index;
     s.time = time;
     Ok(s)

@@ -238,6 +238,8 @@ pub fn advect_scalar(
     k: f32,
     scheme: Scheme,
 ) {
+    vel.assert_on(topo);
+    src.assert_on(topo);
     let step = Step {
         topo,
         vel,
@@ -265,6 +267,10 @@ pub fn advect_scalars(
     k: f32,
     scheme: Scheme,
 ) {
+    vel.assert_on(topo);
+    for f in fields.iter() {
+        f.assert_on(topo);
+    }
     let step = Step {
         topo,
         vel,
@@ -342,6 +348,7 @@ pub fn advect_velocity(
     k: f32,
     scheme: Scheme,
 ) {
+    vel.assert_on(topo);
     let axes = [Some(0), Some(1), Some(2)];
     let AdvectFields {
         hat: [hat_x, hat_y, hat_z],
