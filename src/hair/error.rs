@@ -135,9 +135,32 @@ pub enum CharacterError {
 /// Why the hair stage failed.
 #[derive(Debug, thiserror::Error)]
 pub enum HairError {
-    /// The scene cannot be simulated (bad file, bad keyframes, …).
+    /// The scene cannot be simulated for a reason the hair stage itself
+    /// states (a scalp given twice, a checkpoint of another crowd, …), or
+    /// the crowd cannot be laid out (`CrowdError` lives beside the crowd,
+    /// which names this enum, so it is carried as text).
     #[error("hair: {0}")]
     Setup(String),
+    /// The character cannot be built from `[character]`.
+    #[error("hair: {0}")]
+    Character(#[from] CharacterError),
+    /// What the shot brings (its body, its curves) cannot be read.
+    #[error("hair: {0}")]
+    Body(#[from] crate::body::BodyError),
+    /// The strands cannot be groomed.
+    #[error("hair: {0}")]
+    Groom(#[from] GroomError),
+    /// The groom's head mesh (`groom.mesh`) cannot be read.
+    #[error("hair: groom.mesh: {0}")]
+    HeadMeshFile(#[from] ObjFileError),
+    /// The groom's head mesh cannot be a collider.
+    #[error("hair: groom.mesh: {mesh}: {source}")]
+    HeadMeshCollider {
+        /// The mesh file.
+        mesh: String,
+        /// Why.
+        source: super::mesh_sdf::MeshSdfError,
+    },
     /// A stop was requested ([`crate::signals`]): the work in progress was
     /// given up.
     #[error("hair: stopped by a signal")]
@@ -183,5 +206,53 @@ impl HairError {
     /// A scene that cannot be set up, for any error that says why.
     pub fn setup(e: impl std::fmt::Display) -> Self {
         HairError::Setup(e.to_string())
+    }
+
+    /// Whether the scene cannot be set up (the user's to fix: files,
+    /// keyframes, the groom, the crowd), rather than the run failing.
+    pub fn is_setup(&self) -> bool {
+        matches!(
+            self,
+            HairError::Setup(_)
+                | HairError::Character(_)
+                | HairError::Body(_)
+                | HairError::Groom(_)
+                | HairError::HeadMeshFile(_)
+                | HairError::HeadMeshCollider { .. }
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_scene_that_cannot_be_set_up_is_the_users_and_keeps_its_message() {
+        let groom = HairError::from(GroomError::NoCapFaces);
+        assert!(groom.is_setup());
+        assert_eq!(
+            groom.to_string(),
+            format!("hair: {}", GroomError::NoCapFaces)
+        );
+        assert!(HairError::from(CharacterError::NeckOrTorso).is_setup());
+        assert!(HairError::Setup("x".into()).is_setup());
+        let body = crate::body::BodyError::Stage {
+            file: "shot.usda".into(),
+            prim: "/Walker".into(),
+            message: "no points".into(),
+        };
+        assert!(HairError::from(body).is_setup());
+        let collider = HairError::HeadMeshCollider {
+            mesh: "head.obj".into(),
+            source: crate::hair::mesh_sdf::MeshSdfError::NoArea,
+        };
+        assert!(collider.is_setup());
+        assert!(collider
+            .to_string()
+            .starts_with("hair: groom.mesh: head.obj: "));
+        // A run that fails is not the scene's fault.
+        assert!(!HairError::Stopped.is_setup());
+        assert!(!HairError::Backwards { from: 1.0, to: 0.5 }.is_setup());
     }
 }

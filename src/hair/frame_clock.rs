@@ -57,13 +57,10 @@ pub struct CharacterAtFrames {
 impl CharacterAtFrames {
     /// The character and clock of a scene's hair `sections`.
     pub fn new(sections: HairSections) -> Result<Self, HairError> {
-        let setup = |e: &dyn std::fmt::Display| HairError::Setup(e.to_string());
         Ok(Self {
             character: {
-                let c = Character::new(sections.character)
-                    .map_err(|e| setup(&e))?
-                    .with_placement(sections.placement);
-                match super::character::body_of(&sections).map_err(|e| setup(&e))? {
+                let c = Character::new(sections.character)?.with_placement(sections.placement);
+                match super::character::body_of(&sections)? {
                     Some(body) => c.with_body(body),
                     None => c,
                 }

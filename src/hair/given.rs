@@ -21,8 +21,8 @@ use super::error::HairError;
 use super::parameters::HairSections;
 use super::strand::{HairFrame, Strand};
 use crate::body::curves::CurveKind;
+use crate::body::load_curves;
 use crate::body::strand_curves::CurveFrames;
-use crate::body::{load_curves, BodyError};
 
 /// The hair of a shot, given at every frame.
 #[derive(Debug, Clone)]
@@ -51,7 +51,6 @@ impl GivenHair {
     /// ends are central differences too).
     pub fn load(sections: &HairSections) -> Result<Self, HairError> {
         let shot = sections.shot;
-        let setup = |e: BodyError| HairError::Setup(e.to_string());
         let key = given_key(sections)
             .ok_or_else(|| HairError::Setup("the shot names no given hair".into()))?;
         if !shot.hair_curves.is_empty() && !shot.hair_obj_sequence.is_empty() {
@@ -73,7 +72,7 @@ impl GivenHair {
         } else {
             (start, end)
         };
-        let curves = load_curves(shot, key, sections.fps, first, last).map_err(setup)?;
+        let curves = load_curves(shot, key, sections.fps, first, last)?;
         let shortest = (0..curves.len())
             .map(|c| curves.segments(c))
             .min()
@@ -103,10 +102,7 @@ impl GivenHair {
     /// nearest frame.
     pub fn frame_at(&self, time: f32) -> Result<HairFrame, HairError> {
         let frame = self.frame_start as i64 + (time as f64 * self.fps as f64).round() as i64;
-        let strands = self
-            .curves
-            .strands(frame, self.per_segment, self.fps)
-            .map_err(|e| HairError::Setup(e.to_string()))?;
+        let strands = self.curves.strands(frame, self.per_segment, self.fps)?;
         let radii = self.curves.radii();
         Ok(HairFrame {
             time,

@@ -96,10 +96,8 @@ pub const HEAD_MESH_CELLS: u32 = 64;
 /// `groom.mesh_collider`) its head collides as the mesh's signed-distance
 /// grid instead of the head sphere.
 pub fn character_of(sections: &HairSections) -> Result<Character, HairError> {
-    let character = Character::new(sections.character)
-        .map_err(HairError::setup)?
-        .with_placement(sections.placement);
-    if let Some(body) = super::character::body_of(sections).map_err(HairError::setup)? {
+    let character = Character::new(sections.character)?.with_placement(sections.placement);
+    if let Some(body) = super::character::body_of(sections)? {
         if sections.groom.scalp == Scalp::Mesh {
             return Err(HairError::Setup(
                 "groom.scalp = \"mesh\" and a [shot] body both give the head: the hair grows on the body's scalp (shot.scalp_subset); leave groom.scalp at \"sphere\"".into(),
@@ -112,10 +110,13 @@ pub fn character_of(sections: &HairSections) -> Result<Character, HairError> {
     if g.scalp != Scalp::Mesh || !g.mesh_collider || g.mesh.is_empty() {
         return Ok(character);
     }
-    let bad = |e: String| HairError::Setup(format!("groom.mesh: {e}"));
-    let obj = ObjData::load(Path::new(&g.mesh)).map_err(|e| bad(e.to_string()))?;
-    let sdf = MeshSdf::build(&obj.vertices, &obj.triangles, HEAD_MESH_CELLS)
-        .map_err(|e| bad(format!("{}: {e}", g.mesh)))?;
+    let obj = ObjData::load(Path::new(&g.mesh))?;
+    let sdf = MeshSdf::build(&obj.vertices, &obj.triangles, HEAD_MESH_CELLS).map_err(|source| {
+        HairError::HeadMeshCollider {
+            mesh: g.mesh.clone(),
+            source,
+        }
+    })?;
     Ok(character.with_head_mesh(Arc::new(sdf)))
 }
 
@@ -196,8 +197,7 @@ impl HairSimulation {
                     sections.fps,
                     body.rest_frame(),
                     body.rest_frame(),
-                )
-                .map_err(|e| HairError::Setup(e.to_string()))?;
+                )?;
                 groom_curves(&curves, hp, body, sections.fps)
             }
             None if !sections.shot.groom_curves.is_empty() => Err(GroomError::CurvesWithoutBody),
@@ -208,8 +208,7 @@ impl HairSimulation {
                 sections.character.head_centre,
                 sections.character.head_radius,
             ),
-        }
-        .map_err(HairError::setup)?;
+        }?;
         let fps = sections.fps as f64;
         let substeps = substeps_per_frame(hp);
         let h = 1.0 / (fps * substeps as f64);

@@ -47,7 +47,7 @@ pub fn render_cameras(scene: &Scene) -> Result<FrameCameras, PipelineError> {
             o.frame_start..=o.frame_end + 1,
         )
         .map(|c| c.dollied(&scene.render, o.frame_start, o.frame_end))
-        .map_err(|e| HairError::Setup(e.to_string()).into())
+        .map_err(|e| HairError::setup(e).into())
 }
 
 /// The cache grids of one frame, in the order the scene lists them.
