@@ -204,6 +204,29 @@ std::string os_error(int e) { return std::string(std::strerror(e)) + " (os error
 
 #include "layout_check.hpp"
 
+// The body of the fh_vdb_file_open* calls: checks `path`'s layout against
+// the budgets, opens it, starts the handle with the file metadata and the
+// first grid's compression, and lets `read_grids(file, layout, handle)`
+// read the grids the caller wants.
+template <typename ReadGrids>
+void open_checked(const char *path, uint64_t max_grid_bytes, uint64_t max_file_bytes, FhVdbFile **out,
+                  ReadGrids read_grids) {
+    need(path, "path");
+    need(out, "output handle");
+    LayoutCheck layout;
+    layout.max_grid_bytes = max_grid_bytes;
+    layout.max_file_bytes = max_file_bytes;
+    layout.check(path);
+    openvdb::io::File file(path);
+    file.open(/*delayLoad=*/false);
+    auto handle = std::make_unique<FhVdbFile>();
+    handle->meta = file.getMetadata();
+    handle->compression = layout.first_compression;
+    read_grids(file, layout, *handle);
+    file.close();
+    *out = handle.release();
+}
+
 } // namespace
 
 extern "C" {
@@ -459,7 +482,7 @@ int fh_vdb_writer_write(const FhVdbWriter *writer, const char *path, uint32_t co
 int fh_vdb_file_open_grids(const char *path, uint64_t max_grid_bytes, uint64_t max_file_bytes,
                            const char *const *names, size_t count, FhVdbFile **out) {
     return guard([&] {
-        need(path, "path");
+        need(path, "path"); // checked in the same order as fh_vdb_file_open's
         need(out, "output handle");
         if (count) need(names, "grid names");
         std::set<std::string> wanted;
@@ -467,51 +490,33 @@ int fh_vdb_file_open_grids(const char *path, uint64_t max_grid_bytes, uint64_t m
             need(names[i], "grid name");
             wanted.insert(names[i]);
         }
-        LayoutCheck layout;
-        layout.max_grid_bytes = max_grid_bytes;
-        layout.max_file_bytes = max_file_bytes;
-        layout.check(path);
-        openvdb::io::File file(path);
-        file.open(/*delayLoad=*/false);
-        auto handle = std::make_unique<FhVdbFile>();
-        handle->meta = file.getMetadata();
-        handle->compression = layout.first_compression;
-        // The first grid of each wanted name, in file order, with its flags.
-        for (const auto &[name, flags] : layout.grid_compression) {
-            if (!wanted.erase(name)) continue;
-            handle->grids.push_back(file.readGrid(name));
-            handle->grid_compression.push_back(flags);
-        }
-        file.close();
-        *out = handle.release();
+        open_checked(path, max_grid_bytes, max_file_bytes, out,
+                     [&](openvdb::io::File &file, const LayoutCheck &layout, FhVdbFile &handle) {
+                         // The first grid of each wanted name, in file order, with its flags.
+                         for (const auto &[name, flags] : layout.grid_compression) {
+                             if (!wanted.erase(name)) continue;
+                             handle.grids.push_back(file.readGrid(name));
+                             handle.grid_compression.push_back(flags);
+                         }
+                     });
     });
 }
 
 int fh_vdb_file_open(const char *path, uint64_t max_grid_bytes, uint64_t max_file_bytes, FhVdbFile **out) {
     return guard([&] {
-        need(path, "path");
-        need(out, "output handle");
-        LayoutCheck layout;
-        layout.max_grid_bytes = max_grid_bytes;
-        layout.max_file_bytes = max_file_bytes;
-        layout.check(path);
-        openvdb::io::File file(path);
-        file.open(/*delayLoad=*/false);
-        auto handle = std::make_unique<FhVdbFile>();
-        handle->meta = file.getMetadata();
-        const openvdb::GridPtrVecPtr grids = file.getGrids(); // keep alive while copying
-        handle->grids.assign(grids->begin(), grids->end());
-        file.close();
-        handle->compression = layout.first_compression;
-        // io::File::getGrids lists a file with offsets by grid name (a
-        // multimap: equal names in file order), so sort the flags the same way.
-        auto flags = layout.grid_compression;
-        std::stable_sort(flags.begin(), flags.end(),
-                         [](const auto &a, const auto &b) { return a.first < b.first; });
-        for (size_t i = 0; i < handle->grids.size(); ++i)
-            handle->grid_compression.push_back(flags.size() == handle->grids.size() ? flags[i].second
-                                                                                   : layout.first_compression);
-        *out = handle.release();
+        open_checked(path, max_grid_bytes, max_file_bytes, out,
+                     [](openvdb::io::File &file, const LayoutCheck &layout, FhVdbFile &handle) {
+                         const openvdb::GridPtrVecPtr grids = file.getGrids(); // keep alive while copying
+                         handle.grids.assign(grids->begin(), grids->end());
+                         // io::File::getGrids lists a file with offsets by grid name (a
+                         // multimap: equal names in file order), so sort the flags the same way.
+                         auto flags = layout.grid_compression;
+                         std::stable_sort(flags.begin(), flags.end(),
+                                          [](const auto &a, const auto &b) { return a.first < b.first; });
+                         for (size_t i = 0; i < handle.grids.size(); ++i)
+                             handle.grid_compression.push_back(
+                                 flags.size() == handle.grids.size() ? flags[i].second : layout.first_compression);
+                     });
     });
 }
 
