@@ -93,13 +93,31 @@ impl<T: GridValue> PartialEq for Field<T> {
     }
 }
 
+/// A field met a topology whose slots it was not laid out for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("field laid out for topology generation {field} used with generation {topo}")]
+pub struct LayoutMismatch {
+    /// The generation the field was laid out for.
+    pub field: Generation,
+    /// The topology's generation.
+    pub topo: Generation,
+}
+
+impl LayoutMismatch {
+    /// The mismatch of a field laid out for `field` with a topology of
+    /// generation `topo`, if they differ.
+    pub fn of(field: Generation, topo: Generation) -> Option<Self> {
+        (field != topo).then_some(Self { field, topo })
+    }
+}
+
 /// Panics: a field laid out for generation `field` met a topology of
 /// generation `topo` (out of line: the checks inline to one compare).
 #[cold]
 #[inline(never)]
 #[track_caller]
 fn layout_mismatch(field: Generation, topo: Generation, what: &str) -> ! {
-    panic!("field laid out for topology generation {field} used with generation {topo}{what}")
+    panic!("{}{what}", LayoutMismatch { field, topo })
 }
 
 impl<T: GridValue> Field<T> {

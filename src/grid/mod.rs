@@ -37,7 +37,7 @@ pub mod topology;
 pub mod transform;
 
 pub use accessor::Accessor;
-pub use field::{Field, GridValue};
+pub use field::{Field, GridValue, LayoutMismatch};
 pub use mask::Mask;
 pub use topology::{Generation, Remap, Topology};
 pub use transform::Transform;

@@ -25,7 +25,9 @@ use rayon::prelude::*;
 use super::ffi::{FfiError, Grid, Writer};
 use super::{GridClass, MetaValue, VdbError, VectorType};
 use crate::files::atomic::{write_atomic_with, HookError, WriteError};
-use crate::grid::{offset_to_local, tile_origin, Field, GridValue, Mask, Topology, TILE_VOXELS};
+use crate::grid::{
+    offset_to_local, tile_origin, Field, GridValue, LayoutMismatch, Mask, Topology, TILE_VOXELS,
+};
 use crate::io::output::Compression;
 
 /// Largest finite half-float value.
@@ -346,14 +348,8 @@ fn validate(path: &Path, grids: &[GridToWrite], options: &FileOptions) -> Result
                 ),
             ));
         }
-        if layout != g.topology.generation() {
-            return Err(grid_err(
-                &g.name,
-                format!(
-                    "field laid out for topology generation {layout} used with generation {}",
-                    g.topology.generation()
-                ),
-            ));
+        if let Some(m) = LayoutMismatch::of(layout, g.topology.generation()) {
+            return Err(grid_err(&g.name, m.to_string()));
         }
         if let Some(w) = g.within {
             if w.len() != len {
