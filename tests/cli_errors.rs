@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 #[allow(dead_code)]
 mod common;
-use common::firehair;
+use common::{firehair, firehair_ok};
 
 fn scene_file(name: &str, text: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("fh-cli-{}", std::process::id()));
@@ -116,12 +116,7 @@ fn printed_scene_is_a_valid_scene() {
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("dissipation = 0.4"), "thesis default");
     let p = scene_file("printed.toml", &text);
-    let out = firehair(&["scene", "--from", p.to_str().unwrap()]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = firehair_ok(&["scene", "--from", p.to_str().unwrap()]);
     assert_eq!(String::from_utf8(out.stdout).unwrap(), text);
 }
 

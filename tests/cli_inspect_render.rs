@@ -9,7 +9,7 @@ use glam::{IVec3, Vec3};
 
 #[allow(dead_code)]
 mod common;
-use common::firehair;
+use common::{firehair, firehair_ok};
 
 fn cache(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("fh-cli-cache-{name}-{}", std::process::id()));
@@ -156,12 +156,7 @@ fn render_reads_the_scene_beside_the_cache() {
         let mut args = vec!["render", d, "--out", o, "--quiet"];
         args.extend(SMALL);
         args.extend(extra);
-        let out = firehair(&args);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        firehair_ok(&args);
         channel(&out_dir.join("shot.0001.exr"), "character.A")
     };
     // No shot.scene.toml: the built-in scene, whose camera frames the head.
@@ -202,12 +197,7 @@ fn render_lays_caches_side_by_side_on_a_labelled_sheet() {
         "--quiet",
     ];
     args.extend(SMALL);
-    let out = firehair(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    firehair_ok(&args);
     // Each input's images in its own folder.
     for d in [&a, &b] {
         let sub = out_dir.join(d.file_name().unwrap());
@@ -254,12 +244,7 @@ fn simulate_render_and_render_pose_the_character_alike() {
     for s in &sets {
         args.extend(["--set", s]);
     }
-    let out = firehair(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    firehair_ok(&args);
     let again = dir.join("again");
     let mut args = vec![
         "render",
@@ -271,12 +256,7 @@ fn simulate_render_and_render_pose_the_character_alike() {
     for s in &sets {
         args.extend(["--set", s]);
     }
-    let out = firehair(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    firehair_ok(&args);
     // Walking at 0.8 m/s the head moves 3 cm a frame: the same layer means the same time.
     let layer = |p: std::path::PathBuf| channel(&p, "character.A").unwrap();
     let first = layer(dir.join("render/firehair.0001.exr"));

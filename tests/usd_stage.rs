@@ -21,7 +21,7 @@ use usd_common::{run_source, usd_python};
 
 #[allow(dead_code)]
 mod common;
-use common::firehair;
+use common::{firehair, firehair_ok};
 
 /// Runs the usd-core check on a stage of frames `first..=last`.
 fn check(stage: &Path, first: u32, last: u32, fov: f32) -> Output {
@@ -62,12 +62,7 @@ fn usd_core_reads_the_shot_as_the_cache_holds_it() {
     let d = dir.to_str().unwrap();
     let mut args = vec!["simulate", "-q", "-o", d, "--frames", "3-7"];
     args.extend(COARSE);
-    let out = firehair(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    firehair_ok(&args);
     let stage = dir.join("firehair.usda");
     assert!(stage.is_file(), "simulate wrote no stage");
     let c = check(&stage, 3, 7, 35.0);
@@ -84,12 +79,7 @@ fn usd_core_reads_the_shot_as_the_cache_holds_it() {
 
     // The same stage written again by `firehair usd` is the same text.
     let before = std::fs::read(&stage).unwrap();
-    let out = firehair(&["usd", "-q", d]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    firehair_ok(&["usd", "-q", d]);
     assert_eq!(std::fs::read(&stage).unwrap(), before);
 
     // A strand moved after the stage was written: the check sees it.
@@ -130,12 +120,7 @@ fn the_stage_is_optional_and_bad_folders_are_user_errors() {
     );
 
     // A hair-only cache still has strands, character and camera (no fire samples).
-    let out = firehair(&["usd", d]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = firehair_ok(&["usd", d]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("2 frames (0 with fire)"), "{err}");
 
@@ -184,12 +169,7 @@ fn a_mesh_head_is_the_obj_on_the_stage() {
     args.extend(COARSE);
     args.extend(["--set", "groom.scalp=mesh", "--set", &mesh]);
     args.extend(["--set", "character.motion=dance"]);
-    let out = firehair(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    firehair_ok(&args);
     let stage = dir.join("firehair.usda");
     let head = ["--head-mesh", o];
     let c = check_with(&stage, 1, 2, 35.0, &head);
@@ -375,12 +355,7 @@ fn a_tracking_camera_is_sampled_where_the_renders_put_it() {
     let (d, s) = (dir.to_str().unwrap(), scene_file.to_str().unwrap());
     let mut args = vec!["simulate", s, "-q", "-o", d, "--frames", "1-6"];
     args.extend(COARSE);
-    let out = firehair(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    firehair_ok(&args);
     let stage = dir.join("stiff_short_walk.usda");
     let (staged, text) = staged_camera(&dir, &stage);
     let scene = firehair::scene::Scene::load(&scene_file).unwrap();
@@ -414,12 +389,7 @@ fn a_dolly_is_sampled_where_the_renders_put_it() {
         "render.camera_dolly={ interpolation = \"linear\", points = [[0.0, 1.0], [1.0, 0.5]] }";
     let mut args = vec!["simulate", "-q", "-o", d, "--frames", "1-6", "--set", dolly];
     args.extend(COARSE);
-    let out = firehair(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    firehair_ok(&args);
     let stage = dir.join("firehair.usda");
     let (staged, _) = staged_camera(&dir, &stage);
     let scene = firehair::scene::Scene::load(&dir.join("firehair.scene.toml")).unwrap();

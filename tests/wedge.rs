@@ -9,7 +9,7 @@ use firehair::scene::Scene;
 
 #[allow(dead_code)]
 mod common;
-use common::firehair;
+use common::{firehair, firehair_ok};
 
 fn work_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("fh-wedge-{}-{name}", std::process::id()));
@@ -131,7 +131,7 @@ fn sheet_frames_are_unique_within_the_shot_and_capped() {
 #[test]
 fn two_by_two_wedge_makes_four_folders_their_scenes_and_the_sheet() {
     let dir = work_dir("grid");
-    let out = firehair(&[
+    firehair_ok(&[
         "--quiet",
         "wedge",
         "--vary",
@@ -148,11 +148,6 @@ fn two_by_two_wedge_makes_four_folders_their_scenes_and_the_sheet() {
         "--set",
         "render.height=120",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let folders = [
         ("pyro.voxel_size-0.06__control.noise_amplitude-0", 0.06, 0.0),
         (

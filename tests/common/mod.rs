@@ -8,6 +8,7 @@
 //! use common::firehair;
 //! let out = firehair(&["--version"]);
 //! assert!(out.status.success());
+//! let out = common::firehair_ok(&["--version"]); // the same, asserted
 //! ```
 
 use std::process::{Command, Output};
@@ -19,4 +20,17 @@ pub fn firehair(args: &[&str]) -> Output {
         .env_remove("RUST_BACKTRACE")
         .output()
         .expect("the binary runs")
+}
+
+/// [`firehair`], asserting the run succeeded (its stderr is the message
+/// when it did not).
+#[track_caller]
+pub fn firehair_ok(args: &[&str]) -> Output {
+    let out = firehair(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
 }
