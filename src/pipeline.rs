@@ -37,17 +37,13 @@
 //! ```
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
-use glam::Vec3;
 use serde::Serialize;
 
-use crate::grid::Transform;
 use crate::hair::HairError;
 use crate::io::vdb::VdbError;
-use crate::io::write_behind::WriteBehind;
 use crate::progress::ProgressMode;
-use crate::pyro::{PyroError, PyroSolver};
+use crate::pyro::PyroError;
 use crate::render::RenderError;
 use crate::scene::Scene;
 
@@ -63,14 +59,13 @@ mod resume_point;
 mod run_log;
 mod shot;
 
-use fire_side::{FireSide, FrameEnd};
 pub use frame_outputs::render_cameras;
-use frame_outputs::{FrameCaches, FrameRenderer};
+use hair_side::hair_side;
 pub use hair_side::pyro_sources;
-use hair_side::{hair_side, HairJob};
 pub use resume::{program_version, ABORT_AT};
 pub use resume_point::{resume_point, ResumePoint};
 pub use run_log::memory_usage;
+use shot::Shot;
 
 /// How `simulate` runs.
 #[derive(Debug, Clone)]
@@ -208,143 +203,18 @@ fn io_err(path: &Path, e: impl ToString) -> PipelineError {
 /// Runs the shot. Memory follows the active region, not the frame count:
 /// each frame's sources and cache buffers are dropped before the next.
 pub fn simulate(scene: &Scene, opts: &SimulateOptions) -> Result<RunSummary, PipelineError> {
-    let start = Instant::now();
-    let out = &opts.out;
-    std::fs::create_dir_all(out)
-        .map_err(|e| io_err(out, format!("cannot create the output folder: {e}")))?;
-    // The renders' camera, figure and folder, made once.
-    let renderer = match opts.render {
-        true => Some(FrameRenderer::new(scene, out)?),
-        false => None,
-    };
-    let name = &scene.output.name;
-    let o = &scene.output;
-    let transform = Transform::new(scene.pyro.voxel_size, Vec3::ZERO);
-    let shot::OpenShot {
-        lock,
-        start: start_at,
-        mut aside,
-        mut run_log,
-        checkpointer,
-    } = shot::open(scene, opts, transform)?;
-    let (first_frame, hair) = (start_at.first_frame, start_at.hair);
-    let mut fire = FireSide {
-        scene,
-        out,
-        solver: PyroSolver::new(&scene.pyro),
-        state: start_at.state,
-        caches: FrameCaches::new(scene, out),
-        checkpointer: &checkpointer,
-        renderer,
-        files: WriteBehind::default(),
-        unsaved: None,
-    };
-    // The hair side runs one frame ahead on its own thread: hair, control
-    // field and fuel source of frame f + 1 are built while the fire of frame
-    // f simulates (they do not depend on the fire), filling the moments the
-    // fire leaves a core idle. A rendezvous channel keeps it one frame ahead.
-    let (inputs_tx, inputs_rx) = std::sync::mpsc::sync_channel(0);
-    let outcome = std::thread::scope(|threads| {
-        let checkpoints = checkpointer.enabled();
-        threads.spawn(move || {
-            let job = HairJob {
-                scene,
-                hair_only: opts.hair_only,
-                first_frame,
-                checkpoints,
-                transform,
-            };
-            hair_side(job, hair, inputs_tx)
-        });
-        let mut frame_clock = Instant::now();
-        // Ok(Some(signal)) when a signal stopped it: at a frame boundary, or
-        // part-way through a frame, which is then given up.
-        let outcome = (|| -> Result<Option<i32>, PipelineError> {
-            let signal = || crate::signals::pending().unwrap_or(crate::signals::SIGTERM);
-            let stopped = 'frames: {
-                for frame in first_frame..=o.frame_end {
-                    if run_log.summary.frames > 0 {
-                        aside.discard();
-                    }
-                    if crate::signals::stop_requested() {
-                        break 'frames Some(signal());
-                    }
-                    let inputs = match inputs_rx.recv() {
-                        // The hair side gave the frame up (the fire is untouched).
-                        Ok(Err(e)) if e.is_stop() => break 'frames Some(signal()),
-                        Ok(inputs) => inputs?,
-                        Err(_) if crate::signals::stop_requested() => break 'frames Some(signal()),
-                        Err(_) => {
-                            return Err(io_err(
-                                out,
-                                format!("the hair stage stopped before frame {frame}"),
-                            ))
-                        }
-                    };
-                    debug_assert_eq!(inputs.frame, frame);
-                    let mut line = match fire.frame(frame, inputs, &mut run_log)? {
-                        FrameEnd::Done(line) => *line,
-                        FrameEnd::Stopped => break 'frames Some(signal()),
-                    };
-                    let (rss, peak) = memory_usage();
-                    line.rss_bytes = rss;
-                    let summary = &mut run_log.summary;
-                    summary.peak_rss_bytes = summary.peak_rss_bytes.max(peak);
-                    line.seconds = frame_clock.elapsed().as_secs_f64();
-                    frame_clock = Instant::now();
-                    if line.pyro.is_some() {
-                        // Logged once its cache file is on disk.
-                        run_log.hold(line);
-                    } else {
-                        run_log.emit(line, 0)?;
-                    }
-                }
-                None
-            };
-            let Some(signal) = stopped else {
-                return Ok(None);
-            };
-            if let Some((last, hair_state)) = fire.unsaved.take() {
-                // The fire is still at the end of `last`: save it once that
-                // frame's files are down.
-                let written = fire.files.wait();
-                run_log.release(&written, 0.0)?;
-                written?;
-                checkpointer.job(last, hair_state, &fire.state).write()?;
-            }
-            Ok(Some(signal))
-        })();
-        // A failed frame stops the hair side at its next hand-over.
-        drop(inputs_rx);
-        outcome
+    // 1. The shot's folder: its lock, where the run starts, its log.
+    let (mut shot, hair) = Shot::open(scene, opts)?;
+    // 2. The frames. The hair side runs one frame ahead on its own thread:
+    // hair, control field and fuel source of frame f + 1 are built while
+    // the fire of frame f simulates (they do not depend on the fire),
+    // filling the moments the fire leaves a core idle. A rendezvous channel
+    // keeps it one frame ahead; a failed or stopped frame hangs up on it.
+    let stopped = std::thread::scope(|threads| {
+        let (to_fire, from_hair) = std::sync::mpsc::sync_channel(0);
+        threads.spawn(move || hair_side(hair, to_fire));
+        shot.frames(from_hair)
     });
-    // The last file in flight (also after a failed frame: the frames before
-    // it are complete and logged, nothing is left half-written).
-    let clock = Instant::now();
-    let last = fire.files.wait();
-    run_log.release(&last, clock.elapsed().as_secs_f64())?;
-    let mut summary = run_log.summary;
-    aside.settle(summary.frames > 0)?;
-    let stopped = outcome?;
-    last?;
-    if let Some(signal) = stopped {
-        run_log.progress.clear();
-        let done = (summary.frames > 0).then(|| first_frame + summary.frames - 1);
-        return Err(interrupted(
-            out,
-            name,
-            signal,
-            done.or(start_at.resumed_from),
-        ));
-    }
-    drop(lock);
-    summary.seconds = start.elapsed().as_secs_f64();
-    run_log.progress.finish(&format!(
-        "simulated {} frame(s) in {:.1} s into {}; peak memory {:.0} MiB",
-        summary.frames,
-        summary.seconds,
-        out.display(),
-        summary.peak_rss_bytes as f64 / (1 << 20) as f64
-    ));
-    Ok(summary)
+    // 3. The end: the last files down, the earlier run settled, the summary.
+    shot.finish(stopped)
 }

@@ -88,7 +88,7 @@ pub(super) struct FireSide<'a> {
     /// The fire at the end of the last finished frame.
     pub(super) state: PyroState,
     pub(super) caches: FrameCaches<'a>,
-    pub(super) checkpointer: &'a Checkpointer,
+    pub(super) checkpointer: Checkpointer,
     pub(super) renderer: Option<FrameRenderer>,
     /// Each frame's hair files and cache are written on a background thread
     /// while the next frame simulates (their syncs never hold up the fire).

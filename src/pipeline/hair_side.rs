@@ -4,7 +4,7 @@
 //! them to the fire side over a rendezvous channel ([`hair_side`]).
 //!
 //! ```text
-//! hair_side(job, hair, tx):  for frame in first_frame..=frame_end:
+//! hair_side(job, tx):        for frame in first_frame..=frame_end:
 //!     strands = hair.advance_to(frame_time(frame))
 //!     control, fuel = build(strands);  sources = pyro_sources(scene, control, fuel)
 //!     (procedural: fire = ProceduralBuilder::build(strands); control, fuel empty
@@ -163,6 +163,8 @@ impl Builders {
 /// both sides agree; it starts at `first_frame`.
 pub(super) struct HairJob<'a> {
     pub(super) scene: &'a Scene,
+    /// The hair at the start.
+    pub(super) hair: Crowd,
     pub(super) hair_only: bool,
     pub(super) first_frame: u32,
     pub(super) checkpoints: bool,
@@ -176,11 +178,11 @@ pub(super) struct HairJob<'a> {
 /// frame the groom at t = 0. Stops early on SIGINT/SIGTERM.
 pub(super) fn hair_side(
     job: HairJob<'_>,
-    mut hair: Crowd,
     to_fire: std::sync::mpsc::SyncSender<Result<FrameInputs, PipelineError>>,
 ) {
     let HairJob {
         scene,
+        mut hair,
         hair_only,
         first_frame,
         checkpoints,
