@@ -170,6 +170,11 @@ pub struct RunSummary {
     pub cache_bytes: u64,
     /// Largest active voxel count of a frame.
     pub max_active_voxels: u64,
+    /// Per frame this run cached, whether its cache holds fire
+    /// ([`crate::io::vdb::holds_fire`]), for the shot's stage to count
+    /// without reading them back.
+    #[serde(skip)]
+    pub holds_fire: std::collections::BTreeMap<u32, bool>,
 }
 
 impl PipelineError {

@@ -285,14 +285,17 @@ fn a_usd_body_is_referenced_and_lands_where_it_was_simulated() {
 }
 
 /// The stage counts real fire: frame 1 (the state at t = 0, before any
-/// fire) and a cut `.vdb` are not "with fire".
+/// fire) and a cut `.vdb` are not "with fire". The run counts the frames it
+/// cached as it writes them; `usd` reads them back, to the same count.
 #[test]
 fn frames_with_fire_are_frames_whose_cache_burns() {
     let dir = temp("burning");
     let d = dir.to_str().unwrap();
-    let mut args = vec!["simulate", "-q", "-o", d, "--frames", "1-3"];
+    let mut args = vec!["simulate", "-o", d, "--frames", "1-3"];
     args.extend(COARSE);
-    assert!(firehair(&args).status.success());
+    let run = firehair_ok(&args);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("3 frames (2 with fire)"), "{err}");
     let out = firehair(&["usd", d]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("3 frames (2 with fire)"), "{err}");

@@ -102,7 +102,7 @@ pub fn run(args: SimulateArgs, quiet: bool) -> Result<(), CliError> {
         resume,
     };
     firehair::signals::install().map_err(CliError::run)?;
-    simulate(&scene, &options).map_err(|e| match e {
+    let summary = simulate(&scene, &options).map_err(|e| match e {
         PipelineError::Interrupted {
             signal,
             last_frame,
@@ -127,7 +127,8 @@ pub fn run(args: SimulateArgs, quiet: bool) -> Result<(), CliError> {
         e => CliError::run(e),
     })?;
     if scene.output.usd {
-        let report = firehair::usd::write_stage(&options.out, &scene).map_err(CliError::run)?;
+        let (out, fire) = (&options.out, &summary.holds_fire);
+        let report = firehair::usd::write_stage_of_run(out, &scene, fire).map_err(CliError::run)?;
         if !quiet {
             out::err_line!("{}", super::usd::summary(&report));
         }

@@ -274,7 +274,8 @@ impl FrameJob<'_> {
             reason: e.to_string(),
         };
         let caches = &self.caches;
-        let file = (caches.prepare(frame, &state, &vel, &[], &control, &fuel)).map_err(cannot)?;
+        let (file, _) =
+            (caches.prepare(frame, &state, &vel, &[], &control, &fuel)).map_err(cannot)?;
         // As a run writes it: the same UUID, atomically, the folder synced.
         super::resume::commit_cache(file, caches.scene_hash(), frame).map_err(cannot)?;
         Ok(state.topo.active_voxels())

@@ -150,7 +150,9 @@ impl FireSide<'_> {
         line.score_seconds = score_clock.elapsed().as_secs_f64();
         // 3. The cache and the checkpoint.
         let (control, fuel) = (&fire.control, &fire.fuel);
-        let file = (self.caches).prepare(frame, state, &vel, &part_tiles, control, fuel)?;
+        let (file, burning) =
+            (self.caches).prepare(frame, state, &vel, &part_tiles, control, fuel)?;
+        run_log.summary.holds_fire.insert(frame, burning);
         let checkpoint_clock = Instant::now();
         let checkpoint = match inputs.hair_state {
             Some(h) if self.checkpointer.due(frame) => Some(self.checkpointer.job(frame, h, state)),

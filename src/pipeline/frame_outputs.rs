@@ -249,7 +249,8 @@ impl<'a> FrameCaches<'a> {
 
     /// Frame `frame`'s cache of the fire `state` (cell-centred velocity
     /// `vel`; `tiles`, the procedural fire it was built from, for a part of
-    /// a crowd), checked and converted, ready to be written.
+    /// a crowd), checked and converted, ready to be written, and whether
+    /// it holds fire ([`vdb::grids_hold_fire`]).
     pub(super) fn prepare(
         &self,
         frame: u32,
@@ -258,7 +259,7 @@ impl<'a> FrameCaches<'a> {
         tiles: &[FireTile],
         control: &ControlField,
         fuel: &FuelSource,
-    ) -> Result<PreparedFile, PipelineError> {
+    ) -> Result<(PreparedFile, bool), PipelineError> {
         let (scene, o) = (self.scene, &self.scene.output);
         let hash = format!("{:016x}", self.scene_hash);
         let mut options = FileOptions::new(frame, o.fps, &hash);
@@ -270,11 +271,13 @@ impl<'a> FrameCaches<'a> {
             let label = part_cache::part_label(scene);
             (options.metadata).push((PART_META.into(), MetaValue::Str(label)));
             let grids = part_cache::part_grids(state, &flow);
-            return Ok(vdb::prepare(&path, &grids, &options)?);
+            let fire = vdb::grids_hold_fire(&grids);
+            return Ok((vdb::prepare(&path, &grids, &options)?, fire));
         }
         let within = vel_clip_masks(scene, state);
         let grids = cache_grids(scene, state, vel, within.as_deref(), control, fuel);
-        Ok(vdb::prepare(&path, &grids, &options)?)
+        let fire = vdb::grids_hold_fire(&grids);
+        Ok((vdb::prepare(&path, &grids, &options)?, fire))
     }
 }
 

@@ -42,4 +42,4 @@ mod stage;
 pub mod usda;
 
 pub use prims::{camera_matrix, pose_matrix, shape_matrix};
-pub use stage::{clip_folder, write_stage, StageReport, UsdError, ROOT};
+pub use stage::{clip_folder, write_stage, write_stage_of_run, StageReport, UsdError, ROOT};

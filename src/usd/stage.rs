@@ -10,6 +10,7 @@
 //! println!("{} frames in {}", report.frames, report.stage.display());
 //! ```
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
@@ -109,6 +110,17 @@ pub fn clip_folder(name: &str) -> String {
 /// Writes `dir/<name>.usda` and its per-frame layers for the cache `scene`
 /// wrote into `dir` (`scene` is the run's effective scene).
 pub fn write_stage(dir: &Path, scene: &Scene) -> Result<StageReport, UsdError> {
+    write_stage_of_run(dir, scene, &BTreeMap::new())
+}
+
+/// [`write_stage`] after a run that knows, per frame it cached, whether
+/// the cache holds fire (`holds_fire`): those frames are counted without
+/// reading them back, the others (from an earlier run) are read.
+pub fn write_stage_of_run(
+    dir: &Path,
+    scene: &Scene,
+    holds_fire: &BTreeMap<u32, bool>,
+) -> Result<StageReport, UsdError> {
     let o = &scene.output;
     let name = &o.name;
     let frames: Vec<u32> = (o.frame_start..=o.frame_end)
@@ -183,7 +195,10 @@ pub fn write_stage(dir: &Path, scene: &Scene) -> Result<StageReport, UsdError> {
         frames: frames.len() as u32,
         fire_frames: fire_frames
             .par_iter()
-            .filter(|f| crate::io::vdb::holds_fire(&dir.join(o.frame_file(**f))))
+            .filter(|f| match holds_fire.get(f) {
+                Some(&known) => known,
+                None => crate::io::vdb::holds_fire(&dir.join(o.frame_file(**f))),
+            })
             .count() as u32,
         stage_bytes: top.len() as u64,
         clip_bytes,

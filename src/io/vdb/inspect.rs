@@ -99,22 +99,6 @@ pub fn inspect(path: &Path) -> Result<FileReport, VdbError> {
     })
 }
 
-/// Whether a cache file reads whole and holds fire: an active voxel of
-/// its `temperature` or `flame` grid above zero (what the preview draws as
-/// flame). A cut or garbage file holds none.
-pub fn holds_fire(path: &Path) -> bool {
-    // Only the two grids looked at are read (the whole file is checked).
-    let Ok(file) = super::read::read_grids(path, &["temperature", "flame"]) else {
-        return false;
-    };
-    file.grids.iter().any(|g| match &g.leaves {
-        Leaves::Scalar(l) if g.name == "temperature" || g.name == "flame" => l
-            .iter()
-            .any(|leaf| leaf.mask.iter_on().any(|n| leaf.values[n] > 0.0)),
-        _ => false,
-    })
-}
-
 fn grid_report(g: &VdbGrid) -> GridReport {
     let st = match &g.leaves {
         Leaves::Scalar(l) => stats(l, |v| *v),

@@ -41,6 +41,7 @@
 //! ```
 
 mod ffi;
+mod fire;
 mod inspect;
 mod read;
 mod uuid;
@@ -51,7 +52,8 @@ use std::path::PathBuf;
 use glam::IVec3;
 use serde::Serialize;
 
-pub use inspect::{holds_fire, inspect, FileReport, GridReport};
+pub use fire::{grids_hold_fire, holds_fire};
+pub use inspect::{inspect, FileReport, GridReport};
 pub use read::{matrix_text, read, read_grids, Leaf, Leaves, VdbFile, VdbGrid};
 pub use uuid::{frame_uuid, set_file_uuid, UuidError};
 pub use write::{

@@ -464,7 +464,12 @@ fn build(g: &GridToWrite) -> Result<Grid, FfiError> {
 }
 
 /// `mask` without the voxels of `tile` within `clip` of `background`.
-fn kept<T: GridValue>(tile: &[T; TILE_VOXELS], background: T, clip: f32, mask: &Mask) -> Mask {
+pub(super) fn kept<T: GridValue>(
+    tile: &[T; TILE_VOXELS],
+    background: T,
+    clip: f32,
+    mask: &Mask,
+) -> Mask {
     let mut out = *mask;
     for (w, word) in out.0.iter_mut().enumerate() {
         let values = &tile[64 * w..64 * (w + 1)];
