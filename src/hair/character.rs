@@ -2,8 +2,9 @@
 //! sphere and neck and torso capsules that move with one rigid transform,
 //! from a preset (`walk`, `dance`) or Catmull-Rom keyframes.
 //!
-//! The pyro stage reads [`Character::colliders`]: each [`Collider`] knows its
-//! signed distance and its rigid velocity at any point. With a head mesh
+//! The pyro stage reads [`Character::colliders`]: each [`Collider`] (in
+//! [`super::collider`]) knows its signed distance and its rigid velocity at
+//! any point. With a head mesh
 //! ([`Character::with_head_mesh`], for `groom.scalp = "mesh"`) the head
 //! collider is the mesh's signed-distance grid ([`HeadMesh`]) moving with
 //! the character; its `shape` stays the head sphere, which the renderer and
@@ -25,27 +26,12 @@ use std::sync::Arc;
 use glam::{EulerRot, Quat, Vec3};
 
 use super::bvh::Bvh;
+pub use super::collider::{Collider, HeadMesh, Pose, Shape, SurfaceAt};
 use super::error::CharacterError;
 use super::mesh_sdf::MeshSdf;
 pub use super::parameters::Placement;
 use super::parameters::{CharacterParameters, HairSections, Motion};
-use crate::body::{Body, BodyError, SweptSurface};
-
-/// A rigid transform: `world = translation + rotation · local`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Pose {
-    /// Rotation.
-    pub rotation: Quat,
-    /// Translation (m).
-    pub translation: Vec3,
-}
-
-impl Pose {
-    /// Maps a character-space point to world.
-    pub fn point(&self, p: Vec3) -> Vec3 {
-        self.translation + self.rotation * p
-    }
-}
+use crate::body::{Body, BodyError};
 
 /// `pose` placed by a crowd: `world = position + turn · pose(local)`; the
 /// unplaced default leaves it exactly as it is.
@@ -57,152 +43,6 @@ pub fn place(placement: Placement, pose: Pose) -> Pose {
     Pose {
         rotation: (turn * pose.rotation).normalize(),
         translation: placement.position + turn * pose.translation,
-    }
-}
-
-/// A collider's shape in world space.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Shape {
-    /// Sphere.
-    Sphere {
-        /// Centre (m).
-        centre: Vec3,
-        /// Radius (m).
-        radius: f32,
-    },
-    /// Capsule: the points within `radius` of segment a–b.
-    Capsule {
-        /// One end (m).
-        a: Vec3,
-        /// Other end (m).
-        b: Vec3,
-        /// Radius (m).
-        radius: f32,
-    },
-}
-
-/// The head mesh at one instant: its signed-distance grid in character
-/// space and the pose that puts it in the world.
-#[derive(Debug, Clone, PartialEq)]
-pub struct HeadMesh {
-    /// The grid (character space).
-    pub sdf: Arc<MeshSdf>,
-    /// Character space to world.
-    pub pose: Pose,
-}
-
-impl HeadMesh {
-    fn local(&self, p: Vec3) -> Vec3 {
-        self.pose.rotation.inverse() * (p - self.pose.translation)
-    }
-}
-
-/// A moving rigid collider at one instant.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Collider {
-    /// The shape (the head sphere also when `mesh` collides in its place).
-    pub shape: Shape,
-    /// Velocity of the world origin carried by the rigid motion (m/s).
-    pub linear_velocity: Vec3,
-    /// Angular velocity (rad/s).
-    pub angular_velocity: Vec3,
-    /// The head mesh, which collides instead of `shape` when present.
-    pub mesh: Option<HeadMesh>,
-    /// The studio's body at one instant, which collides instead of `shape`
-    /// (and moves with its own velocity) when present.
-    pub surface: Option<SurfaceAt>,
-}
-
-/// A body's surface at one instant of a frame interval.
-#[derive(Debug, Clone)]
-pub struct SurfaceAt {
-    /// The surface over the interval.
-    pub surface: Arc<SweptSurface>,
-    /// The instant, as a fraction of the interval.
-    pub s: f32,
-}
-
-impl PartialEq for SurfaceAt {
-    fn eq(&self, other: &Self) -> bool {
-        Arc::ptr_eq(&self.surface, &other.surface) && self.s == other.s
-    }
-}
-
-impl SurfaceAt {
-    /// Exact near the surface, a conservative bound far from it (see
-    /// [`SweptSurface::query`]).
-    fn closest(&self, p: Vec3) -> crate::body::surface::Query {
-        self.surface.query(p, self.s)
-    }
-}
-
-impl Collider {
-    /// Signed distance (m): negative inside.
-    pub fn signed_distance(&self, p: Vec3) -> f32 {
-        if let Some(b) = &self.surface {
-            return b.closest(p).distance;
-        }
-        if let Some(m) = &self.mesh {
-            return m.sdf.distance(m.local(p));
-        }
-        match self.shape {
-            Shape::Sphere { centre, radius } => p.distance(centre) - radius,
-            Shape::Capsule { a, b, radius } => {
-                let ab = b - a;
-                let t = ((p - a).dot(ab) / ab.length_squared().max(1e-20)).clamp(0.0, 1.0);
-                p.distance(a + ab * t) - radius
-            }
-        }
-    }
-
-    /// Outward unit normal at `p` (the signed distance's gradient).
-    pub fn normal(&self, p: Vec3) -> Vec3 {
-        if let Some(b) = &self.surface {
-            return b.closest(p).normal;
-        }
-        if let Some(m) = &self.mesh {
-            return m.pose.rotation * m.sdf.normal(m.local(p));
-        }
-        let c = match self.shape {
-            Shape::Sphere { centre, .. } => centre,
-            Shape::Capsule { a, b, .. } => {
-                let ab = b - a;
-                let t = ((p - a).dot(ab) / ab.length_squared().max(1e-20)).clamp(0.0, 1.0);
-                a + ab * t
-            }
-        };
-        (p - c).try_normalize().unwrap_or(Vec3::Y)
-    }
-
-    /// The rigid motion's velocity at `p` (m/s).
-    pub fn velocity_at(&self, p: Vec3) -> Vec3 {
-        if let Some(b) = &self.surface {
-            return b.closest(p).velocity;
-        }
-        self.linear_velocity + self.angular_velocity.cross(p)
-    }
-
-    /// Signed distance and velocity at `p`, from one closest-point search
-    /// for the studio's body.
-    pub fn distance_velocity(&self, p: Vec3) -> (f32, Vec3) {
-        if let Some(b) = &self.surface {
-            let c = b.closest(p);
-            return (c.distance, c.velocity);
-        }
-        (self.signed_distance(p), self.velocity_at(p))
-    }
-
-    /// Whether this is the studio's body (drawn as its mesh, not as `shape`).
-    pub fn is_body(&self) -> bool {
-        self.surface.is_some()
-    }
-
-    /// Centre of the sphere or of the capsule's segment.
-    pub fn centre(&self) -> Vec3 {
-        match self.shape {
-            Shape::Sphere { centre, .. } => centre,
-            Shape::Capsule { a, b, .. } => (a + b) * 0.5,
-        }
     }
 }
 
@@ -528,24 +368,6 @@ mod tests {
             ..Default::default()
         })
         .unwrap()
-    }
-
-    #[test]
-    fn capsule_distance_and_velocity_are_rigid() {
-        let c = Collider {
-            shape: Shape::Capsule {
-                a: Vec3::ZERO,
-                b: Vec3::Y,
-                radius: 0.5,
-            },
-            linear_velocity: Vec3::X,
-            angular_velocity: Vec3::new(0.0, 0.0, 2.0),
-            mesh: None,
-            surface: None,
-        };
-        assert!((c.signed_distance(Vec3::new(1.0, 0.5, 0.0)) - 0.5).abs() < 1e-6);
-        assert!((c.signed_distance(Vec3::new(0.0, 3.0, 0.0)) - 1.5).abs() < 1e-6);
-        assert_eq!(c.velocity_at(Vec3::Y), Vec3::new(-1.0, 0.0, 0.0));
     }
 
     #[test]

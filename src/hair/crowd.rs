@@ -42,7 +42,8 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::character::{Collider, Placement};
+use super::character::Placement;
+use super::collider::Collider;
 use super::frame_clock::{frame_time, CharacterAtFrames};
 use super::parameters::{GroomParameters, HairSections};
 use super::simulation::{HairCheckpoint, HairError, HairSimulation};

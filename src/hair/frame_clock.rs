@@ -33,7 +33,8 @@
 //! assert_eq!(at.shapes(1).len(), 3);
 //! ```
 
-use super::character::{Character, Shape};
+use super::character::Character;
+use super::collider::Shape;
 use super::parameters::HairSections;
 use super::HairError;
 

@@ -41,7 +41,7 @@
 
 use glam::{DQuat, DVec3};
 
-use super::character::Collider;
+use super::collider::Collider;
 use super::deul2018_direct_rod::DirectRodSolve;
 use super::provot1995_strain_limit::{limit_strain, StrainReport, SWEEPS};
 pub use super::rod::{darboux, transported_frames, Rod, RodMaterial};

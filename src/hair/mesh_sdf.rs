@@ -1,5 +1,5 @@
 //! A signed-distance grid of a closed triangle mesh: the head mesh of
-//! `groom.scalp = "mesh"` as a collider (see [`super::character::HeadMesh`]).
+//! `groom.scalp = "mesh"` as a collider (see [`super::collider::HeadMesh`]).
 //!
 //! Built once per run: the nodes of a regular grid over the mesh's box
 //! (padded) each hold the exact distance to the nearest triangle, found

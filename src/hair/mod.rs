@@ -8,8 +8,9 @@
 //! [`Character::colliders`] gives the pyro stage the moving body.
 //!
 //! - [`helix`]: strand authoring; [`groom`]: roots and copies;
-//! - [`character`]: motion and colliders; [`mesh_sdf`] and [`mesh_shape`]:
-//!   a head mesh as a collider, and whether it is closed and wound outward;
+//! - [`character`]: motion; [`collider`]: the shapes it collides as at one
+//!   instant; [`mesh_sdf`] and [`mesh_shape`]: a head mesh as a collider,
+//!   and whether it is closed and wound outward;
 //! - [`kugelstadt2016_cosserat`]: the rod solver;
 //! - [`provot1995_strain_limit`]: the strain-limiting pass after it;
 //! - [`simulation`]: [`HairSimulation`], the driver and per-frame output;
@@ -19,6 +20,7 @@
 
 pub mod bvh;
 pub mod character;
+pub mod collider;
 pub mod crowd;
 pub mod deul2018_direct_rod;
 pub mod error;
@@ -37,7 +39,8 @@ pub mod rod_health;
 pub mod simulation;
 pub mod strand;
 
-pub use character::{Character, Collider, Placement};
+pub use character::{Character, Placement};
+pub use collider::Collider;
 pub use crowd::{Crowd, CrowdParameters};
 pub use frame_clock::CharacterAtFrames;
 pub use frame_files::write_hair_frame;

@@ -12,7 +12,7 @@
 
 use glam::DVec3;
 
-use super::character::Collider;
+use super::collider::Collider;
 use super::rod::Rod;
 
 /// Speed (m/s) above which a hair vertex counts as a runaway.
