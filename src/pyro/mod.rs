@@ -48,6 +48,7 @@ pub mod mcadams2010_multigrid;
 pub mod parameters;
 pub mod pcg_projection;
 pub mod poisson;
+mod pressure_gradient;
 pub mod scratch;
 pub mod shaping;
 pub mod solver;
