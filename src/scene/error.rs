@@ -2,8 +2,11 @@
 
 use std::fmt;
 
-/// A scene error: where it is and what is wrong.
-#[derive(Debug, Clone, PartialEq)]
+/// A scene error: where it is and what is wrong, printed
+/// `file:line:column: key: message` (no `:line:column` when the line is
+/// unknown, no `key: ` without a key).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}{}: {}{message}", Location(*.line, *.column), KeyPrefix(.key.as_deref()))]
 pub struct SceneError {
     /// File name as given (or `--set`).
     pub file: String,
@@ -17,20 +20,29 @@ pub struct SceneError {
     pub message: String,
 }
 
-impl fmt::Display for SceneError {
+/// `:line:column`, or nothing when the line is unknown (0).
+struct Location(usize, usize);
+
+impl fmt::Display for Location {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
-        if self.line > 0 {
-            write!(f, ":{}:{}", self.line, self.column)?;
-        }
-        match &self.key {
-            Some(k) => write!(f, ": {k}: {}", self.message),
-            None => write!(f, ": {}", self.message),
+        match self.0 {
+            0 => Ok(()),
+            line => write!(f, ":{line}:{}", self.1),
         }
     }
 }
 
-impl std::error::Error for SceneError {}
+/// `key: `, or nothing without a key.
+struct KeyPrefix<'a>(Option<&'a str>);
+
+impl fmt::Display for KeyPrefix<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            Some(k) => write!(f, "{k}: "),
+            None => Ok(()),
+        }
+    }
+}
 
 /// Most scene errors printed; the rest are counted ("… and N more").
 pub const MAX_REPORTED_ERRORS: usize = 20;
@@ -41,6 +53,8 @@ pub const MAX_REPORTED_ERRORS: usize = 20;
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneErrors(pub Vec<SceneError>);
 
+// Written by hand, not with `thiserror`: it is a list formatter (one line
+// an error, up to `MAX_REPORTED_ERRORS`, then a count of the rest).
 impl fmt::Display for SceneErrors {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         for (i, e) in self.0.iter().take(MAX_REPORTED_ERRORS).enumerate() {
@@ -117,6 +131,24 @@ mod tests {
         assert_eq!(line_col(text, 8), (3, 1));
         assert_eq!(line_col(text, 9), (4, 1));
         assert_eq!(line_col(text, 99), (4, 2), "past the end: the end");
+    }
+
+    #[test]
+    fn an_error_prints_its_place_and_key_only_when_known() {
+        let mut e = SceneError {
+            file: "s.toml".into(),
+            line: 3,
+            column: 7,
+            key: Some("hair.length".into()),
+            message: "must be positive".into(),
+        };
+        assert_eq!(e.to_string(), "s.toml:3:7: hair.length: must be positive");
+        e.key = None;
+        assert_eq!(e.to_string(), "s.toml:3:7: must be positive");
+        e.line = 0;
+        assert_eq!(e.to_string(), "s.toml: must be positive");
+        e.key = Some("output.fps".into());
+        assert_eq!(e.to_string(), "s.toml: output.fps: must be positive");
     }
 
     #[test]
