@@ -43,7 +43,7 @@ use std::sync::{Arc, Mutex};
 use glam::{Quat, Vec3};
 
 use crate::files::regular::RegularFileError;
-pub use error::{BodyError, ProbeError, UnreadableFile};
+pub use error::{BodyError, CurveFramesError, ProbeError, UnreadableFile};
 use openusd::gf;
 use openusd::schemas::skel::SkinningResolver;
 
@@ -215,9 +215,7 @@ impl Body {
         frame_end: u32,
     ) -> Result<Body, BodyError> {
         if !shot.usd_file.is_empty() && !shot.obj_sequence.is_empty() {
-            return Err(BodyError::Setup(
-                "shot.usd_file and shot.obj_sequence both name a body: set one".into(),
-            ));
+            return Err(BodyError::TwoBodies);
         }
         // A stage holds its values past its samples, so a frame either side
         // is read for the velocities there; an OBJ sequence is read for the
@@ -248,7 +246,7 @@ impl Body {
             source,
         } = read;
         if deformer.frame_count() == 0 {
-            return Err(BodyError::Setup(format!("{description}: no frames")));
+            return Err(BodyError::NoFrames { body: description });
         }
         let setup = |message: String| match &source {
             BodySource::Usd { file, prim, .. } => BodyError::Stage {

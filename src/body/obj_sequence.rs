@@ -69,9 +69,7 @@ pub fn read(shot: &ShotParameters, frames: RangeInclusive<i64>) -> Result<BodyRe
     let pattern = shot.obj_sequence.as_str();
     let offset = shot.frame_offset;
     if offset.fract() != 0.0 {
-        return Err(BodyError::Setup(format!(
-            "shot.frame_offset = {offset}: an OBJ sequence needs a whole number of frames"
-        )));
+        return Err(BodyError::FractionalOffset { offset });
     }
     let err = |file: &str, message: String| BodyError::File {
         key: KEY,

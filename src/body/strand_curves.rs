@@ -34,7 +34,7 @@ use rayon::prelude::*;
 use super::curves::{CurveForm, CurveKind, Wrap};
 use super::obj_sequence::frame_path;
 use super::parameters::{ShotParameters, UpAxis};
-use super::{check_regular_file, in_bounds, BodyError, MAX_COORDINATE, MAX_SAMPLED_POINTS};
+use super::{check_regular_file, in_bounds, BodyError, CurveFramesError, MAX_SAMPLED_POINTS};
 use crate::files::obj::{read_text, ObjData, MAX_OBJ_BYTES};
 use crate::files::strand_sidecar::{read_sidecar, Sidecar};
 
@@ -79,41 +79,49 @@ impl CurveFrames {
         radii: Option<Vec<f32>>,
         description: String,
     ) -> Result<Self, BodyError> {
-        let bad = |m: String| BodyError::Setup(format!("{description}: {m}"));
+        let bad = |error: CurveFramesError| BodyError::Curves {
+            curves: description.clone(),
+            error,
+        };
         if counts.is_empty() {
-            return Err(bad("holds no curves".into()));
+            return Err(bad(CurveFramesError::NoCurves));
         }
         if counts.len() > MAX_CURVES {
-            return Err(bad(format!(
-                "holds {} curves, over the limit of {MAX_CURVES} (firehair::body::strand_curves::MAX_CURVES)",
-                counts.len()
-            )));
+            return Err(bad(CurveFramesError::TooManyCurves {
+                curves: counts.len(),
+                most: MAX_CURVES,
+            }));
         }
-        form.check_counts(&counts).map_err(|e| bad(e.to_string()))?;
+        form.check_counts(&counts).map_err(|e| bad(e.into()))?;
         let total: usize = counts.iter().sum();
         if points.is_empty() {
-            return Err(bad("has no frames".into()));
+            return Err(bad(CurveFramesError::NoFrames));
         }
         if points.len().saturating_mul(total) > MAX_SAMPLED_POINTS {
-            return Err(bad(format!(
-                "{} frames of {total} points exceed the limit of {MAX_SAMPLED_POINTS} cached points: shorten the frame range",
-                points.len()
-            )));
+            return Err(bad(CurveFramesError::TooManyPoints {
+                frames: points.len(),
+                points: total,
+                most: MAX_SAMPLED_POINTS,
+            }));
         }
-        let check = |what: &str, frames: &[Vec<Vec3>]| -> Result<(), BodyError> {
+        let check = |what: &'static str, frames: &[Vec<Vec3>]| -> Result<(), BodyError> {
             for (k, f) in frames.iter().enumerate() {
                 let frame = first_frame + k as i64;
                 if f.len() != total {
-                    return Err(bad(format!(
-                        "the topology changes: frame {frame} has {} {what} for {total} curve vertices",
-                        f.len()
-                    )));
+                    return Err(bad(CurveFramesError::TopologyChanges {
+                        what,
+                        frame,
+                        found: f.len(),
+                        vertices: total,
+                    }));
                 }
-                if let Some(i) = f.iter().position(|p| !in_bounds(*p)) {
-                    return Err(bad(format!(
-                        "{what} {i} at frame {frame} is {}: not finite or over the limit of {MAX_COORDINATE} (firehair::body::MAX_COORDINATE)",
-                        f[i]
-                    )));
+                if let Some(index) = f.iter().position(|p| !in_bounds(*p)) {
+                    return Err(bad(CurveFramesError::OutOfBounds {
+                        what,
+                        index,
+                        frame,
+                        value: f[index],
+                    }));
                 }
             }
             Ok(())
@@ -121,21 +129,19 @@ impl CurveFrames {
         check("points", &points)?;
         if let Some(v) = &velocities {
             if v.len() != points.len() {
-                return Err(bad(format!(
-                    "velocities at {} frames, points at {}",
-                    v.len(),
-                    points.len()
-                )));
+                return Err(bad(CurveFramesError::VelocityFrames {
+                    velocities: v.len(),
+                    points: points.len(),
+                }));
             }
             check("velocities", v)?;
         }
         if let Some(r) = &radii {
             if r.len() != counts.len() || r.iter().any(|r| !(r.is_finite() && *r >= 0.0)) {
-                return Err(bad(format!(
-                    "{} widths for {} curves, or a width not a finite non-negative number",
-                    r.len(),
-                    counts.len()
-                )));
+                return Err(bad(CurveFramesError::Widths {
+                    widths: r.len(),
+                    curves: counts.len(),
+                }));
             }
         }
         Ok(Self {
@@ -186,12 +192,14 @@ impl CurveFrames {
 
     fn index(&self, frame: i64) -> Result<usize, BodyError> {
         if !self.frames().contains(&frame) {
-            return Err(BodyError::Setup(format!(
-                "{}: frame {frame} is outside the frames read ({}..={})",
-                self.description,
-                self.frames().start(),
-                self.frames().end()
-            )));
+            return Err(BodyError::Curves {
+                curves: self.description.clone(),
+                error: CurveFramesError::FrameOutside {
+                    frame,
+                    first: *self.frames().start(),
+                    last: *self.frames().end(),
+                },
+            });
         }
         Ok((frame - self.first_frame) as usize)
     }
@@ -258,9 +266,7 @@ pub fn read_obj_sequence(
     let pattern = shot.hair_obj_sequence.as_str();
     let offset = shot.frame_offset;
     if offset.fract() != 0.0 {
-        return Err(BodyError::Setup(format!(
-            "shot.frame_offset = {offset}: an OBJ sequence needs a whole number of frames"
-        )));
+        return Err(BodyError::FractionalOffset { offset });
     }
     let err = |file: &str, message: String| BodyError::File {
         key: KEY,

@@ -105,9 +105,10 @@ pub fn read(
     let file = shot.usd_file.as_str();
     let prim = shot.camera_prim.as_str();
     if file.is_empty() {
-        return Err(BodyError::Setup(format!(
-            "shot.camera_prim = {prim:?} names a prim of shot.usd_file, which is not set"
-        )));
+        return Err(BodyError::PrimWithoutStage {
+            key: "shot.camera_prim",
+            prim: prim.to_string(),
+        });
     }
     let open = OpenStage::open(shot, "shot.camera_prim", fps)?;
     let (stage, units) = (&open.stage, open.units);

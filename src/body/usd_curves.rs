@@ -40,9 +40,10 @@ pub fn read(
 ) -> Result<CurveFrames, BodyError> {
     let file = shot.usd_file.as_str();
     if file.is_empty() {
-        return Err(BodyError::Setup(format!(
-            "{key} = {prim:?} names a prim of shot.usd_file, which is not set"
-        )));
+        return Err(BodyError::PrimWithoutStage {
+            key,
+            prim: prim.to_string(),
+        });
     }
     let open = OpenStage::open(shot, key, fps)?;
     let (stage, units) = (&open.stage, open.units);
