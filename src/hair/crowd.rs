@@ -44,8 +44,10 @@ use rayon::prelude::*;
 
 use super::character::Placement;
 use super::collider::Collider;
+pub use super::error::CrowdError;
 use super::frame_clock::{frame_time, CharacterAtFrames};
 use super::parameters::{GroomParameters, HairSections};
+pub use super::parameters::{MAX_SEED, MAX_TIME_OFFSET};
 use super::simulation::{HairCheckpoint, HairError, HairSimulation};
 use super::strand::HairFrame;
 use crate::parameters;
@@ -69,12 +71,6 @@ parameters! {
     }
 }
 
-/// Longest `time_offset` (s) of an instance: its hair is pre-rolled that long.
-pub const MAX_TIME_OFFSET: f32 = 60.0;
-
-/// Largest instance `seed`.
-pub const MAX_SEED: f32 = 16_777_216.0;
-
 /// One character of a crowd.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Instance {
@@ -84,76 +80,6 @@ pub struct Instance {
     pub time_offset: f32,
     /// Its `groom.seed`; `None` keeps the scene's (the single character).
     pub seed: Option<u64>,
-}
-
-/// Why `[crowd]` cannot be used: a row, `crowd.only`, a `[shot]` body, or
-/// an instance's character.
-#[derive(Debug, thiserror::Error)]
-pub enum CrowdError {
-    /// An instance's character cannot be set up.
-    #[error(transparent)]
-    Character(Box<HairError>),
-    /// A row that is not five numbers.
-    #[error("item {item}: needs 5 numbers [x, z, heading, time_offset, seed], found {found}")]
-    RowLength {
-        /// The row (1-based).
-        item: usize,
-        /// How many numbers it has.
-        found: usize,
-    },
-    /// A row with a NaN or an infinity.
-    #[error("item {item}: {value} is not a finite number")]
-    NotFinite {
-        /// The row (1-based).
-        item: usize,
-        /// The value.
-        value: f32,
-    },
-    /// A time offset out of range.
-    #[error("item {item}: time_offset {offset} s (allowed: 0 to {MAX_TIME_OFFSET} s)")]
-    TimeOffset {
-        /// The row (1-based).
-        item: usize,
-        /// The offset.
-        offset: f32,
-    },
-    /// A seed out of range or not whole.
-    #[error("item {item}: seed {seed} (allowed: a whole number from 0 to {MAX_SEED})")]
-    Seed {
-        /// The row (1-based).
-        item: usize,
-        /// The seed.
-        seed: f32,
-    },
-    /// `crowd.only` without rows.
-    #[error("needs crowd.instances: a part of a crowd is some of its rows")]
-    PartWithoutRows,
-    /// `crowd.only` not a range of the rows.
-    #[error(
-        "[{first}, {last}] is not a range of the rows (allowed: 1 <= first <= last <= {rows})"
-    )]
-    NotARange {
-        /// First row.
-        first: u32,
-        /// Last row.
-        last: u32,
-        /// The number of rows.
-        rows: usize,
-    },
-    /// `crowd.only` not two numbers.
-    #[error("needs 2 numbers [first, last], found {found} (allowed: rows 1 to {rows})")]
-    OnlyLength {
-        /// How many numbers it has.
-        found: usize,
-        /// The number of rows.
-        rows: usize,
-    },
-    /// A crowd of the studio's body.
-    #[error(
-        "instances are the mannequin character: a [shot] body (and hair \
-         simulated on it) is one character in shot space; leave crowd.instances empty"
-    )]
-    ShotBody,
 }
 
 impl CrowdParameters {
@@ -326,17 +252,15 @@ impl Crowd {
         crowd: &CrowdParameters,
         states: Vec<HairCheckpoint>,
     ) -> Result<Self, HairError> {
-        let n = crowd.selected().map_err(HairError::setup)?.len();
-        if states.len() != n {
-            return Err(HairError::Setup(format!(
-                "the checkpoint holds {} characters' hair, the scene has {n}",
-                states.len()
-            )));
+        let scene = crowd.selected()?.len();
+        let held = states.len();
+        if held != scene {
+            return Err(HairError::CheckpointCharacters { held, scene });
         }
         let mut states = states.into_iter();
         Self::build(sections, crowd, |s| {
             // `build` asks once per instance, and there are as many states.
-            let state = states.next().ok_or(HairError::Setup("no state".into()))?;
+            let state = states.next().ok_or(HairError::NoCheckpointState)?;
             HairSimulation::from_checkpoint(s, state)
         })
     }
@@ -347,10 +271,10 @@ impl Crowd {
         mut make: impl FnMut(HairSections) -> Result<HairSimulation, HairError>,
     ) -> Result<Self, HairError> {
         if crowd.is_crowd() {
-            refuse_shot(&sections).map_err(HairError::setup)?;
+            refuse_shot(&sections)?;
         }
         let mut members = Vec::new();
-        for (index, instance) in crowd.selected().map_err(HairError::setup)? {
+        for (index, instance) in crowd.selected()? {
             let groom = groom_of(sections.groom, &instance);
             let hair = make(HairSections {
                 groom: &groom,

@@ -1,6 +1,9 @@
 //! How the hair stage fails ([`HairError`]): a scene it cannot set up, a
 //! stop request, a file it cannot write, a step back in time, a strand that
-//! blew up. Every hair file returns it, so it lives apart from them.
+//! blew up; with the errors it is set up from (the groom's, the
+//! character's, the given hair's, the crowd's). Every hair file returns
+//! them, so they live apart from them (the crowd's [`CrowdError`] too: it
+//! and [`HairError`] hold each other, and a file of its own would loop).
 //!
 //! ```
 //! use firehair::hair::HairError;
@@ -8,6 +11,7 @@
 //! assert_eq!(e.to_string(), "hair: cannot go back from time 1 s to 0.5 s");
 //! ```
 
+use super::parameters::{MAX_SEED, MAX_TIME_OFFSET};
 use crate::files::atomic::WriteError;
 use crate::files::obj::ObjFileError;
 use crate::hair::bvh::{BvhFileError, JointError};
@@ -132,15 +136,147 @@ pub enum CharacterError {
     },
 }
 
+/// Why the hair simulated elsewhere (`shot.hair_curves`,
+/// `shot.hair_obj_sequence`) cannot be the shot's hair.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum GivenHairError {
+    /// Asked to load given hair when the shot names none.
+    #[error("the shot names no given hair")]
+    NoneNamed,
+    /// Both keys give the hair.
+    #[error("shot.hair_curves and shot.hair_obj_sequence both give the hair: set one")]
+    Twice,
+    /// A groom to simulate and hair simulated elsewhere.
+    #[error(
+        "shot.groom_curves is a groom for firehair to simulate and {key} is hair simulated \
+         elsewhere: set one"
+    )]
+    AndGroom {
+        /// The key that gives the hair.
+        key: &'static str,
+    },
+    /// Given hair without the body it was simulated on.
+    #[error(
+        "{key} is hair simulated on the studio's character: the shot needs that body too \
+         (shot.usd_file or shot.obj_sequence)"
+    )]
+    WithoutBody {
+        /// The key that gives the hair.
+        key: &'static str,
+    },
+}
+
+/// Why `[crowd]` cannot be used: a row, `crowd.only`, a `[shot]` body, or
+/// an instance's character.
+#[derive(Debug, thiserror::Error)]
+pub enum CrowdError {
+    /// An instance's character cannot be set up.
+    #[error(transparent)]
+    Character(Box<HairError>),
+    /// A row that is not five numbers.
+    #[error("item {item}: needs 5 numbers [x, z, heading, time_offset, seed], found {found}")]
+    RowLength {
+        /// The row (1-based).
+        item: usize,
+        /// How many numbers it has.
+        found: usize,
+    },
+    /// A row with a NaN or an infinity.
+    #[error("item {item}: {value} is not a finite number")]
+    NotFinite {
+        /// The row (1-based).
+        item: usize,
+        /// The value.
+        value: f32,
+    },
+    /// A time offset out of range.
+    #[error("item {item}: time_offset {offset} s (allowed: 0 to {MAX_TIME_OFFSET} s)")]
+    TimeOffset {
+        /// The row (1-based).
+        item: usize,
+        /// The offset.
+        offset: f32,
+    },
+    /// A seed out of range or not whole.
+    #[error("item {item}: seed {seed} (allowed: a whole number from 0 to {MAX_SEED})")]
+    Seed {
+        /// The row (1-based).
+        item: usize,
+        /// The seed.
+        seed: f32,
+    },
+    /// `crowd.only` without rows.
+    #[error("needs crowd.instances: a part of a crowd is some of its rows")]
+    PartWithoutRows,
+    /// `crowd.only` not a range of the rows.
+    #[error(
+        "[{first}, {last}] is not a range of the rows (allowed: 1 <= first <= last <= {rows})"
+    )]
+    NotARange {
+        /// First row.
+        first: u32,
+        /// Last row.
+        last: u32,
+        /// The number of rows.
+        rows: usize,
+    },
+    /// `crowd.only` not two numbers.
+    #[error("needs 2 numbers [first, last], found {found} (allowed: rows 1 to {rows})")]
+    OnlyLength {
+        /// How many numbers it has.
+        found: usize,
+        /// The number of rows.
+        rows: usize,
+    },
+    /// A crowd of the studio's body.
+    #[error(
+        "instances are the mannequin character: a [shot] body (and hair \
+         simulated on it) is one character in shot space; leave crowd.instances empty"
+    )]
+    ShotBody,
+}
+
 /// Why the hair stage failed.
 #[derive(Debug, thiserror::Error)]
 pub enum HairError {
-    /// The scene cannot be simulated for a reason the hair stage itself
-    /// states (a scalp given twice, a checkpoint of another crowd, …), or
-    /// the crowd cannot be laid out (`CrowdError` lives beside the crowd,
-    /// which names this enum, so it is carried as text).
+    /// The text of an error of a layer above the hair's that the pipeline
+    /// reports as the scene's hair not set up (the render's figure of the
+    /// characters, `FigureError`): this module cannot name those types, so
+    /// it carries their text. The hair stage's own errors are typed.
     #[error("hair: {0}")]
     Setup(String),
+    /// `groom.scalp = "mesh"` and a `[shot]` body both give the head.
+    #[error(
+        "hair: groom.scalp = \"mesh\" and a [shot] body both give the head: the hair grows on \
+         the body's scalp (shot.scalp_subset); leave groom.scalp at \"sphere\""
+    )]
+    MeshScalpWithBody,
+    /// The hair simulated elsewhere cannot be the shot's.
+    #[error("hair: {0}")]
+    Given(#[from] GivenHairError),
+    /// `[crowd]` cannot be laid out (a row, `crowd.only`, a `[shot]` body).
+    #[error("hair: {0}")]
+    Crowd(#[from] CrowdError),
+    /// A checkpoint whose rods and roots differ in number.
+    #[error("hair: checkpoint holds {rods} rods but {roots} roots")]
+    CheckpointRoots {
+        /// Rods held.
+        rods: usize,
+        /// Roots held.
+        roots: usize,
+    },
+    /// A checkpoint of another number of characters than the scene's crowd.
+    #[error("hair: the checkpoint holds {held} characters' hair, the scene has {scene}")]
+    CheckpointCharacters {
+        /// Characters' hair held.
+        held: usize,
+        /// Characters the scene runs.
+        scene: usize,
+    },
+    /// A crowd rebuilt from a checkpoint asked for more states than it
+    /// holds (not expected: the counts are checked first).
+    #[error("hair: no state")]
+    NoCheckpointState,
     /// The character cannot be built from `[character]`.
     #[error("hair: {0}")]
     Character(#[from] CharacterError),
@@ -203,7 +339,8 @@ pub enum HairError {
 }
 
 impl HairError {
-    /// A scene that cannot be set up, for any error that says why.
+    /// A scene that cannot be set up, for an error of a layer above the
+    /// hair's that says why ([`HairError::Setup`]).
     pub fn setup(e: impl std::fmt::Display) -> Self {
         HairError::Setup(e.to_string())
     }
@@ -211,9 +348,18 @@ impl HairError {
     /// Whether the scene cannot be set up (the user's to fix: files,
     /// keyframes, the groom, the crowd), rather than the run failing.
     pub fn is_setup(&self) -> bool {
+        if let HairError::Crowd(CrowdError::Character(e)) = self {
+            return e.is_setup();
+        }
         matches!(
             self,
             HairError::Setup(_)
+                | HairError::MeshScalpWithBody
+                | HairError::Given(_)
+                | HairError::Crowd(_)
+                | HairError::CheckpointRoots { .. }
+                | HairError::CheckpointCharacters { .. }
+                | HairError::NoCheckpointState
                 | HairError::Character(_)
                 | HairError::Body(_)
                 | HairError::Groom(_)
@@ -254,5 +400,63 @@ mod tests {
         // A run that fails is not the scene's fault.
         assert!(!HairError::Stopped.is_setup());
         assert!(!HairError::Backwards { from: 1.0, to: 0.5 }.is_setup());
+    }
+
+    #[test]
+    fn the_typed_setup_errors_keep_their_text_and_are_the_users() {
+        let cases = [
+            (
+                HairError::MeshScalpWithBody,
+                "hair: groom.scalp = \"mesh\" and a [shot] body both give the head: the hair \
+                 grows on the body's scalp (shot.scalp_subset); leave groom.scalp at \"sphere\"",
+            ),
+            (
+                GivenHairError::AndGroom {
+                    key: "shot.hair_obj_sequence",
+                }
+                .into(),
+                "hair: shot.groom_curves is a groom for firehair to simulate and \
+                 shot.hair_obj_sequence is hair simulated elsewhere: set one",
+            ),
+            (
+                GivenHairError::WithoutBody {
+                    key: "shot.hair_curves",
+                }
+                .into(),
+                "hair: shot.hair_curves is hair simulated on the studio's character: the shot \
+                 needs that body too (shot.usd_file or shot.obj_sequence)",
+            ),
+            (
+                HairError::CheckpointRoots { rods: 3, roots: 2 },
+                "hair: checkpoint holds 3 rods but 2 roots",
+            ),
+            (
+                HairError::CheckpointCharacters { held: 1, scene: 2 },
+                "hair: the checkpoint holds 1 characters' hair, the scene has 2",
+            ),
+            (
+                crate::body::BodyError::TwoBodies.into(),
+                "hair: shot.usd_file and shot.obj_sequence both name a body: set one",
+            ),
+            (
+                CrowdError::RowLength { item: 2, found: 4 }.into(),
+                "hair: item 2: needs 5 numbers [x, z, heading, time_offset, seed], found 4",
+            ),
+            (
+                CrowdError::TimeOffset {
+                    item: 1,
+                    offset: 61.0,
+                }
+                .into(),
+                "hair: item 1: time_offset 61 s (allowed: 0 to 60 s)",
+            ),
+        ];
+        for (e, text) in cases {
+            assert_eq!(e.to_string(), text);
+            assert!(e.is_setup(), "{e}");
+        }
+        // A crowd's instance that failed to run is not the scene's fault.
+        let stopped = HairError::from(CrowdError::Character(Box::new(HairError::Stopped)));
+        assert!(!stopped.is_setup());
     }
 }

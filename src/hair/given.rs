@@ -17,7 +17,7 @@
 //! assert_eq!(frame.strands.len(), hair.strand_count());
 //! ```
 
-use super::error::HairError;
+use super::error::{GivenHairError, HairError};
 use super::parameters::HairSections;
 use super::strand::{HairFrame, Strand};
 use crate::body::curves::CurveKind;
@@ -51,17 +51,12 @@ impl GivenHair {
     /// ends are central differences too).
     pub fn load(sections: &HairSections) -> Result<Self, HairError> {
         let shot = sections.shot;
-        let key = given_key(sections)
-            .ok_or_else(|| HairError::Setup("the shot names no given hair".into()))?;
+        let key = given_key(sections).ok_or(GivenHairError::NoneNamed)?;
         if !shot.hair_curves.is_empty() && !shot.hair_obj_sequence.is_empty() {
-            return Err(HairError::Setup(
-                "shot.hair_curves and shot.hair_obj_sequence both give the hair: set one".into(),
-            ));
+            return Err(GivenHairError::Twice.into());
         }
         if !shot.groom_curves.is_empty() {
-            return Err(HairError::Setup(format!(
-                "shot.groom_curves is a groom for firehair to simulate and {key} is hair simulated elsewhere: set one"
-            )));
+            return Err(GivenHairError::AndGroom { key }.into());
         }
         let (start, end) = (
             sections.frame_start as i64,

@@ -205,6 +205,12 @@ parameters! {
     }
 }
 
+/// Longest `time_offset` (s) of a crowd's instance ([`super::crowd`]): its hair is pre-rolled that long.
+pub const MAX_TIME_OFFSET: f32 = 60.0;
+
+/// Largest instance `seed`.
+pub const MAX_SEED: f32 = 16_777_216.0;
+
 /// Where a crowd puts a character ([`super::crowd`]): its whole motion
 /// turned by `heading` about +y, then moved by `position`. The default (no
 /// turn, no move) leaves every pose exactly as it is.

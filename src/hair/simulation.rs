@@ -47,8 +47,8 @@ use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
 use super::character::Character;
-use super::error::GroomError;
 pub use super::error::HairError;
+use super::error::{GivenHairError, GroomError};
 use super::frame_files::write_hair_frame;
 use super::given::{given_key, GivenHair};
 use super::groom::{groom, groom_body, groom_curves};
@@ -99,9 +99,7 @@ pub fn character_of(sections: &HairSections) -> Result<Character, HairError> {
     let character = Character::new(sections.character)?.with_placement(sections.placement);
     if let Some(body) = super::character::body_of(sections)? {
         if sections.groom.scalp == Scalp::Mesh {
-            return Err(HairError::Setup(
-                "groom.scalp = \"mesh\" and a [shot] body both give the head: the hair grows on the body's scalp (shot.scalp_subset); leave groom.scalp at \"sphere\"".into(),
-            ));
+            return Err(HairError::MeshScalpWithBody);
         }
         return Ok(character.with_body(body));
     }
@@ -130,9 +128,7 @@ fn given_of(
         return Ok(None);
     };
     if character.body().is_none() {
-        return Err(HairError::Setup(format!(
-            "{key} is hair simulated on the studio's character: the shot needs that body too (shot.usd_file or shot.obj_sequence)"
-        )));
+        return Err(GivenHairError::WithoutBody { key }.into());
     }
     GivenHair::load(sections).map(Some)
 }
@@ -308,11 +304,10 @@ impl HairSimulation {
             return Ok(Self::of_given(sections, character, given, state.steps_done));
         }
         if state.rods.len() != state.roots.len() {
-            return Err(HairError::Setup(format!(
-                "checkpoint holds {} rods but {} roots",
-                state.rods.len(),
-                state.roots.len()
-            )));
+            return Err(HairError::CheckpointRoots {
+                rods: state.rods.len(),
+                roots: state.roots.len(),
+            });
         }
         let fps = sections.fps as f64;
         let substeps = substeps_per_frame(sections.hair);
