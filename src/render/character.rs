@@ -31,10 +31,10 @@ use std::path::Path;
 use glam::{Vec3, Vec4};
 
 use super::camera::Camera;
-use super::mesh_head::MeshHead;
+use super::mesh_head::{MeshHead, MeshHeadError};
 use super::RenderParameters;
 use crate::body::mesh::Topology;
-use crate::files::obj::ObjData;
+use crate::files::obj::{ObjData, ObjFileError};
 use crate::hair::character::{Pose, Shape};
 use crate::hair::crowd::{characters_at_frames, CrowdError};
 use crate::hair::parameters::Scalp;
@@ -185,20 +185,28 @@ pub fn head_mesh_file(groom: &GroomParameters) -> Option<&Path> {
     (groom.scalp == Scalp::Mesh && !groom.mesh.is_empty()).then(|| Path::new(&groom.mesh))
 }
 
-/// The character of a scene at the frames of its cache, as the render draws
-/// it: [`CharacterAtFrames`] (one per instance of a crowd) and, for a mesh
-/// head, the traced mesh.
 /// Why a scene's figure cannot be drawn.
 #[derive(Debug, thiserror::Error)]
 pub enum FigureError {
-    /// The head mesh cannot be read or drawn.
+    /// The head mesh cannot be read.
     #[error("groom.mesh: {0}")]
-    Mesh(String),
+    MeshFile(#[from] ObjFileError),
+    /// The head mesh cannot be drawn.
+    #[error("groom.mesh: {mesh}: {error}")]
+    Mesh {
+        /// The mesh file.
+        mesh: String,
+        /// Why.
+        error: MeshHeadError,
+    },
     /// The characters (the crowd's instances) cannot be set up.
     #[error(transparent)]
     Characters(#[from] CrowdError),
 }
 
+/// The character of a scene at the frames of its cache, as the render draws
+/// it: [`CharacterAtFrames`] (one per instance of a crowd) and, for a mesh
+/// head, the traced mesh.
 #[derive(Debug)]
 pub struct FigureAtFrames {
     at: Vec<CharacterAtFrames>,
@@ -211,11 +219,14 @@ impl FigureAtFrames {
     pub fn new(sections: HairSections, crowd: &CrowdParameters) -> Result<Self, FigureError> {
         let head = match head_mesh_file(sections.groom) {
             Some(path) => {
-                let bad = FigureError::Mesh;
-                let obj = ObjData::load(path).map_err(|e| bad(e.to_string()))?;
+                let obj = ObjData::load(path)?;
                 Some(
-                    MeshHead::new(&obj.vertices, &obj.triangles)
-                        .map_err(|e| bad(format!("{}: {e}", path.display())))?,
+                    MeshHead::new(&obj.vertices, &obj.triangles).map_err(|error| {
+                        FigureError::Mesh {
+                            mesh: path.display().to_string(),
+                            error,
+                        }
+                    })?,
                 )
             }
             None => None,
