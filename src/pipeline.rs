@@ -120,6 +120,10 @@ pub enum PipelineError {
     /// A preview render failed.
     #[error(transparent)]
     Render(#[from] RenderError),
+    /// The previews' figure of a mesh head cannot be made (the mesh is the
+    /// user's).
+    #[error("hair: {0}")]
+    Figure(#[from] crate::render::character::FigureError),
     /// Another run holds the output folder.
     #[error(transparent)]
     Locked(#[from] crate::io::lock::LockError),

@@ -121,9 +121,10 @@ pub fn run(args: SimulateArgs, quiet: bool) -> Result<(), CliError> {
         // The scene cannot be set up (files, keyframes), the folder is
         // in use or the checkpoint is another run's: the user's to fix.
         e if matches!(&e, PipelineError::Hair(h) if h.is_setup()) => CliError::input(e),
-        e @ (PipelineError::Locked(_) | PipelineError::Shot(_) | PipelineError::Resume(_)) => {
-            CliError::input(e)
-        }
+        e @ (PipelineError::Locked(_)
+        | PipelineError::Shot(_)
+        | PipelineError::Resume(_)
+        | PipelineError::Figure(_)) => CliError::input(e),
         e => CliError::run(e),
     })?;
     if scene.output.usd {

@@ -239,12 +239,6 @@ pub enum CrowdError {
 /// Why the hair stage failed.
 #[derive(Debug, thiserror::Error)]
 pub enum HairError {
-    /// The text of an error of a layer above the hair's that the pipeline
-    /// reports as the scene's hair not set up (the render's figure of the
-    /// characters, `FigureError`): this module cannot name those types, so
-    /// it carries their text. The hair stage's own errors are typed.
-    #[error("hair: {0}")]
-    Setup(String),
     /// `groom.scalp = "mesh"` and a `[shot]` body both give the head.
     #[error(
         "hair: groom.scalp = \"mesh\" and a [shot] body both give the head: the hair grows on \
@@ -339,12 +333,6 @@ pub enum HairError {
 }
 
 impl HairError {
-    /// A scene that cannot be set up, for an error of a layer above the
-    /// hair's that says why ([`HairError::Setup`]).
-    pub fn setup(e: impl std::fmt::Display) -> Self {
-        HairError::Setup(e.to_string())
-    }
-
     /// Whether the scene cannot be set up (the user's to fix: files,
     /// keyframes, the groom, the crowd), rather than the run failing.
     pub fn is_setup(&self) -> bool {
@@ -353,8 +341,7 @@ impl HairError {
         }
         matches!(
             self,
-            HairError::Setup(_)
-                | HairError::MeshScalpWithBody
+            HairError::MeshScalpWithBody
                 | HairError::Given(_)
                 | HairError::Crowd(_)
                 | HairError::CheckpointRoots { .. }
@@ -382,7 +369,6 @@ mod tests {
             format!("hair: {}", GroomError::NoCapFaces)
         );
         assert!(HairError::from(CharacterError::NeckOrTorso).is_setup());
-        assert!(HairError::Setup("x".into()).is_setup());
         let body = crate::body::BodyError::Stage {
             file: "shot.usda".into(),
             prim: "/Walker".into(),

@@ -47,7 +47,7 @@ pub fn render_cameras(scene: &Scene) -> Result<FrameCameras, PipelineError> {
             o.frame_start..=o.frame_end + 1,
         )
         .map(|c| c.dollied(&scene.render, o.frame_start, o.frame_end))
-        .map_err(|e| HairError::setup(e).into())
+        .map_err(|e| HairError::from(e).into())
 }
 
 /// The cache grids of one frame, in the order the scene lists them.
@@ -170,10 +170,7 @@ impl FrameRenderer {
         let cameras = render_cameras(scene)?;
         // A mesh head is drawn as its mesh.
         let head_mesh = match head_mesh_file(&scene.groom) {
-            Some(_) => Some(
-                FigureAtFrames::new(scene.hair_sections(), &scene.crowd)
-                    .map_err(|e| HairError::Setup(e.to_string()))?,
-            ),
+            Some(_) => Some(FigureAtFrames::new(scene.hair_sections(), &scene.crowd)?),
             None => None,
         };
         Ok(Self {
