@@ -176,29 +176,7 @@ pub(super) struct HairJob<'a> {
 /// the first error (which it hands on) or when the fire side hangs up.
 /// Frame `f` is the state at [`Crowd::frame_time`]`(f)`, the start
 /// frame the groom at t = 0. Stops early on SIGINT/SIGTERM.
-///
-/// Its parallel work (the strands, the control field, the fuel source) runs
-/// in a thread pool of its own, as large as the fire's, so it is not queued
-/// behind the fire's tile loops in one pool: the two sides overlap more
-/// fully (about 4 % off the default shot's frames, and steadier from run to
-/// run). Without one (the threads cannot be started), it shares the
-/// fire's.
 pub(super) fn hair_side(
-    job: HairJob<'_>,
-    to_fire: std::sync::mpsc::SyncSender<Result<FrameInputs, PipelineError>>,
-) {
-    let own = rayon::ThreadPoolBuilder::new()
-        .num_threads(rayon::current_num_threads())
-        .thread_name(|i| format!("firehair-hair-{i}"))
-        .build();
-    match own {
-        Ok(pool) => pool.install(|| hair_frames(job, to_fire)),
-        Err(_) => hair_frames(job, to_fire),
-    }
-}
-
-/// [`hair_side`]'s frames, in the pool it runs them in.
-fn hair_frames(
     job: HairJob<'_>,
     to_fire: std::sync::mpsc::SyncSender<Result<FrameInputs, PipelineError>>,
 ) {
