@@ -24,8 +24,8 @@
 
 use std::path::Path;
 
+use super::clip::kept;
 use super::read::Leaves;
-use super::write::kept;
 use super::{GridData, GridToWrite};
 
 /// The grids whose positive values are fire.

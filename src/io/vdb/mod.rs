@@ -40,6 +40,7 @@
 //! std::fs::remove_dir_all(&dir).unwrap();
 //! ```
 
+mod clip;
 mod ffi;
 mod fire;
 mod inspect;
@@ -52,12 +53,13 @@ use std::path::PathBuf;
 use glam::IVec3;
 use serde::Serialize;
 
+pub use clip::clip_masks;
 pub use fire::{grids_hold_fire, holds_fire};
 pub use inspect::{inspect, FileReport, GridReport};
 pub use read::{matrix_text, read, read_grids, Leaf, Leaves, VdbFile, VdbGrid};
 pub use uuid::{frame_uuid, set_file_uuid, UuidError};
 pub use write::{
-    clip_masks, prepare, write, write_with, FileOptions, GridData, GridToWrite, PreparedFile,
+    prepare, write, write_with, FileOptions, GridData, GridToWrite, PreparedFile,
     RESERVED_FILE_KEYS,
 };
 

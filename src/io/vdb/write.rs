@@ -22,6 +22,7 @@ use glam::Vec3;
 use openvdb_sys as sys;
 use rayon::prelude::*;
 
+use super::clip::kept;
 use super::ffi::{FfiError, Grid, Writer};
 use super::{GridClass, MetaValue, VdbError, VectorType};
 use crate::files::atomic::{write_atomic_with, HookError, WriteError};
@@ -463,44 +464,6 @@ fn build(g: &GridToWrite) -> Result<Grid, FfiError> {
     Ok(grid)
 }
 
-/// `mask` without the voxels of `tile` within `clip` of `background`.
-pub(super) fn kept<T: GridValue>(
-    tile: &[T; TILE_VOXELS],
-    background: T,
-    clip: f32,
-    mask: &Mask,
-) -> Mask {
-    let mut out = *mask;
-    for (w, word) in out.0.iter_mut().enumerate() {
-        let values = &tile[64 * w..64 * (w + 1)];
-        let keep = values.iter().enumerate().fold(0u64, |bits, (b, &v)| {
-            bits | ((((v - background).magnitude() > clip) as u64) << b)
-        });
-        *word &= keep;
-    }
-    out
-}
-
-/// Per slot of `topology`, the voxels where any of `fields` is farther than
-/// `clip` from its background: what a grid clipped at `clip` would write
-/// of them (for [`GridToWrite::within`]).
-#[track_caller]
-pub fn clip_masks(topology: &Topology, fields: &[&Field<f32>], clip: f32) -> Vec<Mask> {
-    for f in fields {
-        f.assert_on(topology);
-    }
-    topology
-        .masks()
-        .par_iter()
-        .enumerate()
-        .map(|(s, m)| {
-            fields.iter().fold(Mask::EMPTY, |acc, f| {
-                acc.union(&kept(&f.tiles()[s], f.background, clip, m))
-            })
-        })
-        .collect()
-}
-
 /// `tile` and `mask` as written with `clip`: the voxels within `clip` of
 /// the background leave the mask; with `clean`, every voxel off the mask
 /// takes the background value (OpenVDB then stores the active values
@@ -555,22 +518,6 @@ mod tests {
             .map(|(k, _)| k)
             .collect();
         assert_eq!(keys, RESERVED_FILE_KEYS.map(String::from));
-    }
-
-    #[test]
-    fn clip_masks_unite_the_kept_voxels_of_every_field() {
-        use crate::grid::Transform;
-        use glam::IVec3;
-        let mut topo = Topology::new(Transform::new(1.0, Vec3::ZERO));
-        topo.insert_tiles([IVec3::ZERO, IVec3::X]);
-        let (mut a, mut b) = (Field::new(&topo, 0.0f32), Field::new(&topo, 0.0f32));
-        a.set(&topo, IVec3::new(1, 0, 0), 1.0);
-        a.set(&topo, IVec3::new(2, 0, 0), 1e-7); // clipped
-        b.set(&topo, IVec3::new(1, 0, 0), -2.0);
-        b.set(&topo, IVec3::new(9, 0, 0), 3.0);
-        let m = clip_masks(&topo, &[&a, &b], 1e-6);
-        let on = |m: &Mask| m.iter_on().collect::<Vec<_>>();
-        assert_eq!((on(&m[0]), on(&m[1])), (vec![64], vec![64]));
     }
 
     #[test]
