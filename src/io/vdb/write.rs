@@ -79,7 +79,7 @@ pub struct GridToWrite<'a> {
     pub clip: Option<f32>,
     /// Per topology slot, the only voxels that may be written (intersected
     /// with the topology's masks), e.g. velocity where the smoke is: see
-    /// [`clip_masks`]. The others are written inactive with the background.
+    /// [`clip_masks`](super::clip_masks). The others are written inactive with the background.
     pub within: Option<&'a [Mask]>,
 }
 
