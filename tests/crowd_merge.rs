@@ -63,6 +63,16 @@ fn active(path: &Path, name: &str) -> std::collections::BTreeSet<[i32; 3]> {
     out
 }
 
+/// "N frames (M with fire)" of the stage line a command printed.
+fn fire_count(stderr: &[u8]) -> String {
+    let text = String::from_utf8_lossy(stderr);
+    let line = (text.lines().find(|l| l.contains(" with fire)")))
+        .unwrap_or_else(|| panic!("no stage line in: {text}"));
+    let from = line.find(".usda: ").expect("the stage's path") + ".usda: ".len();
+    let to = from + line[from..].find(')').expect("the count's end") + 1;
+    line[from..to].to_string()
+}
+
 #[test]
 fn the_merged_parts_are_the_whole_crowds_caches_byte_for_byte() {
     let (whole, first, rest, merged) = (
@@ -71,7 +81,8 @@ fn the_merged_parts_are_the_whole_crowds_caches_byte_for_byte() {
         scratch("rest"),
         scratch("merged"),
     );
-    ok(&run(&whole, &[]));
+    let whole_run = run(&whole, &[]);
+    ok(&whole_run);
     ok(&run(&first, &["--set", "crowd.only=[1, 1]"]));
     ok(&run(&rest, &["--set", "crowd.only=[2, 3]"]));
     // The parts meet: voxels where the first character's fire and the
@@ -90,6 +101,14 @@ fn the_merged_parts_are_the_whole_crowds_caches_byte_for_byte() {
         merged.to_str().unwrap(),
     ]);
     ok(&o);
+    // Its stage counts the fire it merged as the whole crowd's run counts
+    // the fire it wrote, and as reading the frames back does.
+    let read_back = firehair(&["usd", merged.to_str().unwrap()]);
+    ok(&read_back);
+    let merged_count = fire_count(&o.stderr);
+    assert_eq!(merged_count, fire_count(&whole_run.stderr));
+    assert_eq!(merged_count, fire_count(&read_back.stderr));
+    assert!(merged_count.starts_with("4 frames ("), "{merged_count}");
     // Every cache, hair OBJ and sidecar.
     let (a, b) = (frame_files(&whole), frame_files(&merged));
     assert_eq!(a.len(), 12);

@@ -26,7 +26,8 @@ pub fn run(parts: &[PathBuf], out: &Path, quiet: bool) -> Result<(), CliError> {
         );
     }
     if report.scene.output.usd {
-        let stage = firehair::usd::write_stage(out, &report.scene).map_err(CliError::run)?;
+        let (scene, fire) = (&report.scene, &report.holds_fire);
+        let stage = firehair::usd::write_stage_of_run(out, scene, fire).map_err(CliError::run)?;
         if !quiet {
             out::err_line!("{}", super::usd::summary(&stage));
         }

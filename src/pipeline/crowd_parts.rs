@@ -89,6 +89,9 @@ pub struct MergeReport {
     pub frames: u32,
     /// Active voxels of the last frame.
     pub active_voxels: u64,
+    /// Per frame, whether its merged cache holds fire
+    /// ([`crate::io::vdb::grids_hold_fire`]), for the stage to count.
+    pub holds_fire: std::collections::BTreeMap<u32, bool>,
 }
 
 /// One part: its folder, scene and rows (from 1).
@@ -218,11 +221,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, MergeError> {
         transform,
     };
     let frames: Vec<u32> = (o.frame_start..=o.frame_end).collect();
-    let merged: Vec<Result<u64, MergeError>> =
+    let merged: Vec<Result<(u64, bool), MergeError>> =
         frames.par_iter().map(|&f| job.merge_frame(f)).collect();
-    let mut active_voxels = 0;
-    for r in merged {
-        active_voxels = r?;
+    let (mut active_voxels, mut holds_fire) = (0, std::collections::BTreeMap::new());
+    for (&f, r) in frames.iter().zip(merged) {
+        let burning;
+        (active_voxels, burning) = r?;
+        holds_fire.insert(f, burning);
     }
     let scene_path = out.join(format!("{}.scene.toml", o.name));
     write_scene(&whole, &scene_path).map_err(|e| write_err(&scene_path, e.to_string()))?;
@@ -230,6 +235,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, MergeError> {
         parts: parts.len(),
         frames: frames.len() as u32,
         active_voxels,
+        holds_fire,
         scene: whole,
     })
 }
@@ -246,8 +252,8 @@ struct FrameJob<'a> {
 
 impl FrameJob<'_> {
     /// Merges `frame` of every part into the whole crowd's cache and hair
-    /// files; returns its active voxels.
-    fn merge_frame(&self, frame: u32) -> Result<u64, MergeError> {
+    /// files; returns its active voxels and whether it holds fire.
+    fn merge_frame(&self, frame: u32) -> Result<(u64, bool), MergeError> {
         let (whole, transform) = (self.whole, self.transform);
         let o = &whole.output;
         let mut tiles = BTreeMap::new();
@@ -274,11 +280,11 @@ impl FrameJob<'_> {
             reason: e.to_string(),
         };
         let caches = &self.caches;
-        let (file, _) =
+        let (file, burning) =
             (caches.prepare(frame, &state, &vel, &[], &control, &fuel)).map_err(cannot)?;
         // As a run writes it: the same UUID, atomically, the folder synced.
         super::resume::commit_cache(file, caches.scene_hash(), frame).map_err(cannot)?;
-        Ok(state.topo.active_voxels())
+        Ok((state.topo.active_voxels(), burning))
     }
 }
 
