@@ -62,6 +62,34 @@ pub enum Shape {
     },
 }
 
+impl Shape {
+    /// The point of the shape's core nearest `p`: a sphere's centre, the
+    /// closest point of a capsule's segment.
+    pub fn core_point(&self, p: Vec3) -> Vec3 {
+        match *self {
+            Shape::Sphere { centre, .. } => centre,
+            Shape::Capsule { a, b, .. } => {
+                let ab = b - a;
+                let t = ((p - a).dot(ab) / ab.length_squared().max(1e-20)).clamp(0.0, 1.0);
+                a + ab * t
+            }
+        }
+    }
+
+    /// Signed distance (m) from `p` to the surface: negative inside.
+    pub fn signed_distance(&self, p: Vec3) -> f32 {
+        let radius = match *self {
+            Shape::Sphere { radius, .. } | Shape::Capsule { radius, .. } => radius,
+        };
+        p.distance(self.core_point(p)) - radius
+    }
+
+    /// Outward unit normal at a point `p` on (or near) the surface.
+    pub fn normal(&self, p: Vec3) -> Vec3 {
+        (p - self.core_point(p)).try_normalize().unwrap_or(Vec3::Y)
+    }
+}
+
 /// The head mesh at one instant: its signed-distance grid in character
 /// space and the pose that puts it in the world.
 #[derive(Debug, Clone, PartialEq)]
@@ -126,14 +154,7 @@ impl Collider {
         if let Some(m) = &self.mesh {
             return m.sdf.distance(m.local(p));
         }
-        match self.shape {
-            Shape::Sphere { centre, radius } => p.distance(centre) - radius,
-            Shape::Capsule { a, b, radius } => {
-                let ab = b - a;
-                let t = ((p - a).dot(ab) / ab.length_squared().max(1e-20)).clamp(0.0, 1.0);
-                p.distance(a + ab * t) - radius
-            }
-        }
+        self.shape.signed_distance(p)
     }
 
     /// Outward unit normal at `p` (the signed distance's gradient).
@@ -144,15 +165,7 @@ impl Collider {
         if let Some(m) = &self.mesh {
             return m.pose.rotation * m.sdf.normal(m.local(p));
         }
-        let c = match self.shape {
-            Shape::Sphere { centre, .. } => centre,
-            Shape::Capsule { a, b, .. } => {
-                let ab = b - a;
-                let t = ((p - a).dot(ab) / ab.length_squared().max(1e-20)).clamp(0.0, 1.0);
-                a + ab * t
-            }
-        };
-        (p - c).try_normalize().unwrap_or(Vec3::Y)
+        self.shape.normal(p)
     }
 
     /// The rigid motion's velocity at `p` (m/s).

@@ -96,19 +96,6 @@ pub fn ray_capsule(o: Vec3, d: Vec3, a: Vec3, b: Vec3, radius: f32) -> Option<f3
     best
 }
 
-/// Outward unit normal of a shape at a point on (or near) its surface.
-pub fn normal(shape: &Shape, p: Vec3) -> Vec3 {
-    let c = match *shape {
-        Shape::Sphere { centre, .. } => centre,
-        Shape::Capsule { a, b, .. } => {
-            let ab = b - a;
-            let s = ((p - a).dot(ab) / ab.length_squared().max(1e-20)).clamp(0.0, 1.0);
-            a + ab * s
-        }
-    };
-    (p - c).try_normalize().unwrap_or(Vec3::Y)
-}
-
 /// The nearest hit of the ray `o + t d` (`d` unit) with any of `shapes`.
 pub fn first_hit(shapes: &[Shape], o: Vec3, d: Vec3) -> Option<Hit> {
     let mut best: Option<(f32, &Shape)> = None;
@@ -125,7 +112,7 @@ pub fn first_hit(shapes: &[Shape], o: Vec3, d: Vec3) -> Option<Hit> {
     }
     best.map(|(t, s)| Hit {
         t,
-        normal: normal(s, o + d * t),
+        normal: s.normal(o + d * t),
     })
 }
 
