@@ -271,7 +271,7 @@ impl<'a> Shot<'a> {
         let clock = Instant::now();
         let last = fire.files.wait();
         run_log.release(&last, clock.elapsed().as_secs_f64())?;
-        let mut summary = run_log.summary.clone();
+        let mut summary = std::mem::take(&mut run_log.summary);
         aside.settle(summary.frames > 0)?;
         let stopped = stopped?;
         last?;
