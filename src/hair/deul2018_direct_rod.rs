@@ -23,150 +23,19 @@
 //! A constraint component with infinite compliance, or on two kinematic
 //! bodies, is left out (its row is the identity with a zero right side).
 //!
+//! The linear algebra, a block tridiagonal Cholesky solve, is in
+//! [`super::block_tridiagonal`].
+//!
 //! ```
-//! use firehair::hair::deul2018_direct_rod::{solve_block_tridiagonal, M6};
-//! let mut id: M6 = [[0.0; 6]; 6];
-//! (0..6).for_each(|i| id[i][i] = 2.0);
-//! let (mut d, mut u) = (vec![id; 2], vec![[[0.0; 6]; 6]; 1]);
-//! u[0][0][0] = 1.0;
-//! let mut r = vec![[1.0; 6]; 2];
-//! assert!(solve_block_tridiagonal(&mut d, &mut u, &mut r));
-//! // 2a + b = 1, a + 2b = 1 in the first components.
-//! assert!((r[0][0] - 1.0 / 3.0).abs() < 1e-12 && (r[1][0] - 1.0 / 3.0).abs() < 1e-12);
-//! assert!((r[1][1] - 0.5).abs() < 1e-12);
+//! use firehair::hair::deul2018_direct_rod::DirectRodSolve;
+//! let mut solve = DirectRodSolve::default();
+//! solve.reset(15); // a substep of a 16-vertex strand: multipliers to zero
 //! ```
 
 use glam::{DMat3, DQuat, DVec3};
 
+use super::block_tridiagonal::{solve_rod_blocks, M6, V6};
 use super::rod::{bend_error, Rod};
-
-/// A 6-vector.
-pub type V6 = [f64; 6];
-/// A dense 6×6 matrix, rows first.
-pub type M6 = [[f64; 6]; 6];
-
-/// Cholesky factor in place (lower triangle), with the *reciprocal* of each
-/// pivot on the diagonal (the solves multiply by it); a pivot that is not
-/// positive drops its row and column (identity there). False if any was
-/// dropped.
-fn cholesky(a: &mut M6) -> bool {
-    let mut ok = true;
-    for j in 0..6 {
-        let mut d = a[j][j];
-        for x in &a[j][..j] {
-            d -= x * x;
-        }
-        let scale = a[j][j].abs().max(1e-300);
-        // Not positive (or NaN): drop the pivot.
-        if d.partial_cmp(&(1e-13 * scale)) != Some(std::cmp::Ordering::Greater) {
-            ok = false;
-            for row in a.iter_mut().skip(j) {
-                row[j] = 0.0;
-            }
-            a[j][j] = 1.0;
-            continue;
-        }
-        let inv = 1.0 / d.sqrt();
-        a[j][j] = inv;
-        for i in j + 1..6 {
-            let mut s = a[i][j];
-            for (x, y) in a[i][..j].iter().zip(&a[j][..j]) {
-                s -= x * y;
-            }
-            a[i][j] = s * inv;
-        }
-    }
-    ok
-}
-
-/// `b ← L⁻¹ b` for the factor of [`cholesky`].
-fn forward_solve(l: &M6, b: &mut V6) {
-    for i in 0..6 {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i][k] * b[k];
-        }
-        b[i] = s * l[i][i];
-    }
-}
-
-/// `b ← L⁻ᵀ b` for the factor of [`cholesky`].
-fn back_solve(l: &M6, b: &mut V6) {
-    for i in (0..6).rev() {
-        let mut s = b[i];
-        for k in i + 1..6 {
-            s -= l[k][i] * b[k];
-        }
-        b[i] = s * l[i][i];
-    }
-}
-
-/// Solves the symmetric block-tridiagonal system with diagonal blocks `d`,
-/// blocks `u[j]` coupling block `j` to `j + 1` (below the diagonal: `u[j]ᵀ`)
-/// and right side `r`; the solution replaces `r`, `d` and `u` are consumed.
-/// False if a pivot had to be dropped (a singular system; the rest is still
-/// solved).
-///
-/// Block Cholesky of the tridiagonal, `A = 𝓛𝓛ᵀ` with `L_j` on the diagonal
-/// and `W_jᵀ` below it: `L_j L_jᵀ = D_j − W_{j−1}ᵀ W_{j−1}` and
-/// `W_j = L_j⁻¹ U_j`. Forward, `y_j = L_j⁻¹ (r_j − W_{j−1}ᵀ y_{j−1})`; back,
-/// `x_j = L_j⁻ᵀ (y_j − W_j x_{j+1})`. Only triangular solves, no `D⁻¹U`:
-/// about 2.5 times fewer operations than block Thomas with full pivot solves.
-pub fn solve_block_tridiagonal(d: &mut [M6], u: &mut [M6], r: &mut [V6]) -> bool {
-    let m = d.len().min(r.len());
-    let mut ok = true;
-    for j in 0..m {
-        if j > 0 {
-            // D_j −= W_{j−1}ᵀ W_{j−1} and r_j −= W_{j−1}ᵀ y_{j−1}.
-            let (w, y) = (&u[j - 1], r[j - 1]);
-            let (dj, rj) = (&mut d[j], &mut r[j]);
-            for k in 0..6 {
-                let wk = w[k];
-                for a in 0..6 {
-                    let wka = wk[a];
-                    for b in 0..6 {
-                        dj[a][b] -= wka * wk[b];
-                    }
-                    rj[a] -= wka * y[k];
-                }
-            }
-        }
-        ok &= cholesky(&mut d[j]);
-        let l = &d[j];
-        forward_solve(l, &mut r[j]);
-        if j + 1 < m {
-            // W_j = L_j⁻¹ U_j, row by row over all six columns at once.
-            let uj = &mut u[j];
-            for i in 0..6 {
-                let mut row = uj[i];
-                for k in 0..i {
-                    let lik = l[i][k];
-                    for c in 0..6 {
-                        row[c] -= lik * uj[k][c];
-                    }
-                }
-                for v in row.iter_mut() {
-                    *v *= l[i][i];
-                }
-                uj[i] = row;
-            }
-        }
-    }
-    for j in (0..m).rev() {
-        if j + 1 < m {
-            let next = r[j + 1];
-            for a in 0..6 {
-                let mut s = 0.0;
-                for k in 0..6 {
-                    s += u[j][a][k] * next[k];
-                }
-                r[j][a] -= s;
-            }
-        }
-        back_solve(&d[j], &mut r[j]);
-    }
-    ok
-}
 
 /// `[a]×`: the matrix with `[a]× v = a × v`.
 fn skew(a: DVec3) -> DMat3 {
@@ -271,7 +140,7 @@ impl DirectRodSolve {
             let c_s = (rod.x[j + 1] - rod.x[j]) / l[j] - d3;
             let mut dg = [[0.0; 6]; 6];
             put(&mut dg, 0, 0, jac * jac.transpose() * (w_prev + wj));
-            put(&mut dg, 0, 3, jac * s.transpose() * wj);
+            // Only the lower triangle: the factorisation reads nothing else.
             put(&mut dg, 3, 0, s * jac.transpose() * wj);
             let lin = (w[j] + w[j + 1]) / (l[j] * l[j]) + at_s;
             put(
@@ -332,7 +201,7 @@ impl DirectRodSolve {
                 }
             }
         }
-        solve_block_tridiagonal(&mut self.diag, &mut self.upper, &mut self.rhs);
+        solve_rod_blocks(&mut self.diag, &mut self.upper, &mut self.rhs);
         for j in 0..m {
             let dl = self.rhs[j];
             for (k, v) in dl.iter().enumerate() {
@@ -355,71 +224,5 @@ impl DirectRodSolve {
                     DQuat::from_xyzw(q.x + dq.x, q.y + dq.y, q.z + dq.z, q.w + dq.w).normalize();
             }
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A seeded number in [−1, 1).
-    fn rnd(state: &mut u64) -> f64 {
-        *state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((*state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
-
-    #[test]
-    fn block_thomas_solves_a_banded_spd_system() {
-        // A = B Bᵀ + I with B banded (blocks j, j+1), as a dense 6m × 6m matrix.
-        let m = 5;
-        let n = 6 * m;
-        let mut s = 7u64;
-        let mut b = vec![vec![0.0f64; n]; n];
-        for (i, row) in b.iter_mut().enumerate() {
-            for (k, v) in row.iter_mut().enumerate() {
-                if k >= i / 6 * 6 && k < (i / 6 + 1) * 6 + 6 {
-                    *v = rnd(&mut s);
-                }
-            }
-        }
-        let mut a = vec![vec![0.0f64; n]; n];
-        for i in 0..n {
-            for j in 0..n {
-                a[i][j] = (0..n).map(|k| b[i][k] * b[j][k]).sum::<f64>();
-            }
-            a[i][i] += 1.0;
-        }
-        let rhs: Vec<f64> = (0..n).map(|_| rnd(&mut s)).collect();
-        let mut d = vec![[[0.0; 6]; 6]; m];
-        let mut u = vec![[[0.0; 6]; 6]; m - 1];
-        let mut r = vec![[0.0; 6]; m];
-        for j in 0..m {
-            for p in 0..6 {
-                r[j][p] = rhs[6 * j + p];
-                for q in 0..6 {
-                    d[j][p][q] = a[6 * j + p][6 * j + q];
-                    if j + 1 < m {
-                        u[j][p][q] = a[6 * j + p][6 * (j + 1) + q];
-                    }
-                }
-            }
-        }
-        assert!(solve_block_tridiagonal(&mut d, &mut u, &mut r));
-        for i in 0..n {
-            let ax: f64 = (0..n).map(|k| a[i][k] * r[k / 6][k % 6]).sum();
-            assert!((ax - rhs[i]).abs() < 1e-9, "row {i}: {ax} vs {}", rhs[i]);
-        }
-    }
-
-    #[test]
-    fn a_singular_pivot_is_dropped_not_divided_by() {
-        let mut d = vec![[[0.0; 6]; 6]];
-        (1..6).for_each(|i| d[0][i][i] = 4.0);
-        let mut r = vec![[1.0; 6]];
-        assert!(!solve_block_tridiagonal(&mut d, &mut [], &mut r));
-        assert!(r[0].iter().all(|v| v.is_finite()));
-        assert!((r[0][1] - 0.25).abs() < 1e-12);
     }
 }

@@ -18,6 +18,7 @@
 //!   (`[crowd]`), their strands one frame;
 //! - [`frame_files`]: reading the per-frame output back.
 
+pub mod block_tridiagonal;
 pub mod bvh;
 pub mod character;
 pub mod collider;
