@@ -88,6 +88,14 @@ impl Shape {
     pub fn normal(&self, p: Vec3) -> Vec3 {
         (p - self.core_point(p)).try_normalize().unwrap_or(Vec3::Y)
     }
+
+    /// A sphere holding the shape: centre and radius (m).
+    pub fn bounding_sphere(&self) -> (Vec3, f32) {
+        match *self {
+            Shape::Sphere { centre, radius } => (centre, radius),
+            Shape::Capsule { a, b, radius } => ((a + b) * 0.5, a.distance(b) * 0.5 + radius),
+        }
+    }
 }
 
 /// The head mesh at one instant: its signed-distance grid in character
@@ -166,6 +174,14 @@ impl Collider {
             return m.pose.rotation * m.sdf.normal(m.local(p));
         }
         self.shape.normal(p)
+    }
+
+    /// A sphere holding what collides (centre, radius, m), or `None` for a
+    /// head mesh or the studio's body: a point well outside it is surely
+    /// farther than any strand radius from the surface, with no distance to
+    /// compute.
+    pub fn bounding_sphere(&self) -> Option<(Vec3, f32)> {
+        (self.surface.is_none() && self.mesh.is_none()).then(|| self.shape.bounding_sphere())
     }
 
     /// The rigid motion's velocity at `p` (m/s).

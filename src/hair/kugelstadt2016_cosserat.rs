@@ -39,7 +39,7 @@
 //! assert!((rod.x[1].distance(rod.x[0]) - 0.1).abs() < 1e-4);
 //! ```
 
-use glam::{DQuat, DVec3};
+use glam::{DQuat, DVec3, Vec3};
 
 use super::collider::Collider;
 use super::deul2018_direct_rod::DirectRodSolve;
@@ -119,6 +119,8 @@ pub struct CosseratSolver {
     q_old: Vec<DQuat>,
     direct: DirectRodSolve,
     strain: StrainReport,
+    /// Each collider's bounding sphere for this substep (see [`Self::collide`]).
+    bounds: Vec<Option<(Vec3, f32)>>,
 }
 
 /// Sum of two quaternions as 4-vectors (a step in the embedding space).
@@ -214,13 +216,24 @@ impl CosseratSolver {
     /// too): a strand groomed or dragged deep into the body is pushed out,
     /// not shot out at depth / h.
     fn collide(&mut self, rod: &mut Rod, env: &StepEnv, h: f64) {
+        self.bounds.clear();
+        self.bounds
+            .extend(env.colliders.iter().map(Collider::bounding_sphere));
         for i in 1..rod.x.len() {
             if rod.inv_mass[i] == 0.0 {
                 continue;
             }
-            for c in env.colliders {
+            for (c, bound) in env.colliders.iter().zip(&self.bounds) {
                 let p = rod.x[i];
                 let pf = p.as_vec3();
+                if let Some((centre, r)) = *bound {
+                    // Surely out of reach: the distance below would give a
+                    // depth under 0 (the margin covers its f32 rounding).
+                    let reach = (r + rod.radius[i] as f32) * 1.001 + 1e-4;
+                    if pf.distance_squared(centre) > reach * reach {
+                        continue;
+                    }
+                }
                 let depth = rod.radius[i] - c.signed_distance(pf) as f64;
                 if depth <= 0.0 {
                     continue;
