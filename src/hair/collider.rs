@@ -237,4 +237,34 @@ mod tests {
         assert!((c.signed_distance(Vec3::new(0.0, 3.0, 0.0)) - 1.5).abs() < 1e-6);
         assert_eq!(c.velocity_at(Vec3::Y), Vec3::new(-1.0, 0.0, 0.0));
     }
+
+    #[test]
+    fn the_bounding_sphere_holds_the_shape_and_no_more() {
+        let shapes = [
+            Shape::Capsule {
+                a: Vec3::new(0.1, -0.2, 0.3),
+                b: Vec3::new(-0.4, 0.9, 0.2),
+                radius: 0.15,
+            },
+            Shape::Sphere {
+                centre: Vec3::new(0.0, 1.6, 0.0),
+                radius: 0.11,
+            },
+        ];
+        for shape in shapes {
+            let (centre, r) = shape.bounding_sphere();
+            let mut tight = f32::INFINITY;
+            for i in 0..4000 {
+                let t = i as f32 * 0.618;
+                let dir = Vec3::new(t.sin() * (t * 0.37).cos(), (t * 0.37).sin(), t.cos());
+                let p = centre + dir.normalize() * (0.01 * (i % 200) as f32);
+                // Outside the sphere by s, the shape is at least s away.
+                let s = p.distance(centre) - r;
+                assert!(shape.signed_distance(p) >= s - 1e-5, "{shape:?} at {p}");
+                tight = tight.min(shape.signed_distance(p) - s);
+            }
+            // Touching: some point of the shape is on the sphere.
+            assert!(tight < 0.01, "{shape:?}: loose by {tight}");
+        }
+    }
 }

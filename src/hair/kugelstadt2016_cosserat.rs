@@ -276,6 +276,48 @@ mod tests {
     }
 
     #[test]
+    fn a_vertex_within_its_radius_of_a_collider_is_pushed_out() {
+        use crate::hair::collider::Shape;
+        let (big, r) = (0.1f32, 0.001);
+        let shapes = [
+            Shape::Sphere {
+                centre: Vec3::ZERO,
+                radius: big,
+            },
+            Shape::Capsule {
+                a: Vec3::new(0.0, 0.0, -0.3),
+                b: Vec3::new(0.0, 0.0, 0.3),
+                radius: big,
+            },
+        ];
+        for shape in shapes {
+            let cols = [Collider {
+                shape,
+                linear_velocity: Vec3::ZERO,
+                angular_velocity: Vec3::ZERO,
+                mesh: None,
+                surface: None,
+            }];
+            // A strand lying on the surface, its tip half its radius too deep.
+            let y = big as f64 + 0.5 * r;
+            let pts = [DVec3::new(-0.004, y, 0.0), DVec3::new(0.0, y, 0.0)];
+            let mat = RodMaterial {
+                young_modulus: 1e9,
+                shear_modulus: 4e8,
+                density: 1000.0,
+            };
+            let mut rod = Rod::new(&pts, &[r; 2], &mat, true);
+            let env = StepEnv {
+                colliders: &cols,
+                ..StepEnv::default()
+            };
+            CosseratSolver::default().step(&mut rod, &env, 1e-3, 1);
+            let gap = cols[0].signed_distance(rod.x[1].as_vec3()) as f64 - r;
+            assert!(gap.abs() < 1e-6, "{shape:?}: gap {gap}");
+        }
+    }
+
+    #[test]
     fn an_unloaded_rod_stays_at_rest() {
         let pts: Vec<DVec3> = (0..10)
             .map(|i| DVec3::new(0.01 * i as f64, 0.002 * (i * i) as f64, 0.0))
