@@ -77,6 +77,8 @@ pub struct DirectRodSolve {
     jac: Vec<DMat3>,
     /// Which of the six rows of each block take part.
     active: Vec<[bool; 6]>,
+    /// Each segment's tangent `d₃` at the start of the iteration.
+    d3: Vec<DVec3>,
     /// Multipliers per block: the joint before the segment, then its stretch.
     lambda: Vec<V6>,
 }
@@ -107,6 +109,8 @@ impl DirectRodSolve {
         self.rhs.resize(m, [0.0; 6]);
         self.jac.clear();
         self.active.clear();
+        self.d3.clear();
+        self.d3.extend(rod.q.iter().map(|q| *q * DVec3::Z));
         for j in 0..m {
             // The joint before segment j: between j − 1 and j, or the root's.
             let (jac, err, alpha, w_prev) = if j == 0 {
@@ -134,7 +138,7 @@ impl DirectRodSolve {
                 act[k] = movable && alpha[k].is_finite();
             }
             let at_b = alpha * inv_h2;
-            let d3 = rod.q[j] * DVec3::Z;
+            let d3 = self.d3[j];
             let s = skew(d3);
             let at_s = rod.stretch_compliance[j] * inv_h2;
             let c_s = (rod.x[j + 1] - rod.x[j]) / l[j] - d3;
@@ -169,12 +173,7 @@ impl DirectRodSolve {
             let next = self.jac[j + 1];
             let mut up = [[0.0; 6]; 6];
             put(&mut up, 0, 0, self.jac[j] * next.transpose() * (-wj));
-            put(
-                &mut up,
-                3,
-                0,
-                skew(rod.q[j] * DVec3::Z) * next.transpose() * (-wj),
-            );
+            put(&mut up, 3, 0, skew(self.d3[j]) * next.transpose() * (-wj));
             let x = -w[j + 1] / (l[j] * l[j + 1]);
             put(&mut up, 3, 3, DMat3::from_diagonal(DVec3::splat(x)));
             self.upper[j] = up;
@@ -212,7 +211,7 @@ impl DirectRodSolve {
             rod.x[j + 1] += ds * (w[j + 1] / l[j]);
             let wj = rot_w(j);
             if wj > 0.0 {
-                let d3 = rod.q[j] * DVec3::Z;
+                let d3 = self.d3[j];
                 let mut theta = skew(d3).transpose() * ds + self.jac[j].transpose() * db;
                 if j + 1 < m {
                     theta -= self.jac[j + 1].transpose() * v3(&self.rhs[j + 1], 0);
