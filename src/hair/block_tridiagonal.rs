@@ -225,6 +225,78 @@ pub fn solve_rod_blocks(d: &mut [M6], u: &mut [M6], r: &mut [V6]) -> bool {
     ok
 }
 
+/// One rod's system for [`solve_rod_blocks_pair`]: diagonal blocks,
+/// coupling blocks and right sides, as [`solve_rod_blocks`] takes them.
+pub type RodSystem<'a> = (&'a mut [M6], &'a mut [M6], &'a mut [V6]);
+
+/// [`solve_rod_blocks`] of two rods with the same number of blocks, step
+/// for step side by side: each rod's values are exactly those of its own
+/// solve, but the two chains of dependent pivots (a square root and a
+/// division each, about a quarter of the hair step's time at 300 strands)
+/// overlap. Rods of different lengths are solved one after the other.
+/// Returns each rod's [`solve_rod_blocks`] flag.
+pub fn solve_rod_blocks_pair(
+    (da, ua, ra): RodSystem<'_>,
+    (db, ub, rb): RodSystem<'_>,
+) -> [bool; 2] {
+    let m = da.len().min(ra.len());
+    if m != db.len().min(rb.len()) || ua.len() != ub.len() {
+        return [solve_rod_blocks(da, ua, ra), solve_rod_blocks(db, ub, rb)];
+    }
+    let (mut ok_a, mut ok_b) = (true, true);
+    for j in 0..m {
+        if j > 0 {
+            let (ya, yb) = (ra[j - 1], rb[j - 1]);
+            let (wa, wb) = (&ua[j - 1], &ub[j - 1]);
+            let (dja, rja) = (&mut da[j], &mut ra[j]);
+            let (djb, rjb) = (&mut db[j], &mut rb[j]);
+            each_of_six!(downdate_row(dja, rja, wa, &ya));
+            each_of_six!(downdate_row(djb, rjb, wb, &yb));
+        }
+        let (fa, fb) = cholesky_pair(&mut da[j], &mut db[j]);
+        ok_a &= fa;
+        ok_b &= fb;
+        let (la, lb) = (&da[j], &db[j]);
+        forward_solve(la, &mut ra[j]);
+        forward_solve(lb, &mut rb[j]);
+        if j + 1 < m {
+            let (uja, ujb) = (&mut ua[j], &mut ub[j]);
+            each_of_six!(eliminate_row(uja, la));
+            each_of_six!(eliminate_row(ujb, lb));
+        }
+    }
+    for j in (0..m).rev() {
+        if j + 1 < m {
+            let (na, nb) = (ra[j + 1], rb[j + 1]);
+            let (rja, wja) = (&mut ra[j], &ua[j]);
+            each_of_six!(back_substitute_row(rja, wja, &na));
+            let (rjb, wjb) = (&mut rb[j], &ub[j]);
+            each_of_six!(back_substitute_row(rjb, wjb, &nb));
+        }
+        back_solve(&da[j], &mut ra[j]);
+        back_solve(&db[j], &mut rb[j]);
+    }
+    [ok_a, ok_b]
+}
+
+/// [`cholesky`] of two blocks, column by column in turn.
+fn cholesky_pair(a: &mut M6, b: &mut M6) -> (bool, bool) {
+    let (mut ka, mut kb) = (true, true);
+    ka &= cholesky_column::<0>(a);
+    kb &= cholesky_column::<0>(b);
+    ka &= cholesky_column::<1>(a);
+    kb &= cholesky_column::<1>(b);
+    ka &= cholesky_column::<2>(a);
+    kb &= cholesky_column::<2>(b);
+    ka &= cholesky_column::<3>(a);
+    kb &= cholesky_column::<3>(b);
+    ka &= cholesky_column::<4>(a);
+    kb &= cholesky_column::<4>(b);
+    ka &= cholesky_column::<5>(a);
+    kb &= cholesky_column::<5>(b);
+    (ka, kb)
+}
+
 /// Row `A` of `D_j −= Wᵀ W` (columns up to the diagonal) and of
 /// `r_j −= Wᵀ y`, over the rows of `W`'s column `A` that can be nonzero.
 #[inline(always)]
@@ -325,13 +397,12 @@ mod tests {
         }
     }
 
-    #[test]
+    /// A rod's system of `m` blocks: diagonally dominant symmetric blocks
+    /// and couplings with the rod's zeros, `U = [[P, 0], [Q, x I]]` in 3×3
+    /// blocks (built on its own, not from `ROD_COLS`).
     #[allow(clippy::needless_range_loop)] // a symmetric fill reads clearest by index
-    fn the_rod_solve_is_the_general_solve_value_for_value() {
-        // Diagonally dominant symmetric blocks and couplings with the rod's
-        // zeros; some rows left out as `iterate` leaves them (identity).
-        let m = 7;
-        let mut s = 11u64;
+    fn rod_system(seed: u64, m: usize) -> (Vec<M6>, Vec<M6>, Vec<V6>) {
+        let mut s = seed;
         let mut d = vec![[[0.0; 6]; 6]; m];
         let mut u = vec![[[0.0; 6]; 6]; m - 1];
         let mut r = vec![[0.0; 6]; m];
@@ -345,13 +416,19 @@ mod tests {
                 d[j][a][a] += 12.0;
                 r[j][a] = rnd(&mut s);
                 if j + 1 < m {
-                    // U = [[P, 0], [Q, x I]] in 3×3 blocks.
                     for c in (0..3).chain((a >= 3).then_some(a)) {
                         u[j][a][c] = rnd(&mut s);
                     }
                 }
             }
         }
+        (d, u, r)
+    }
+
+    #[test]
+    fn the_rod_solve_is_the_general_solve_value_for_value() {
+        // Some rows left out as `iterate` leaves them (identity).
+        let (mut d, mut u, mut r) = rod_system(11, 7);
         // Row 1 of block 2 left out.
         for c in 0..6 {
             d[2][1][c] = 0.0;
@@ -366,6 +443,30 @@ mod tests {
         assert!(solve_rod_blocks(&mut d2, &mut u2, &mut r2));
         assert_eq!(r, r2);
         assert!(r.iter().flatten().any(|v| v.abs() > 1e-3));
+    }
+
+    #[test]
+    fn two_rods_side_by_side_are_each_rod_alone() {
+        for (ma, mb) in [(9, 9), (9, 5)] {
+            let (mut da, mut ua, mut ra) = rod_system(3, ma);
+            let (mut db, mut ub, mut rb) = rod_system(5, mb);
+            let (mut da1, mut ua1, mut ra1) = (da.clone(), ua.clone(), ra.clone());
+            let (mut db1, mut ub1, mut rb1) = (db.clone(), ub.clone(), rb.clone());
+            // A dropped pivot in the first rod only.
+            for x in [&mut da, &mut da1] {
+                x[4][2] = [0.0; 6];
+                x[4][2][2] = -1.0;
+            }
+            let alone = [
+                solve_rod_blocks(&mut da1, &mut ua1, &mut ra1),
+                solve_rod_blocks(&mut db1, &mut ub1, &mut rb1),
+            ];
+            let pair =
+                solve_rod_blocks_pair((&mut da, &mut ua, &mut ra), (&mut db, &mut ub, &mut rb));
+            assert_eq!(pair, alone);
+            assert_eq!(alone, [false, true]);
+            assert_eq!((ra, rb), (ra1, rb1));
+        }
     }
 
     #[test]

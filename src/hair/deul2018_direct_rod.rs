@@ -34,7 +34,7 @@
 
 use glam::{DMat3, DQuat, DVec3};
 
-use super::block_tridiagonal::{solve_rod_blocks, M6, V6};
+use super::block_tridiagonal::{solve_rod_blocks, solve_rod_blocks_pair, M6, V6};
 use super::rod::{bend_error, Rod};
 
 /// `[a]×`: the matrix with `[a]× v = a × v`.
@@ -93,9 +93,48 @@ impl DirectRodSolve {
     /// One iteration: solves the linearised system of every constraint of
     /// `rod` for substep `h` and applies the corrections.
     pub fn iterate(&mut self, rod: &mut Rod, h: f64) {
+        if self.assemble(rod, h) {
+            solve_rod_blocks(&mut self.diag, &mut self.upper, &mut self.rhs);
+            self.apply(rod);
+        }
+    }
+
+    /// [`Self::iterate`] of two rods, each exactly as alone, with their
+    /// block solves side by side ([`solve_rod_blocks_pair`]): one rod's
+    /// chain of pivots (a square root and a division each, every one
+    /// waiting on the last) overlaps the other's.
+    pub fn iterate_pair(
+        (a, rod_a): (&mut Self, &mut Rod),
+        (b, rod_b): (&mut Self, &mut Rod),
+        h: f64,
+    ) {
+        let (go_a, go_b) = (a.assemble(rod_a, h), b.assemble(rod_b, h));
+        if go_a && go_b && a.diag.len() == b.diag.len() {
+            solve_rod_blocks_pair(
+                (&mut a.diag, &mut a.upper, &mut a.rhs),
+                (&mut b.diag, &mut b.upper, &mut b.rhs),
+            );
+        } else {
+            for (s, go) in [(&mut *a, go_a), (&mut *b, go_b)] {
+                if go {
+                    solve_rod_blocks(&mut s.diag, &mut s.upper, &mut s.rhs);
+                }
+            }
+        }
+        if go_a {
+            a.apply(rod_a);
+        }
+        if go_b {
+            b.apply(rod_b);
+        }
+    }
+
+    /// The linearised system of every constraint of `rod` for substep `h`
+    /// into the blocks; false for a rod without segments.
+    fn assemble(&mut self, rod: &Rod, h: f64) -> bool {
         let m = rod.q.len();
         if m == 0 {
-            return;
+            return false;
         }
         if self.lambda.len() != m {
             self.reset(m);
@@ -200,7 +239,14 @@ impl DirectRodSolve {
                 }
             }
         }
-        solve_rod_blocks(&mut self.diag, &mut self.upper, &mut self.rhs);
+        true
+    }
+
+    /// Applies the solved multipliers (`rhs`) to `rod`'s positions and frames.
+    fn apply(&mut self, rod: &mut Rod) {
+        let m = rod.q.len();
+        let (w, l) = (&rod.inv_mass, &rod.rest_length);
+        let rot_w = |j: usize| 4.0 * rod.inv_qmass[j];
         for j in 0..m {
             let dl = self.rhs[j];
             for (k, v) in dl.iter().enumerate() {

@@ -138,11 +138,52 @@ impl CosseratSolver {
     /// Advances `rod` by one substep of `h` seconds with `iterations`
     /// constraint iterations.
     pub fn step(&mut self, rod: &mut Rod, env: &StepEnv, h: f64, iterations: u32) {
+        if !self.predict(rod, env, h) {
+            return;
+        }
+        for _ in 0..iterations.max(1) {
+            self.direct.iterate(rod, h);
+        }
+        self.finish(rod, env, h);
+    }
+
+    /// [`Self::step`] of two strands at once, each exactly as alone: their
+    /// direct solves run side by side ([`DirectRodSolve::iterate_pair`]),
+    /// so one strand's chain of pivots overlaps the other's.
+    pub fn step_pair(
+        (a, rod_a, env_a): (&mut Self, &mut Rod, &StepEnv),
+        (b, rod_b, env_b): (&mut Self, &mut Rod, &StepEnv),
+        h: f64,
+        iterations: u32,
+    ) {
+        let (go_a, go_b) = (a.predict(rod_a, env_a, h), b.predict(rod_b, env_b, h));
+        if !(go_a && go_b) {
+            // At most one strand to solve: each on its own.
+            for (s, rod, env, go) in [(a, rod_a, env_a, go_a), (b, rod_b, env_b, go_b)] {
+                if go {
+                    for _ in 0..iterations.max(1) {
+                        s.direct.iterate(rod, h);
+                    }
+                    s.finish(rod, env, h);
+                }
+            }
+            return;
+        }
+        for _ in 0..iterations.max(1) {
+            DirectRodSolve::iterate_pair((&mut a.direct, rod_a), (&mut b.direct, rod_b), h);
+        }
+        a.finish(rod_a, env_a, h);
+        b.finish(rod_b, env_b, h);
+    }
+
+    /// The substep up to the constraint solve: the prediction and the root.
+    /// False (nothing to solve, the substep is done) for a rod of one vertex.
+    fn predict(&mut self, rod: &mut Rod, env: &StepEnv, h: f64) -> bool {
         let n = rod.x.len();
         let m = rod.q.len();
         self.strain = StrainReport::default();
         if n < 2 {
-            return;
+            return false;
         }
         self.x_old.clear();
         self.x_old.extend_from_slice(&rod.x);
@@ -171,9 +212,13 @@ impl CosseratSolver {
             }
         }
         self.direct.reset(m);
-        for _ in 0..iterations.max(1) {
-            self.direct.iterate(rod, h);
-        }
+        true
+    }
+
+    /// The substep after the constraint solve: collisions, the strain limit
+    /// and the velocities.
+    fn finish(&mut self, rod: &mut Rod, env: &StepEnv, h: f64) {
+        let (n, m) = (rod.x.len(), rod.q.len());
         self.collide(rod, env, h);
         // Strain limiting before velocities are taken, so they follow it.
         self.strain = limit_strain(

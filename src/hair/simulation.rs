@@ -69,6 +69,22 @@ use crate::files::obj::ObjData;
 /// 0.15 s), and a run's start takes half as long.
 const SAG_FREE_SETTLE_SECONDS: f64 = 0.2;
 
+/// Why the substep just taken made a strand unstable, if it did: the solve
+/// moved a segment by more than [`MAX_SOLVE_STRAIN`] (which the strain
+/// limit would hide), or the rod's state is unhealthy.
+fn substep_failure(solver: &CosseratSolver, rod: &Rod) -> Option<String> {
+    let strain = solver.strain_report();
+    if strain.worst > MAX_SOLVE_STRAIN {
+        return Some(format!(
+            "the rod solve changed segment {} by {:.0}% of its length in one substep \
+             (the strain limit would hide it)",
+            strain.worst_segment,
+            100.0 * strain.worst
+        ));
+    }
+    rod_instability(rod)
+}
+
 /// Solver substeps per frame: `hair.substeps`, whatever the vertices per
 /// strand, so the hair stage's work grows linearly with `hair.divisions`.
 ///
@@ -469,50 +485,64 @@ impl HairSimulation {
                 )
             })
             .collect();
-        let failures: Vec<Option<(u64, String)>> = self
+        // Strands go in pairs, their rod solves side by side
+        // (`CosseratSolver::step_pair`); each strand's values are its own.
+        let pairs: Vec<[Option<(u64, String)>; 2]> = self
             .rods
-            .par_iter_mut()
-            .zip(self.solvers.par_iter_mut())
-            .zip(self.roots.par_iter())
+            .par_chunks_mut(2)
+            .zip(self.solvers.par_chunks_mut(2))
+            .zip(self.roots.par_chunks(2))
             .enumerate()
-            .map(|(strand, ((rod, solver), (pos, frame)))| {
+            .map(|(pair, ((rods, solvers), roots))| {
+                let mut failed: [Option<(u64, String)>; 2] = [None, None];
                 for (k, (colliders, reference, rot, tr, anchors)) in bodies.iter().enumerate() {
                     if crate::signals::stop_requested() {
-                        return None; // given up below
+                        return [None, None]; // given up below
                     }
-                    let root = match anchors {
-                        Some(a) => a[strand],
-                        None => (*tr + *rot * *pos, (*rot * *frame).normalize()),
+                    let env = |i: usize| {
+                        let (pos, frame) = roots[i];
+                        let root = match anchors {
+                            Some(a) => a[2 * pair + i],
+                            None => (*tr + *rot * pos, (*rot * frame).normalize()),
+                        };
+                        StepEnv {
+                            gravity: p.gravity.as_dvec3(),
+                            wind: p.wind.as_dvec3(),
+                            drag: p.drag as f64,
+                            damping: p.damping as f64,
+                            friction: p.friction as f64,
+                            colliders,
+                            root: Some(root),
+                            reference: *reference,
+                            max_strain: p.max_strain as f64,
+                        }
                     };
-                    let env = StepEnv {
-                        gravity: p.gravity.as_dvec3(),
-                        wind: p.wind.as_dvec3(),
-                        drag: p.drag as f64,
-                        damping: p.damping as f64,
-                        friction: p.friction as f64,
-                        colliders,
-                        root: Some(root),
-                        reference: *reference,
-                        max_strain: p.max_strain as f64,
-                    };
-                    solver.step(rod, &env, h, iterations);
-                    let strain = solver.strain_report();
-                    if strain.worst > MAX_SOLVE_STRAIN {
-                        let reason = format!(
-                            "the rod solve changed segment {} by {:.0}% of its length in one substep \
-                             (the strain limit would hide it)",
-                            strain.worst_segment,
-                            100.0 * strain.worst
-                        );
-                        return Some((k as u64, reason));
+                    let live = [0, 1].map(|i| i < rods.len() && failed[i].is_none());
+                    match (&mut *rods, &mut *solvers, live) {
+                        ([ra, rb], [sa, sb], [true, true]) => CosseratSolver::step_pair(
+                            (sa, ra, &env(0)),
+                            (sb, rb, &env(1)),
+                            h,
+                            iterations,
+                        ),
+                        _ => {
+                            for i in (0..2).filter(|&i| live[i]) {
+                                solvers[i].step(&mut rods[i], &env(i), h, iterations);
+                            }
+                        }
                     }
-                    if let Some(reason) = rod_instability(rod) {
-                        return Some((k as u64, reason));
+                    for i in (0..2).filter(|&i| live[i]) {
+                        failed[i] = substep_failure(&solvers[i], &rods[i]).map(|r| (k as u64, r));
+                    }
+                    if !(0..rods.len()).any(|i| failed[i].is_none()) {
+                        break;
                     }
                 }
-                None
+                failed
             })
             .collect();
+        let failures: Vec<Option<(u64, String)>> =
+            pairs.into_iter().flatten().take(self.rods.len()).collect();
         if crate::signals::stop_requested() {
             // The strands stopped at different substeps: the state is given up.
             return Err(HairError::Stopped);
