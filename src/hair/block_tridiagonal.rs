@@ -185,6 +185,10 @@ const ROD_COLS: [usize; 6] = [3, 3, 3, 4, 5, 6];
 /// `ROD_ROWS[a]` (the transpose of [`ROD_COLS`]).
 const ROD_ROWS: [usize; 6] = [0, 0, 0, 3, 4, 5];
 
+/// One rod's system: diagonal blocks, coupling blocks and right sides, as
+/// [`solve_block_tridiagonal`] takes them.
+pub type RodSystem<'a> = (&'a mut [M6], &'a mut [M6], &'a mut [V6]);
+
 /// [`solve_block_tridiagonal`] for the system of one rod, whose coupling
 /// blocks have the zeros of [`ROD_COLS`]: the same operations in the same
 /// order, leaving out only the products with those zeros (64 of the 216
@@ -193,108 +197,74 @@ const ROD_ROWS: [usize; 6] = [0, 0, 0, 3, 4, 5];
 /// and of the back substitution). The same solution, value for value (a
 /// test holds it to the general solve); about 0.6 times its instructions.
 pub fn solve_rod_blocks(d: &mut [M6], u: &mut [M6], r: &mut [V6]) -> bool {
-    debug_assert!(u
+    let [ok] = solve_rods([(d, u, r)]);
+    ok
+}
+
+/// [`solve_rod_blocks`] of two rods, step for step side by side: each
+/// rod's values are exactly those of its own solve, but the two chains of
+/// dependent pivots (a square root and a division each, about a quarter of
+/// the hair step's time at 300 strands) overlap. Rods with different
+/// numbers of blocks are solved one after the other. Returns each rod's
+/// [`solve_rod_blocks`] flag.
+pub fn solve_rod_blocks_pair(a: RodSystem<'_>, b: RodSystem<'_>) -> [bool; 2] {
+    let blocks = |s: &RodSystem<'_>| (s.0.len().min(s.2.len()), s.1.len());
+    if blocks(&a) != blocks(&b) {
+        let (da, ua, ra) = a;
+        let (db, ub, rb) = b;
+        return [solve_rod_blocks(da, ua, ra), solve_rod_blocks(db, ub, rb)];
+    }
+    solve_rods([a, b])
+}
+
+/// The solve of [`solve_rod_blocks`] for `N` rods with the same number of
+/// blocks, each phase of a block (and each column of its factorisation)
+/// taken for every rod in turn.
+fn solve_rods<const N: usize>(mut rods: [RodSystem<'_>; N]) -> [bool; N] {
+    debug_assert!(rods.iter().all(|(_, u, _)| u
         .iter()
-        .all(|b| (0..6).all(|i| (ROD_COLS[i]..6).all(|c| b[i][c] == 0.0))));
-    let m = d.len().min(r.len());
-    let mut ok = true;
+        .all(|b| (0..6).all(|i| (ROD_COLS[i]..6).all(|c| b[i][c] == 0.0)))));
+    let m = rods[0].0.len().min(rods[0].2.len());
+    let mut ok = [true; N];
     for j in 0..m {
         if j > 0 {
             // D_j −= W_{j−1}ᵀ W_{j−1} (lower triangle), r_j −= W_{j−1}ᵀ y_{j−1}.
-            let (w, y) = (&u[j - 1], r[j - 1]);
-            let (dj, rj) = (&mut d[j], &mut r[j]);
-            each_of_six!(downdate_row(dj, rj, w, &y));
+            for (d, u, r) in rods.iter_mut() {
+                let (w, y) = (&u[j - 1], r[j - 1]);
+                let (dj, rj) = (&mut d[j], &mut r[j]);
+                each_of_six!(downdate_row(dj, rj, w, &y));
+            }
         }
-        ok &= cholesky(&mut d[j]);
-        let l = &d[j];
-        forward_solve(l, &mut r[j]);
-        if j + 1 < m {
-            // W_j = L_j⁻¹ U_j, row by row.
-            let uj = &mut u[j];
-            each_of_six!(eliminate_row(uj, l));
+        each_of_six!(cholesky_columns(&mut rods, j, &mut ok));
+        for (d, u, r) in rods.iter_mut() {
+            let l = &d[j];
+            forward_solve(l, &mut r[j]);
+            if j + 1 < m {
+                // W_j = L_j⁻¹ U_j, row by row.
+                let uj = &mut u[j];
+                each_of_six!(eliminate_row(uj, l));
+            }
         }
     }
     for j in (0..m).rev() {
-        if j + 1 < m {
-            let next = r[j + 1];
-            let (rj, wj) = (&mut r[j], &u[j]);
-            each_of_six!(back_substitute_row(rj, wj, &next));
+        for (d, u, r) in rods.iter_mut() {
+            if j + 1 < m {
+                let next = r[j + 1];
+                let (rj, wj) = (&mut r[j], &u[j]);
+                each_of_six!(back_substitute_row(rj, wj, &next));
+            }
+            back_solve(&d[j], &mut r[j]);
         }
-        back_solve(&d[j], &mut r[j]);
     }
     ok
 }
 
-/// One rod's system for [`solve_rod_blocks_pair`]: diagonal blocks,
-/// coupling blocks and right sides, as [`solve_rod_blocks`] takes them.
-pub type RodSystem<'a> = (&'a mut [M6], &'a mut [M6], &'a mut [V6]);
-
-/// [`solve_rod_blocks`] of two rods with the same number of blocks, step
-/// for step side by side: each rod's values are exactly those of its own
-/// solve, but the two chains of dependent pivots (a square root and a
-/// division each, about a quarter of the hair step's time at 300 strands)
-/// overlap. Rods of different lengths are solved one after the other.
-/// Returns each rod's [`solve_rod_blocks`] flag.
-pub fn solve_rod_blocks_pair(
-    (da, ua, ra): RodSystem<'_>,
-    (db, ub, rb): RodSystem<'_>,
-) -> [bool; 2] {
-    let m = da.len().min(ra.len());
-    if m != db.len().min(rb.len()) || ua.len() != ub.len() {
-        return [solve_rod_blocks(da, ua, ra), solve_rod_blocks(db, ub, rb)];
+/// Column `J` of [`cholesky`] of block `j` of every rod.
+#[inline(always)]
+fn cholesky_columns<const J: usize>(rods: &mut [RodSystem<'_>], j: usize, ok: &mut [bool]) {
+    for ((d, _, _), ok) in rods.iter_mut().zip(ok.iter_mut()) {
+        *ok &= cholesky_column::<J>(&mut d[j]);
     }
-    let (mut ok_a, mut ok_b) = (true, true);
-    for j in 0..m {
-        if j > 0 {
-            let (ya, yb) = (ra[j - 1], rb[j - 1]);
-            let (wa, wb) = (&ua[j - 1], &ub[j - 1]);
-            let (dja, rja) = (&mut da[j], &mut ra[j]);
-            let (djb, rjb) = (&mut db[j], &mut rb[j]);
-            each_of_six!(downdate_row(dja, rja, wa, &ya));
-            each_of_six!(downdate_row(djb, rjb, wb, &yb));
-        }
-        let (fa, fb) = cholesky_pair(&mut da[j], &mut db[j]);
-        ok_a &= fa;
-        ok_b &= fb;
-        let (la, lb) = (&da[j], &db[j]);
-        forward_solve(la, &mut ra[j]);
-        forward_solve(lb, &mut rb[j]);
-        if j + 1 < m {
-            let (uja, ujb) = (&mut ua[j], &mut ub[j]);
-            each_of_six!(eliminate_row(uja, la));
-            each_of_six!(eliminate_row(ujb, lb));
-        }
-    }
-    for j in (0..m).rev() {
-        if j + 1 < m {
-            let (na, nb) = (ra[j + 1], rb[j + 1]);
-            let (rja, wja) = (&mut ra[j], &ua[j]);
-            each_of_six!(back_substitute_row(rja, wja, &na));
-            let (rjb, wjb) = (&mut rb[j], &ub[j]);
-            each_of_six!(back_substitute_row(rjb, wjb, &nb));
-        }
-        back_solve(&da[j], &mut ra[j]);
-        back_solve(&db[j], &mut rb[j]);
-    }
-    [ok_a, ok_b]
-}
-
-/// [`cholesky`] of two blocks, column by column in turn.
-fn cholesky_pair(a: &mut M6, b: &mut M6) -> (bool, bool) {
-    let (mut ka, mut kb) = (true, true);
-    ka &= cholesky_column::<0>(a);
-    kb &= cholesky_column::<0>(b);
-    ka &= cholesky_column::<1>(a);
-    kb &= cholesky_column::<1>(b);
-    ka &= cholesky_column::<2>(a);
-    kb &= cholesky_column::<2>(b);
-    ka &= cholesky_column::<3>(a);
-    kb &= cholesky_column::<3>(b);
-    ka &= cholesky_column::<4>(a);
-    kb &= cholesky_column::<4>(b);
-    ka &= cholesky_column::<5>(a);
-    kb &= cholesky_column::<5>(b);
-    (ka, kb)
 }
 
 /// Row `A` of `D_j −= Wᵀ W` (columns up to the diagonal) and of

@@ -109,7 +109,7 @@ impl DirectRodSolve {
         h: f64,
     ) {
         let (go_a, go_b) = (a.assemble(rod_a, h), b.assemble(rod_b, h));
-        if go_a && go_b && a.diag.len() == b.diag.len() {
+        if go_a && go_b {
             solve_rod_blocks_pair(
                 (&mut a.diag, &mut a.upper, &mut a.rhs),
                 (&mut b.diag, &mut b.upper, &mut b.rhs),

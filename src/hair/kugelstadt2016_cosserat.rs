@@ -138,9 +138,13 @@ impl CosseratSolver {
     /// Advances `rod` by one substep of `h` seconds with `iterations`
     /// constraint iterations.
     pub fn step(&mut self, rod: &mut Rod, env: &StepEnv, h: f64, iterations: u32) {
-        if !self.predict(rod, env, h) {
-            return;
+        if self.predict(rod, env, h) {
+            self.solve_and_finish(rod, env, h, iterations);
         }
+    }
+
+    /// The substep after [`Self::predict`], for one strand alone.
+    fn solve_and_finish(&mut self, rod: &mut Rod, env: &StepEnv, h: f64, iterations: u32) {
         for _ in 0..iterations.max(1) {
             self.direct.iterate(rod, h);
         }
@@ -161,10 +165,7 @@ impl CosseratSolver {
             // At most one strand to solve: each on its own.
             for (s, rod, env, go) in [(a, rod_a, env_a, go_a), (b, rod_b, env_b, go_b)] {
                 if go {
-                    for _ in 0..iterations.max(1) {
-                        s.direct.iterate(rod, h);
-                    }
-                    s.finish(rod, env, h);
+                    s.solve_and_finish(rod, env, h, iterations);
                 }
             }
             return;
