@@ -23,10 +23,10 @@
 //! use firehair::grid::Transform;
 //! use glam::{IVec3, Vec3};
 //! let pts = [
-//!     ControlPoint { pos: Vec3::ZERO, vel: Vec3::X },
-//!     ControlPoint { pos: Vec3::new(0.0, 0.05, 0.0), vel: Vec3::Y },
+//!     ControlPoint { pos: Vec3::ZERO, vel: Vec3::X, ramp: 1.0 },
+//!     ControlPoint { pos: Vec3::new(0.0, 0.05, 0.0), vel: Vec3::Y, ramp: 1.0 },
 //! ];
-//! let f = splat_average(&pts, Transform::new(0.1, Vec3::ZERO), 0.1, &mut TileBins::new());
+//! let f = splat_average(&pts, Transform::new(0.1, Vec3::ZERO), 0.1, None, &mut TileBins::new());
 //! // Voxel (0,0,0) sees both points, the nearer one (0 m) with more weight than the other (0.05 m).
 //! let v = f.vel.get(&f.topo, IVec3::ZERO);
 //! assert!(v.x > v.y && v.y > 0.0 && (v.length() - 1.0).abs() < 0.3);
@@ -36,12 +36,13 @@
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
-use super::wang2016_scatter::ControlPoint;
+use super::wang2016_scatter::{ControlPoint, VoxelNoise};
 use super::ControlField;
 use crate::grid::round::{ceil3, floor3};
 use crate::grid::{
-    tile_of, tile_origin, voxel_offset, Field, Mask, Topology, Transform, TILE_DIM, TILE_VOXELS,
+    offset_to_local, tile_of, tile_origin, Field, Mask, Topology, Transform, TILE_DIM, TILE_VOXELS,
 };
+use crate::tools::noise::CachedCurl;
 use crate::tools::tile_bins::TileBins;
 
 /// Smallest kernel radius in voxels: half the voxel diagonal, so every
@@ -54,12 +55,15 @@ pub fn kernel_radius(sample_distance: f32, voxel_size: f32) -> f32 {
 }
 
 /// Rasterizes `points` with kernel radius `sample_distance` (raised to
-/// [`kernel_radius`]) onto the lattice of `transform`. Non-finite points
-/// are skipped. Tiles are allocated only where some voxel gets a weight.
+/// [`kernel_radius`]) onto the lattice of `transform`, adding `noise` per
+/// voxel at the centroid of the points reaching it, scaled by their
+/// average ramp (see [`VoxelNoise`]). Non-finite points are skipped.
+/// Tiles are allocated only where some voxel gets a weight.
 pub fn splat_average(
     points: &[ControlPoint],
     transform: Transform,
     sample_distance: f32,
+    noise: Option<&VoxelNoise>,
     bins: &mut TileBins,
 ) -> ControlField {
     let mut topo = Topology::new(transform);
@@ -74,13 +78,6 @@ pub fn splat_average(
         };
     }
     let h = kernel_radius(sample_distance, dx) / dx; // index units
-    let h2 = h * h;
-    let kernel_box = |q: Vec3| {
-        (
-            ceil3(q - Vec3::splat(h)).as_ivec3(),
-            floor3(q + Vec3::splat(h)).as_ivec3(),
-        )
-    };
     let index_pos: Vec<Vec3> = points
         .par_iter()
         .map(|p| transform.world_to_index(p.pos))
@@ -90,7 +87,7 @@ pub fn splat_average(
         if !(q.is_finite() && points[i].vel.is_finite()) || q.abs().max_element() > 1e9 {
             return;
         }
-        let (lo, hi) = kernel_box(q);
+        let (lo, hi) = kernel_box(q, h);
         let (tlo, thi) = (tile_of(lo), tile_of(hi));
         for x in tlo.x..=thi.x {
             for y in tlo.y..=thi.y {
@@ -100,12 +97,6 @@ pub fn splat_average(
             }
         }
     });
-    type TileOut = (
-        IVec3,
-        Mask,
-        Box<[f32; TILE_VOXELS]>,
-        Box<[Vec3; TILE_VOXELS]>,
-    );
     let tiles: Vec<Option<TileOut>> = (0..bins.len())
         .into_par_iter()
         .map(|b| {
@@ -113,39 +104,9 @@ pub fn splat_average(
                 return None;
             }
             let tile = bins.tiles()[b];
-            let origin = tile_origin(tile);
-            let top = origin + IVec3::splat(TILE_DIM - 1);
-            let mut w = Box::new([0.0f32; TILE_VOXELS]);
-            let mut v = Box::new([Vec3::ZERO; TILE_VOXELS]);
-            for &i in bins.items(b) {
-                let q = index_pos[i as usize];
-                let vel = points[i as usize].vel;
-                let (lo, hi) = kernel_box(q);
-                let (lo, hi) = (lo.max(origin), hi.min(top));
-                for x in lo.x..=hi.x {
-                    for y in lo.y..=hi.y {
-                        for z in lo.z..=hi.z {
-                            let ijk = IVec3::new(x, y, z);
-                            let d2 = (ijk.as_vec3() - q).length_squared();
-                            if d2 < h2 {
-                                let k = 1.0 - d2 / h2;
-                                let k = k * k;
-                                let o = voxel_offset(ijk);
-                                w[o] += k;
-                                v[o] += vel * k;
-                            }
-                        }
-                    }
-                }
-            }
-            let mut mask = Mask::EMPTY;
-            for o in 0..TILE_VOXELS {
-                if w[o] > 0.0 {
-                    v[o] /= w[o];
-                    mask.set(o, true);
-                }
-            }
-            (!mask.is_empty()).then_some((tile, mask, w, v))
+            let items = bins.items(b).iter().map(|&i| i as usize);
+            let sums = splat_tile(tile, h, items.map(|i| (index_pos[i], &points[i])), noise);
+            sums.finish(tile, transform, noise)
         })
         .collect();
     // Given up part-way: an empty field (the caller discards it).
@@ -170,10 +131,146 @@ pub fn splat_average(
     }
 }
 
+/// A finished tile: coordinate, voxels with weight, weights, velocities.
+type TileOut = (
+    IVec3,
+    Mask,
+    Box<[f32; TILE_VOXELS]>,
+    Box<[Vec3; TILE_VOXELS]>,
+);
+
+/// The voxels a point at index-space `q` may reach with kernel radius `h`
+/// (index units): the box `[⌈q − h⌉, ⌊q + h⌋]`.
+#[inline]
+fn kernel_box(q: Vec3, h: f32) -> (IVec3, IVec3) {
+    (
+        ceil3(q - Vec3::splat(h)).as_ivec3(),
+        floor3(q + Vec3::splat(h)).as_ivec3(),
+    )
+}
+
+/// One tile's kernel sums over its points.
+struct TileSums {
+    /// `Σ w`.
+    weight: Box<[f32; TILE_VOXELS]>,
+    /// `Σ w·v`.
+    vel: Box<[Vec3; TILE_VOXELS]>,
+    /// With noise: `Σ w·ramp` and `Σ w·(q − ijk)` (the centroid's offset
+    /// from the voxel, index units).
+    noise: Option<NoiseSums>,
+}
+
+/// A tile's `Σ w·ramp` and `Σ w·(q − ijk)`.
+type NoiseSums = (Box<[f32; TILE_VOXELS]>, Box<[Vec3; TILE_VOXELS]>);
+
+/// The kernel sums of `tile` over `points` (index-space position and
+/// point, in point order), with kernel radius `h` (index units).
+fn splat_tile<'a>(
+    tile: IVec3,
+    h: f32,
+    points: impl Iterator<Item = (Vec3, &'a ControlPoint)>,
+    noise: Option<&VoxelNoise>,
+) -> TileSums {
+    let mut sums = TileSums {
+        weight: Box::new([0.0; TILE_VOXELS]),
+        vel: Box::new([Vec3::ZERO; TILE_VOXELS]),
+        noise: noise.map(|_| {
+            (
+                Box::new([0.0; TILE_VOXELS]),
+                Box::new([Vec3::ZERO; TILE_VOXELS]),
+            )
+        }),
+    };
+    let (weight, vel) = (&mut *sums.weight, &mut *sums.vel);
+    match &mut sums.noise {
+        None => splat_points::<false>(tile, h, points, weight, vel, &mut [], &mut []),
+        Some((ramp, offset)) => {
+            splat_points::<true>(tile, h, points, weight, vel, &mut **ramp, &mut **offset)
+        }
+    }
+    sums
+}
+
+/// [`splat_tile`]'s loop; with `NOISE` it also sums `ramp` and `offset`
+/// (full tiles then, empty slices otherwise).
+#[inline(always)]
+fn splat_points<'a, const NOISE: bool>(
+    tile: IVec3,
+    h: f32,
+    points: impl Iterator<Item = (Vec3, &'a ControlPoint)>,
+    weight: &mut [f32; TILE_VOXELS],
+    vel: &mut [Vec3; TILE_VOXELS],
+    ramp: &mut [f32],
+    offset: &mut [Vec3],
+) {
+    let origin = tile_origin(tile);
+    let top = origin + IVec3::splat(TILE_DIM - 1);
+    let h2 = h * h;
+    for (q, point) in points {
+        let (lo, hi) = kernel_box(q, h);
+        let (lo, hi) = (lo.max(origin), hi.min(top));
+        // d² = (x − qx)² + (y − qy)² + (z − qz)², summed in that order.
+        for x in lo.x..=hi.x {
+            let ex = x as f32 - q.x;
+            for y in lo.y..=hi.y {
+                let ey = y as f32 - q.y;
+                let exy = ex * ex + ey * ey;
+                let row = (((x & 7) << 6) | ((y & 7) << 3)) as usize;
+                for z in lo.z..=hi.z {
+                    let ez = z as f32 - q.z;
+                    let d2 = exy + ez * ez;
+                    // Branch-free: a voxel beyond the kernel adds zeros
+                    // (whether a voxel is reached is a coin toss the
+                    // branch predictor loses).
+                    let k = if d2 < h2 { 1.0 - d2 / h2 } else { 0.0 };
+                    let k = k * k;
+                    let o = (row | (z & 7) as usize) & (TILE_VOXELS - 1);
+                    weight[o] += k;
+                    vel[o] += point.vel * k;
+                    if NOISE {
+                        ramp[o] += k * point.ramp;
+                        offset[o] -= Vec3::new(ex, ey, ez) * k;
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl TileSums {
+    /// The tile's averages: `Σ w·v / Σ w`, plus the noise at the centroid
+    /// `ijk + Σ w·(q − ijk) / Σ w` times the average ramp `Σ w·ramp / Σ w`.
+    /// `None` when no voxel has a weight.
+    fn finish(
+        mut self,
+        tile: IVec3,
+        transform: Transform,
+        noise: Option<&VoxelNoise>,
+    ) -> Option<TileOut> {
+        let origin = tile_origin(tile);
+        // Voxels in tile order lie close together: the noise keeps its cell.
+        let mut curl = noise.map(|n| CachedCurl::new(n.seed));
+        let mut mask = Mask::EMPTY;
+        for o in 0..TILE_VOXELS {
+            let w = self.weight[o];
+            if w <= 0.0 {
+                continue;
+            }
+            self.vel[o] /= w;
+            mask.set(o, true);
+            if let (Some(n), Some(c), Some((ramp, offset))) = (noise, &mut curl, &self.noise) {
+                let centroid = (origin + offset_to_local(o)).as_vec3() + offset[o] / w;
+                let at = transform.index_to_world_f(centroid);
+                self.vel[o] += c.curl(at, n.time, n.frequency) * (n.amplitude * (ramp[o] / w));
+            }
+        }
+        (!mask.is_empty()).then_some((tile, mask, self.weight, self.vel))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grid::offset_to_local;
 
     #[test]
     fn averages_not_sums_and_stays_inside_the_kernel() {
@@ -182,8 +279,9 @@ mod tests {
         let p = ControlPoint {
             pos: Vec3::new(0.002, 0.001, 0.0),
             vel: Vec3::new(0.5, 0.0, -1.0),
+            ramp: 1.0,
         };
-        let f = splat_average(&[p, p], t, 0.02, &mut TileBins::new());
+        let f = splat_average(&[p, p], t, 0.02, None, &mut TileBins::new());
         let mut active = 0;
         for (s, &c) in f.topo.coords().iter().enumerate() {
             for o in f.topo.masks()[s].iter_on() {
@@ -200,9 +298,68 @@ mod tests {
         let nan = ControlPoint {
             pos: Vec3::NAN,
             vel: Vec3::X,
+            ramp: 1.0,
         };
-        let f = splat_average(&[nan, p], t, 0.0, &mut TileBins::new());
+        let f = splat_average(&[nan, p], t, 0.0, None, &mut TileBins::new());
         assert!(f.weight.get(&f.topo, IVec3::ZERO) > 0.0);
         assert_eq!(f.topo.len(), 1);
+    }
+
+    /// The largest difference (m/s) between the per-voxel noise and the
+    /// average of each point's own noise over the kernel, for a slab of
+    /// points (ramp rising along x) with curl noise of `frequency`.
+    fn noise_error(frequency: f32) -> f32 {
+        let t = Transform::new(0.01, Vec3::ZERO);
+        let noise = VoxelNoise {
+            seed: 7,
+            amplitude: 0.3,
+            frequency,
+            time: 0.4,
+        };
+        // 12 × 6 × 6 voxels, 20 points a voxel: the slab's faces give
+        // voxels whose points all lie on one side.
+        let points: Vec<ControlPoint> = (0..12 * 6 * 6 * 20u64)
+            .map(|m| {
+                let r = |k| crate::tools::noise::random01(3, 3 * m + k);
+                let pos = Vec3::new(0.12 * r(0), 0.06 * r(1), 0.06 * r(2));
+                let ramp = 0.5 + 4.0 * pos.x;
+                ControlPoint {
+                    pos,
+                    vel: Vec3::X,
+                    ramp,
+                }
+            })
+            .collect();
+        let h = 0.013;
+        let f = splat_average(&points, t, h, Some(&noise), &mut TileBins::new());
+        let mut curl = CachedCurl::new(noise.seed);
+        let mut worst = 0.0f32;
+        for (s, &c) in f.topo.coords().iter().enumerate() {
+            for o in f.topo.masks()[s].iter_on() {
+                let x = t.index_to_world(tile_origin(c) + offset_to_local(o));
+                let (mut w, mut v) = (0.0, Vec3::ZERO);
+                for p in &points {
+                    let d2 = (p.pos - x).length_squared() / (h * h);
+                    if d2 < 1.0 {
+                        let k = (1.0 - d2) * (1.0 - d2);
+                        let n = curl.curl(p.pos, noise.time, frequency) * noise.amplitude;
+                        w += k;
+                        v += (p.vel + n * p.ramp) * k;
+                    }
+                }
+                worst = worst.max((f.vel.tiles()[s][o] - v / w).length());
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn the_noise_per_voxel_is_the_average_of_the_points_noise() {
+        // The difference is the noise's curvature over a kernel, so it grows
+        // with the square of the frequency: 0.4 % of the 0.3 m/s amplitude
+        // at 2 /m, 6.5 % at the shipped 8 /m (measured 1.2e-3 and 0.019).
+        let (low, shipped) = (noise_error(2.0), noise_error(8.0));
+        assert!(low < 1.5e-3, "{low}");
+        assert!(shipped < 0.025, "{shipped}");
     }
 }

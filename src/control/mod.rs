@@ -8,17 +8,13 @@
 //!
 //! Cost (so the pyro stage can choose to call it per substep or per
 //! frame): linear in the number of scattered points — `samples` per strand,
-//! more when `point_distance` asks for a denser cloud — with two parts,
-//! the curl noise (3 analytic-gradient noise evaluations per point,
-//! skipped when `noise_amplitude = 0`) and the splat (about 27 voxels per
-//! point at the default one-voxel `sample_distance`).
-//! `benches/control_field.rs` measures it on 40 helical strands, 0.35 m,
-//! 0.01 m voxels (2 shared cores under load ≈ 5–7, so upper bounds): at
-//! 1000 samples about 19 ms for the thesis' one point per sample (40 k
-//! points, ≈ 0.5 µs a point) and 38 ms at the default `point_distance`
-//! (≈ 62 k points), against 103 ms and 130 ms with the earlier
-//! central-difference curl (18 noise evaluations a point). Per frame is
-//! cheap; per substep, turning the noise off saves most of what is left.
+//! more when `point_distance` asks for a denser cloud — with two parts:
+//! the scatter and the splat (about 27 voxels tested per point at the
+//! default one-voxel `sample_distance`), plus one curl-noise evaluation per
+//! voxel of the field (skipped when `noise_amplitude = 0`): the noise is
+//! added where the points are averaged, at the centroid of the points a
+//! voxel sees ([`wang2016_scatter::VoxelNoise`]), about 20 points a voxel on
+//! the default shot. `benches/control_field.rs` measures it.
 //!
 //! ```
 //! use firehair::control::{ControlFieldBuilder, ControlParameters};
@@ -54,7 +50,7 @@ pub use parameters::ControlParameters;
 use crate::grid::{Field, Topology, Transform};
 use crate::hair::strand::HairFrame;
 use crate::tools::tile_bins::TileBins;
-use wang2016_scatter::{scatter_strand, ControlPoint, Scratch};
+use wang2016_scatter::{scatter_strand, ControlPoint, Scratch, VoxelNoise};
 
 /// The control field on its own sparse topology (the pyro lattice).
 #[derive(Debug, Clone)]
@@ -118,7 +114,7 @@ impl ControlFieldBuilder {
             .zip(frame.strands.par_iter().enumerate())
             .for_each(|((out, scratch), (i, strand))| {
                 out.clear();
-                scatter_strand(strand, i, params, time, scratch, out);
+                scatter_strand(strand, i, params, scratch, out);
             });
         self.points.clear();
         for s in &self.per_strand {
@@ -128,6 +124,7 @@ impl ControlFieldBuilder {
             &self.points,
             transform,
             params.sample_distance,
+            VoxelNoise::of(params, time).as_ref(),
             &mut self.bins,
         );
         let polylines: Vec<&[Vec3]> = frame.strands.iter().map(|s| s.points.as_slice()).collect();

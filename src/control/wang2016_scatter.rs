@@ -25,6 +25,17 @@
 //! root → tip, or tip → root with `reverse`. Ramps always run root (u = 0)
 //! to tip (u = 1).
 //!
+//! A point carries the noise-free part, `velocity_ramp(u) × dir ×
+//! velocity_scale + follow_motion × v_strand(u)`, and its ramp. The curl
+//! term is added where the points are averaged, once a voxel
+//! ([`VoxelNoise`], used by [`super::average_splat`]): a voxel's average of
+//! `ramp × curl(x_new)` over its points is `(average ramp) ×
+//! curl(centroid of its points)` up to the noise's curvature over one
+//! kernel, because the noise is smooth on the scale of a kernel (features
+//! of `1 / noise_frequency`, 0.125 m by default, against a kernel of about a
+//! voxel). That is about 25 times fewer noise evaluations on the default
+//! shot, where some 25 points reach each voxel.
+//!
 //! ```
 //! use firehair::control::wang2016_scatter::{scatter_strand, ControlPoint, Scratch};
 //! use firehair::control::ControlParameters;
@@ -33,7 +44,7 @@
 //! let s = Strand { points: vec![Vec3::ZERO, Vec3::Y * 0.35], velocities: vec![Vec3::ZERO; 2], radius: 0.001 };
 //! let p = ControlParameters { noise_amplitude: 0.0, ..Default::default() };
 //! let (mut out, mut scratch) = (Vec::<ControlPoint>::new(), Scratch::default());
-//! scatter_strand(&s, 0, &p, 0.0, &mut scratch, &mut out);
+//! scatter_strand(&s, 0, &p, &mut scratch, &mut out);
 //! assert!(out.len() >= 1000);
 //! // Inside the tube, moving along the strand at velocity_scale.
 //! assert!(out.iter().all(|q| q.pos.x.hypot(q.pos.z) <= p.tube_thickness + 1e-6));
@@ -45,7 +56,7 @@ use glam::Vec3;
 use super::ControlParameters;
 use crate::grid::round::floor;
 use crate::hair::strand::Strand;
-use crate::tools::noise::{noise_seed, random01, strand_seed, CachedCurl};
+use crate::tools::noise::{noise_seed, random01, strand_seed};
 use crate::tools::resample::{resample, tangents};
 
 /// Most scattered copies one sample may get (bounds memory when
@@ -57,8 +68,38 @@ pub const MAX_COPIES: u32 = 256;
 pub struct ControlPoint {
     /// World position (m).
     pub pos: Vec3,
-    /// Velocity (m/s).
+    /// Velocity without the curl noise (m/s).
     pub vel: Vec3,
+    /// The velocity ramp at the point: its curl noise is `ramp ×
+    /// noise_amplitude × curl(pos)`, added per voxel ([`VoxelNoise`]).
+    pub ramp: f32,
+}
+
+/// The control field's curl noise (thesis V_new's noise term), evaluated
+/// per voxel where the points are averaged (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VoxelNoise {
+    /// The noise's seed ([`noise_seed`] of the control seed).
+    pub seed: u32,
+    /// `noise_amplitude` (m/s).
+    pub amplitude: f32,
+    /// `noise_frequency` (1/m).
+    pub frequency: f32,
+    /// The noise's time: the shot time × `noise_speed`.
+    pub time: f32,
+}
+
+impl VoxelNoise {
+    /// The noise of `params` at shot time `time`; `None` when its
+    /// amplitude is 0.
+    pub fn of(params: &ControlParameters, time: f32) -> Option<Self> {
+        (params.noise_amplitude != 0.0).then(|| Self {
+            seed: noise_seed(params.seed),
+            amplitude: params.noise_amplitude,
+            frequency: params.noise_frequency,
+            time: time * params.noise_speed,
+        })
+    }
 }
 
 /// Reusable per-strand buffers.
@@ -69,13 +110,13 @@ pub struct Scratch {
     t: Vec<Vec3>,
 }
 
-/// Appends strand `index`'s scattered points to `out`. A strand with under
-/// two points, zero length or non-finite coordinates adds nothing.
+/// Appends strand `index`'s scattered points to `out`, without their curl
+/// noise ([`VoxelNoise`] adds it per voxel). A strand with under two
+/// points, zero length or non-finite coordinates adds nothing.
 pub fn scatter_strand(
     strand: &Strand,
     index: usize,
     params: &ControlParameters,
-    time: f32,
     scratch: &mut Scratch,
     out: &mut Vec<ControlPoint>,
 ) {
@@ -93,11 +134,8 @@ pub fn scatter_strand(
     tangents(&scratch.p, &mut scratch.t);
     let ds = length / (n - 1) as f32;
     let seed = strand_seed(params.seed, index);
-    // Consecutive points lie close together: the noise keeps its last cell.
-    let mut noise_at = CachedCurl::new(noise_seed(params.seed));
     let d3 = params.point_distance.max(1e-6).powi(3);
     let sign = if params.reverse { -1.0 } else { 1.0 };
-    let noise_time = time * params.noise_speed;
     let mut m: u64 = 0; // point number within the strand
     for i in 0..n {
         if crate::signals::stop_requested() {
@@ -107,8 +145,7 @@ pub fn scatter_strand(
         let (x, t) = (scratch.p[i], scratch.t[i]);
         let r = (params.tube_thickness * params.tube_shape.eval(u)).max(0.0);
         let ramp = params.velocity_ramp.eval(u);
-        let base = t * (sign * params.velocity_scale);
-        let follow = scratch.v[i] * params.follow_motion;
+        let vel = t * (sign * params.velocity_scale) * ramp + scratch.v[i] * params.follow_motion;
         let (e1, e2) = t.any_orthonormal_pair();
         // Expected copies π r² Δs / d³: integer part + a seeded extra one.
         let expected = (std::f32::consts::PI * r * r * ds / d3).min(MAX_COPIES as f32);
@@ -125,15 +162,7 @@ pub fn scatter_strand(
             let rho = r * x1.sqrt();
             let along = if copies > 1 { (x3 - 0.5) * ds } else { 0.0 };
             let pos = x + (e1 * cos + e2 * sin) * rho + t * along;
-            let noise = if params.noise_amplitude != 0.0 {
-                noise_at.curl(pos, noise_time, params.noise_frequency) * params.noise_amplitude
-            } else {
-                Vec3::ZERO
-            };
-            out.push(ControlPoint {
-                pos,
-                vel: (base + noise) * ramp + follow,
-            });
+            out.push(ControlPoint { pos, vel, ramp });
             m += 1;
         }
     }
@@ -160,7 +189,7 @@ mod tests {
             ..Default::default()
         };
         let mut out = Vec::new();
-        scatter_strand(&strand(), 3, &p, 0.0, &mut Scratch::default(), &mut out);
+        scatter_strand(&strand(), 3, &p, &mut Scratch::default(), &mut out);
         assert_eq!(out.len(), 100);
         let mut mean_r2 = 0.0;
         for (i, q) in out.iter().enumerate() {
@@ -188,7 +217,7 @@ mod tests {
             ..Default::default()
         };
         let mut out = Vec::new();
-        scatter_strand(&strand(), 0, &p, 0.0, &mut Scratch::default(), &mut out);
+        scatter_strand(&strand(), 0, &p, &mut Scratch::default(), &mut out);
         // Tube volume / d³ = π 0.02² 0.2 / 0.004³ ≈ 3927 points.
         let expect = std::f32::consts::PI * 0.02f32.powi(2) * 0.2 / 0.004f32.powi(3);
         let got = out.len() as f32;
