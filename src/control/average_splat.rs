@@ -18,32 +18,32 @@
 //!
 //! ```
 //! use firehair::control::average_splat::splat_average;
-//! use firehair::tools::tile_bins::TileBins;
+//! use firehair::tools::tile_bins::TileRuns;
 //! use firehair::control::wang2016_scatter::ControlPoint;
 //! use firehair::grid::Transform;
-//! use glam::{IVec3, Vec3};
+//! use glam::{BVec4A, IVec3, Vec3, Vec4};
 //! let pts = [
 //!     ControlPoint { pos: Vec3::ZERO, vel: Vec3::X, ramp: 1.0 },
 //!     ControlPoint { pos: Vec3::new(0.0, 0.05, 0.0), vel: Vec3::Y, ramp: 1.0 },
 //! ];
-//! let f = splat_average(&pts, Transform::new(0.1, Vec3::ZERO), 0.1, None, &mut TileBins::new());
+//! let f = splat_average(&pts, Transform::new(0.1, Vec3::ZERO), 0.1, None, &mut TileRuns::new());
 //! // Voxel (0,0,0) sees both points, the nearer one (0 m) with more weight than the other (0.05 m).
 //! let v = f.vel.get(&f.topo, IVec3::ZERO);
 //! assert!(v.x > v.y && v.y > 0.0 && (v.length() - 1.0).abs() < 0.3);
 //! assert_eq!(f.weight.get(&f.topo, IVec3::new(3, 0, 0)), 0.0);
 //! ```
 
-use glam::{IVec3, Vec3};
+use glam::{BVec4A, IVec3, Vec3, Vec4};
 use rayon::prelude::*;
 
 use super::wang2016_scatter::{ControlPoint, VoxelNoise};
 use super::ControlField;
-use crate::grid::round::{ceil3, floor3};
+use crate::grid::round::{ceil3_i32, floor3_i32, floor_i32};
 use crate::grid::{
     offset_to_local, tile_of, tile_origin, Field, Mask, Topology, Transform, TILE_DIM, TILE_VOXELS,
 };
 use crate::tools::noise::CachedCurl;
-use crate::tools::tile_bins::TileBins;
+use crate::tools::tile_bins::TileRuns;
 
 /// Smallest kernel radius in voxels: half the voxel diagonal, so every
 /// point reaches the voxel centre nearest to it.
@@ -64,7 +64,7 @@ pub fn splat_average(
     transform: Transform,
     sample_distance: f32,
     noise: Option<&VoxelNoise>,
-    bins: &mut TileBins,
+    bins: &mut TileRuns,
 ) -> ControlField {
     let mut topo = Topology::new(transform);
     let dx = transform.voxel_size;
@@ -104,7 +104,7 @@ pub fn splat_average(
                 return None;
             }
             let tile = bins.tiles()[b];
-            let items = bins.items(b).iter().map(|&i| i as usize);
+            let items = bins.runs(b).flatten();
             let sums = splat_tile(tile, h, items.map(|i| (index_pos[i], &points[i])), noise);
             sums.finish(tile, transform, noise)
         })
@@ -144,24 +144,19 @@ type TileOut = (
 #[inline]
 fn kernel_box(q: Vec3, h: f32) -> (IVec3, IVec3) {
     (
-        ceil3(q - Vec3::splat(h)).as_ivec3(),
-        floor3(q + Vec3::splat(h)).as_ivec3(),
+        ceil3_i32(q - Vec3::splat(h)),
+        floor3_i32(q + Vec3::splat(h)),
     )
 }
 
-/// One tile's kernel sums over its points.
+/// One tile's kernel sums, voxel by voxel.
 struct TileSums {
-    /// `Σ w`.
-    weight: Box<[f32; TILE_VOXELS]>,
-    /// `Σ w·v`.
-    vel: Box<[Vec3; TILE_VOXELS]>,
-    /// With noise: `Σ w·ramp` and `Σ w·(q − ijk)` (the centroid's offset
-    /// from the voxel, index units).
-    noise: Option<NoiseSums>,
+    /// `(Σ w, Σ w·v)`.
+    vel: Box<[Vec4; TILE_VOXELS]>,
+    /// With noise: `(Σ w·ramp, Σ w·(q − ijk))` (the centroid's offset from
+    /// the voxel, index units).
+    noise: Option<Box<[Vec4; TILE_VOXELS]>>,
 }
-
-/// A tile's `Σ w·ramp` and `Σ w·(q − ijk)`.
-type NoiseSums = (Box<[f32; TILE_VOXELS]>, Box<[Vec3; TILE_VOXELS]>);
 
 /// The kernel sums of `tile` over `points` (index-space position and
 /// point, in point order), with kernel radius `h` (index units).
@@ -172,36 +167,55 @@ fn splat_tile<'a>(
     noise: Option<&VoxelNoise>,
 ) -> TileSums {
     let mut sums = TileSums {
-        weight: Box::new([0.0; TILE_VOXELS]),
-        vel: Box::new([Vec3::ZERO; TILE_VOXELS]),
-        noise: noise.map(|_| {
-            (
-                Box::new([0.0; TILE_VOXELS]),
-                Box::new([Vec3::ZERO; TILE_VOXELS]),
-            )
-        }),
+        vel: Box::new([Vec4::ZERO; TILE_VOXELS]),
+        noise: noise.map(|_| Box::new([Vec4::ZERO; TILE_VOXELS])),
     };
-    let (weight, vel) = (&mut *sums.weight, &mut *sums.vel);
-    match &mut sums.noise {
-        None => splat_points::<false>(tile, h, points, weight, vel, &mut [], &mut []),
-        Some((ramp, offset)) => {
-            splat_points::<true>(tile, h, points, weight, vel, &mut **ramp, &mut **offset)
-        }
+    let vel = &mut *sums.vel;
+    match (&mut sums.noise, h <= 1.0) {
+        (None, true) => splat_block::<false>(tile, h, points, vel, &mut []),
+        (None, false) => splat_box::<false>(tile, h, points, vel, &mut []),
+        (Some(n), true) => splat_block::<true>(tile, h, points, vel, &mut **n),
+        (Some(n), false) => splat_box::<true>(tile, h, points, vel, &mut **n),
     }
     sums
 }
 
-/// [`splat_tile`]'s loop; with `NOISE` it also sums `ramp` and `offset`
-/// (full tiles then, empty slices otherwise).
+/// A point's kernel weight `(1 − d²/h²)²` at squared distance `d2`, 0 at
+/// `h` and beyond.
 #[inline(always)]
-fn splat_points<'a, const NOISE: bool>(
+fn kernel(d2: f32, h2: f32) -> f32 {
+    let k = if d2 < h2 { 1.0 - d2 / h2 } else { 0.0 };
+    k * k
+}
+
+/// Adds a point's weight `k` at voxel `o`: `(k, k·v)` to `vel` and, with
+/// `NOISE`, `(k·ramp, −k·e)` to `noise`, `e` the voxel's offset from the
+/// point. A voxel with `k = 0` gets zeros, which change no sum.
+#[inline(always)]
+fn add<const NOISE: bool>(
+    vel: &mut [Vec4; TILE_VOXELS],
+    noise: &mut [Vec4],
+    o: usize,
+    k: f32,
+    point: &ControlPoint,
+    e: Vec3,
+) {
+    let o = o & (TILE_VOXELS - 1);
+    vel[o] += Vec4::new(1.0, point.vel.x, point.vel.y, point.vel.z) * k;
+    if NOISE {
+        noise[o] += Vec4::new(point.ramp, -e.x, -e.y, -e.z) * k;
+    }
+}
+
+/// [`splat_tile`] for any kernel radius: each point visits the voxels of
+/// its kernel box in the tile. With `NOISE`, `noise` is a full tile.
+#[inline(always)]
+fn splat_box<'a, const NOISE: bool>(
     tile: IVec3,
     h: f32,
     points: impl Iterator<Item = (Vec3, &'a ControlPoint)>,
-    weight: &mut [f32; TILE_VOXELS],
-    vel: &mut [Vec3; TILE_VOXELS],
-    ramp: &mut [f32],
-    offset: &mut [Vec3],
+    vel: &mut [Vec4; TILE_VOXELS],
+    noise: &mut [Vec4],
 ) {
     let origin = tile_origin(tile);
     let top = origin + IVec3::splat(TILE_DIM - 1);
@@ -218,20 +232,70 @@ fn splat_points<'a, const NOISE: bool>(
                 let row = (((x & 7) << 6) | ((y & 7) << 3)) as usize;
                 for z in lo.z..=hi.z {
                     let ez = z as f32 - q.z;
-                    let d2 = exy + ez * ez;
-                    // Branch-free: a voxel beyond the kernel adds zeros
-                    // (whether a voxel is reached is a coin toss the
-                    // branch predictor loses).
-                    let k = if d2 < h2 { 1.0 - d2 / h2 } else { 0.0 };
-                    let k = k * k;
-                    let o = (row | (z & 7) as usize) & (TILE_VOXELS - 1);
-                    weight[o] += k;
-                    vel[o] += point.vel * k;
-                    if NOISE {
-                        ramp[o] += k * point.ramp;
-                        offset[o] -= Vec3::new(ex, ey, ez) * k;
-                    }
+                    let k = kernel(exy + ez * ez, h2);
+                    let e = Vec3::new(ex, ey, ez);
+                    add::<NOISE>(vel, noise, row | (z & 7) as usize, k, point, e);
                 }
+            }
+        }
+    }
+}
+
+/// [`splat_box`] for a kernel radius of at most one voxel, the same sums:
+/// a point's kernel box then lies in the 2 × 2 × 2 voxels from `⌊q⌋`, whose
+/// distances are taken four at a time. Corners outside the box or the tile
+/// get weight 0 (and an offset wrapped into the tile, where they add
+/// zeros).
+#[inline(always)]
+fn splat_block<'a, const NOISE: bool>(
+    tile: IVec3,
+    h: f32,
+    points: impl Iterator<Item = (Vec3, &'a ControlPoint)>,
+    vel: &mut [Vec4; TILE_VOXELS],
+    noise: &mut [Vec4],
+) {
+    let origin = tile_origin(tile);
+    let top = origin + IVec3::splat(TILE_DIM - 1);
+    let h2 = Vec4::splat(h * h);
+    // Per axis: the two candidates' offsets from the point and whether
+    // each is in the kernel box and the tile. `b ≥ ⌈q − h⌉` is `b ≥ q − h`
+    // for a whole `b` (and `b + 1 ≤ ⌊q + h⌋` likewise); `b + 1 ≥ ⌈q − h⌉`
+    // and `b ≤ ⌊q + h⌋` always hold.
+    let axis = |q: f32, lo: i32, hi: i32| {
+        let b = floor_i32(q);
+        let (b0, b1) = (b as f32, (b + 1) as f32);
+        let ok0 = b0 >= q - h && lo <= b && b <= hi;
+        let ok1 = b1 <= q + h && lo <= b + 1 && b < hi;
+        (b, [b0 - q, b1 - q], [ok0, ok1])
+    };
+    for (q, point) in points {
+        let ((bx, ex, okx), (by, ey, oky), (bz, ez, okz)) = (
+            axis(q.x, origin.x, top.x),
+            axis(q.y, origin.y, top.y),
+            axis(q.z, origin.z, top.z),
+        );
+        let b = IVec3::new(bx, by, bz);
+        // Lanes (y, z) = (0, 0), (0, 1), (1, 0), (1, 1).
+        let (y2, z2) = (ey.map(|e| e * e), ez.map(|e| e * e));
+        let ey2 = Vec4::new(y2[0], y2[0], y2[1], y2[1]);
+        let ez2 = Vec4::new(z2[0], z2[1], z2[0], z2[1]);
+        let okyz = BVec4A::new(
+            oky[0] & okz[0],
+            oky[0] & okz[1],
+            oky[1] & okz[0],
+            oky[1] & okz[1],
+        );
+        for i in 0..2 {
+            let d2 = (Vec4::splat(ex[i] * ex[i]) + ey2) + ez2;
+            let inside = d2.cmplt(h2) & okyz & BVec4A::splat(okx[i]);
+            let k = Vec4::select(inside, Vec4::ONE - d2 / h2, Vec4::ZERO);
+            let k = (k * k).to_array();
+            let x = b.x + i as i32;
+            for (lane, k) in k.into_iter().enumerate() {
+                let (y, z) = (b.y + (lane >> 1) as i32, b.z + (lane & 1) as i32);
+                let o = (((x & 7) << 6) | ((y & 7) << 3) | (z & 7)) as usize;
+                let e = Vec3::new(ex[i], ey[lane >> 1], ez[lane & 1]);
+                add::<NOISE>(vel, noise, o, k, point, e);
             }
         }
     }
@@ -242,7 +306,7 @@ impl TileSums {
     /// `ijk + Σ w·(q − ijk) / Σ w` times the average ramp `Σ w·ramp / Σ w`.
     /// `None` when no voxel has a weight.
     fn finish(
-        mut self,
+        self,
         tile: IVec3,
         transform: Transform,
         noise: Option<&VoxelNoise>,
@@ -251,20 +315,24 @@ impl TileSums {
         // Voxels in tile order lie close together: the noise keeps its cell.
         let mut curl = noise.map(|n| CachedCurl::new(n.seed));
         let mut mask = Mask::EMPTY;
+        let mut weight = Box::new([0.0f32; TILE_VOXELS]);
+        let mut vel = Box::new([Vec3::ZERO; TILE_VOXELS]);
         for o in 0..TILE_VOXELS {
-            let w = self.weight[o];
+            let [w, vx, vy, vz] = self.vel[o].to_array();
+            weight[o] = w;
             if w <= 0.0 {
                 continue;
             }
-            self.vel[o] /= w;
+            vel[o] = Vec3::new(vx, vy, vz) / w;
             mask.set(o, true);
-            if let (Some(n), Some(c), Some((ramp, offset))) = (noise, &mut curl, &self.noise) {
-                let centroid = (origin + offset_to_local(o)).as_vec3() + offset[o] / w;
-                let at = transform.index_to_world_f(centroid);
-                self.vel[o] += c.curl(at, n.time, n.frequency) * (n.amplitude * (ramp[o] / w));
+            if let (Some(n), Some(c), Some(sums)) = (noise, &mut curl, &self.noise) {
+                let [ramp, ox, oy, oz] = sums[o].to_array();
+                let local = (origin + offset_to_local(o)).as_vec3();
+                let at = transform.index_to_world_f(local + Vec3::new(ox, oy, oz) / w);
+                vel[o] += c.curl(at, n.time, n.frequency) * (n.amplitude * (ramp / w));
             }
         }
-        (!mask.is_empty()).then_some((tile, mask, self.weight, self.vel))
+        (!mask.is_empty()).then_some((tile, mask, weight, vel))
     }
 }
 
@@ -281,7 +349,7 @@ mod tests {
             vel: Vec3::new(0.5, 0.0, -1.0),
             ramp: 1.0,
         };
-        let f = splat_average(&[p, p], t, 0.02, None, &mut TileBins::new());
+        let f = splat_average(&[p, p], t, 0.02, None, &mut TileRuns::new());
         let mut active = 0;
         for (s, &c) in f.topo.coords().iter().enumerate() {
             for o in f.topo.masks()[s].iter_on() {
@@ -300,7 +368,7 @@ mod tests {
             vel: Vec3::X,
             ramp: 1.0,
         };
-        let f = splat_average(&[nan, p], t, 0.0, None, &mut TileBins::new());
+        let f = splat_average(&[nan, p], t, 0.0, None, &mut TileRuns::new());
         assert!(f.weight.get(&f.topo, IVec3::ZERO) > 0.0);
         assert_eq!(f.topo.len(), 1);
     }
@@ -331,7 +399,7 @@ mod tests {
             })
             .collect();
         let h = 0.013;
-        let f = splat_average(&points, t, h, Some(&noise), &mut TileBins::new());
+        let f = splat_average(&points, t, h, Some(&noise), &mut TileRuns::new());
         let mut curl = CachedCurl::new(noise.seed);
         let mut worst = 0.0f32;
         for (s, &c) in f.topo.coords().iter().enumerate() {
@@ -361,5 +429,41 @@ mod tests {
         let (low, shipped) = (noise_error(2.0), noise_error(8.0));
         assert!(low < 1.5e-3, "{low}");
         assert!(shipped < 0.025, "{shipped}");
+    }
+
+    #[test]
+    fn the_block_splat_is_the_box_splat_bit_for_bit() {
+        // Points around a tile corner (so blocks straddle tiles), at kernel
+        // radii up to one voxel, with and without the noise sums.
+        let points: Vec<(Vec3, ControlPoint)> = (0..3000u64)
+            .map(|m| {
+                let r = |k| crate::tools::noise::random01(5, 4 * m + k);
+                let q = Vec3::new(r(0), r(1), r(2)) * 4.0 + Vec3::splat(6.0);
+                let vel = Vec3::new(r(3) - 0.5, 1.0, -r(0));
+                (
+                    q,
+                    ControlPoint {
+                        pos: q,
+                        vel,
+                        ramp: r(1),
+                    },
+                )
+            })
+            .collect();
+        for h in [0.3, 0.5, 0.8661, 1.0] {
+            for tile in [IVec3::ZERO, IVec3::X, IVec3::ONE] {
+                let mut box_sums = ([Vec4::ZERO; TILE_VOXELS], [Vec4::ZERO; TILE_VOXELS]);
+                let mut block_sums = box_sums;
+                let pts = || points.iter().map(|(q, p)| (*q, p));
+                splat_box::<true>(tile, h, pts(), &mut box_sums.0, &mut box_sums.1);
+                splat_block::<true>(tile, h, pts(), &mut block_sums.0, &mut block_sums.1);
+                let bits = |a: &[Vec4; TILE_VOXELS]| -> Vec<[u32; 4]> {
+                    a.iter().map(|v| v.to_array().map(f32::to_bits)).collect()
+                };
+                assert_eq!(bits(&box_sums.0), bits(&block_sums.0), "h {h} tile {tile}");
+                assert_eq!(bits(&box_sums.1), bits(&block_sums.1), "h {h} tile {tile}");
+                assert!(box_sums.0.iter().any(|v| v.x > 0.0), "h {h} tile {tile}");
+            }
+        }
     }
 }

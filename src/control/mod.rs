@@ -49,7 +49,7 @@ pub use parameters::ControlParameters;
 
 use crate::grid::{Field, Topology, Transform};
 use crate::hair::strand::HairFrame;
-use crate::tools::tile_bins::TileBins;
+use crate::tools::tile_bins::{TileBins, TileRuns};
 use wang2016_scatter::{scatter_strand, ControlPoint, Scratch, VoxelNoise};
 
 /// The control field on its own sparse topology (the pyro lattice).
@@ -87,6 +87,7 @@ pub struct ControlFieldBuilder {
     scratch: Vec<Scratch>,
     points: Vec<ControlPoint>,
     bins: TileBins,
+    runs: TileRuns,
 }
 
 impl ControlFieldBuilder {
@@ -125,7 +126,7 @@ impl ControlFieldBuilder {
             transform,
             params.sample_distance,
             VoxelNoise::of(params, time).as_ref(),
-            &mut self.bins,
+            &mut self.runs,
         );
         let polylines: Vec<&[Vec3]> = frame.strands.iter().map(|s| s.points.as_slice()).collect();
         field.mask = Some(strand_mask::strand_mask(

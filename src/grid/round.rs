@@ -12,14 +12,21 @@
 //! of a zero result (`floor(-0.0) = -0.0`, `ceil(-0.5) = -0.0`), NaN and
 //! infinities, and values of 2²³ and more, which are whole already.
 //!
+//!
+//! Where the result is wanted as an integer (a voxel index), [`floor_i32`]
+//! and [`ceil_i32`] skip the float result: the same integers as
+//! `floor(x) as i32`, in a truncation, a compare and a subtract.
+//!
 //! ```
-//! use firehair::grid::round::{ceil, floor};
+//! use firehair::grid::round::{ceil, ceil_i32, floor, floor_i32};
+//! assert_eq!(floor_i32(-0.5), -1);
+//! assert_eq!(ceil_i32(-0.5), 0);
 //! assert_eq!(floor(-0.5), -1.0);
 //! assert_eq!(ceil(-0.5).to_bits(), (-0.0f32).to_bits());
 //! assert_eq!(floor(2.75), 2.0);
 //! ```
 
-use glam::Vec3;
+use glam::{IVec3, Vec3};
 
 /// 2²³: from here on every `f32` is a whole number.
 const WHOLE: f32 = 8_388_608.0;
@@ -50,6 +57,33 @@ pub fn ceil(x: f32) -> f32 {
     } else {
         x
     }
+}
+
+/// `floor(x) as i32` (saturating, NaN to 0, as `as` does).
+#[inline(always)]
+pub fn floor_i32(x: f32) -> i32 {
+    let t = x as i32;
+    // Beyond ±2³¹ `t` saturates and stays there.
+    t.saturating_sub(((t as f32) > x) as i32)
+}
+
+/// `ceil(x) as i32` (saturating, NaN to 0, as `as` does).
+#[inline(always)]
+pub fn ceil_i32(x: f32) -> i32 {
+    let t = x as i32;
+    t.saturating_add(((t as f32) < x) as i32)
+}
+
+/// [`floor_i32`] of each component.
+#[inline(always)]
+pub fn floor3_i32(v: Vec3) -> IVec3 {
+    IVec3::new(floor_i32(v.x), floor_i32(v.y), floor_i32(v.z))
+}
+
+/// [`ceil_i32`] of each component.
+#[inline(always)]
+pub fn ceil3_i32(v: Vec3) -> IVec3 {
+    IVec3::new(ceil_i32(v.x), ceil_i32(v.y), ceil_i32(v.z))
 }
 
 /// [`floor`] of each component.
@@ -111,12 +145,17 @@ mod tests {
         for x in cases() {
             if x.is_nan() {
                 assert!(floor(x).is_nan() && ceil(x).is_nan());
+                assert_eq!((floor_i32(x), ceil_i32(x)), (0, 0));
                 continue;
             }
             assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "floor {x:e}");
             assert_eq!(ceil(x).to_bits(), x.ceil().to_bits(), "ceil {x:e}");
+            assert_eq!(floor_i32(x), x.floor() as i32, "floor_i32 {x:e}");
+            assert_eq!(ceil_i32(x), x.ceil() as i32, "ceil_i32 {x:e}");
         }
         let v = Vec3::new(-0.25, 3.5, -0.0);
+        assert_eq!(floor3_i32(v), floor3(v).as_ivec3());
+        assert_eq!(ceil3_i32(v), ceil3(v).as_ivec3());
         assert_eq!(
             floor3(v).to_array().map(f32::to_bits),
             v.floor().to_array().map(f32::to_bits)

@@ -8,6 +8,12 @@
 //! coordinate, and items land in each bin in ascending order. Owns its
 //! scratch memory, so rebuilding every step reuses it.
 //!
+//! [`TileRuns`] does the same for items that come in spatially coherent
+//! order, like the scattered points of a strand, and stores each tile's
+//! items as runs of consecutive indices: a point cloud of 400,000 points
+//! becomes some thousands of runs, and binning them costs nothing beside
+//! finding each point's tiles.
+//!
 //! ```
 //! use firehair::tools::tile_bins::TileBins;
 //! use glam::IVec3;
@@ -166,6 +172,128 @@ impl TileBins {
     }
 }
 
+/// Items grouped by tile as runs of consecutive indices: for each tile
+/// (sorted by coordinate) the ascending ranges of items that touch it.
+/// The same item sets as [`TileBins`], stored compactly when neighbouring
+/// items touch the same tiles.
+///
+/// ```
+/// use firehair::tools::tile_bins::TileRuns;
+/// use glam::IVec3;
+/// let mut runs = TileRuns::new();
+/// // Items 0–4 touch tile 0, items 3–6 also tile X.
+/// runs.build(7, |i, out| {
+///     if i <= 4 { out.push(IVec3::ZERO) }
+///     if i >= 3 { out.push(IVec3::X) }
+/// });
+/// assert_eq!(runs.tiles(), &[IVec3::ZERO, IVec3::X]);
+/// assert_eq!(runs.runs(0).collect::<Vec<_>>(), [0..5]);
+/// assert_eq!(runs.runs(1).collect::<Vec<_>>(), [3..7]);
+/// ```
+#[derive(Debug, Default)]
+pub struct TileRuns {
+    /// The runs' bins: item `j` is run `j` of `runs`.
+    bins: TileBins,
+    /// Every run, `(tile, start, end)`, chunk by chunk.
+    runs: Vec<(IVec3, u32, u32)>,
+    // Scratch: each chunk's runs.
+    chunks: Vec<Vec<(IVec3, u32, u32)>>,
+}
+
+impl TileRuns {
+    /// Empty runs.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Rebuilds the runs for `count` items, as [`TileBins::build`]: the
+    /// result does not depend on the thread count.
+    pub fn build(&mut self, count: usize, tiles_of: impl Fn(usize, &mut Vec<IVec3>) + Sync) {
+        let chunks = count.div_ceil(CHUNK);
+        self.chunks.resize_with(chunks, Vec::new);
+        self.chunks[..chunks]
+            .par_iter_mut()
+            .enumerate()
+            .for_each_init(
+                || (Vec::new(), Vec::new()),
+                |(scratch, open), (c, runs)| {
+                    runs.clear();
+                    if crate::signals::stop_requested() {
+                        return; // given up: the caller discards what it builds
+                    }
+                    let end = ((c + 1) * CHUNK).min(count);
+                    chunk_runs(c * CHUNK..end, &tiles_of, scratch, open, runs);
+                },
+            );
+        self.runs.clear();
+        for c in &self.chunks[..chunks] {
+            self.runs.extend_from_slice(c);
+        }
+        // A tile's runs close in ascending order, so binning the runs in
+        // this order keeps each tile's runs ascending.
+        let runs = &self.runs;
+        self.bins.build(runs.len(), |j, out| out.push(runs[j].0));
+    }
+
+    /// Number of tiles touched.
+    pub fn len(&self) -> usize {
+        self.bins.len()
+    }
+
+    /// No tile touched.
+    pub fn is_empty(&self) -> bool {
+        self.bins.is_empty()
+    }
+
+    /// Tile coordinates, sorted.
+    pub fn tiles(&self) -> &[IVec3] {
+        self.bins.tiles()
+    }
+
+    /// The runs of items touching tile `i`, ascending.
+    pub fn runs(&self, i: usize) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+        (self.bins.items(i).iter()).map(|&j| {
+            let (_, start, end) = self.runs[j as usize];
+            start as usize..end as usize
+        })
+    }
+
+    /// Total runs.
+    pub fn run_count(&self) -> usize {
+        self.runs.len()
+    }
+}
+
+/// The runs of `items`: `open` holds the runs still growing (tile, start);
+/// a run closes at the first item that does not touch its tile.
+fn chunk_runs(
+    items: std::ops::Range<usize>,
+    tiles_of: &impl Fn(usize, &mut Vec<IVec3>),
+    scratch: &mut Vec<IVec3>,
+    open: &mut Vec<(IVec3, u32)>,
+    runs: &mut Vec<(IVec3, u32, u32)>,
+) {
+    open.clear();
+    let end = items.end as u32;
+    for item in items {
+        scratch.clear();
+        tiles_of(item, scratch);
+        open.retain(|&(t, start)| {
+            let keep = scratch.contains(&t);
+            if !keep {
+                runs.push((t, start, item as u32));
+            }
+            keep
+        });
+        for &t in scratch.iter() {
+            if !open.iter().any(|o| o.0 == t) {
+                open.push((t, item as u32));
+            }
+        }
+    }
+    runs.extend(open.drain(..).map(|(t, start)| (t, start, end)));
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -230,6 +358,49 @@ mod tests {
                 got,
                 want.clone().into_iter().collect::<Vec<_>>(),
                 "{threads} threads"
+            );
+        }
+    }
+
+    #[test]
+    fn runs_hold_the_items_of_the_bins_on_any_thread_count() {
+        // Items over several chunks whose tiles change every few items and
+        // sometimes come back, two tiles at once for some.
+        let n = 4 * CHUNK + 123;
+        let tiles = |i: usize, out: &mut Vec<IVec3>| {
+            let t = IVec3::new((i / 37) as i32 % 5, (i / 500) as i32 % 3, 0);
+            out.push(t);
+            if i % 7 < 3 {
+                out.push(t + IVec3::Z);
+            }
+            if i % 13 == 0 {
+                out.push(t); // duplicate ignored
+            }
+        };
+        let mut bins = TileBins::new();
+        bins.build(n, tiles);
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut runs = TileRuns::new();
+            pool.install(|| runs.build(n, tiles));
+            assert_eq!(runs.tiles(), bins.tiles(), "{threads} threads");
+            for b in 0..bins.len() {
+                let got: Vec<u32> = runs.runs(b).flatten().map(|i| i as u32).collect();
+                assert_eq!(
+                    got,
+                    bins.items(b),
+                    "tile {} on {threads} threads",
+                    bins.tiles()[b]
+                );
+            }
+            // Runs, not items: far fewer of them.
+            assert!(
+                runs.run_count() * 5 < bins.pair_count(),
+                "{}",
+                runs.run_count()
             );
         }
     }
