@@ -50,7 +50,7 @@ pub use parameters::ControlParameters;
 use crate::grid::{Field, Topology, Transform};
 use crate::hair::strand::HairFrame;
 use crate::tools::tile_bins::{TileBins, TileRuns};
-use wang2016_scatter::{scatter_strand, ControlPoint, Scratch, VoxelNoise};
+use wang2016_scatter::{scatter_strand, ControlPoint, Profile, Scratch, VoxelNoise};
 
 /// The control field on its own sparse topology (the pyro lattice).
 #[derive(Debug, Clone)]
@@ -107,6 +107,7 @@ impl ControlFieldBuilder {
         time: f32,
     ) -> ControlField {
         let n = frame.strands.len();
+        let profile = Profile::new(params);
         self.per_strand.resize_with(n, Vec::new);
         self.scratch.resize_with(n, Scratch::default);
         self.per_strand
@@ -115,7 +116,7 @@ impl ControlFieldBuilder {
             .zip(frame.strands.par_iter().enumerate())
             .for_each(|((out, scratch), (i, strand))| {
                 out.clear();
-                scatter_strand(strand, i, params, scratch, out);
+                scatter_strand(strand, i, params, &profile, scratch, out);
             });
         self.points.clear();
         for s in &self.per_strand {

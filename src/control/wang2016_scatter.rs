@@ -37,14 +37,14 @@
 //! shot, where some 25 points reach each voxel.
 //!
 //! ```
-//! use firehair::control::wang2016_scatter::{scatter_strand, ControlPoint, Scratch};
+//! use firehair::control::wang2016_scatter::{scatter_strand, ControlPoint, Profile, Scratch};
 //! use firehair::control::ControlParameters;
 //! use firehair::hair::strand::Strand;
 //! use glam::Vec3;
 //! let s = Strand { points: vec![Vec3::ZERO, Vec3::Y * 0.35], velocities: vec![Vec3::ZERO; 2], radius: 0.001 };
 //! let p = ControlParameters { noise_amplitude: 0.0, ..Default::default() };
 //! let (mut out, mut scratch) = (Vec::<ControlPoint>::new(), Scratch::default());
-//! scatter_strand(&s, 0, &p, &mut scratch, &mut out);
+//! scatter_strand(&s, 0, &p, &Profile::new(&p), &mut scratch, &mut out);
 //! assert!(out.len() >= 1000);
 //! // Inside the tube, moving along the strand at velocity_scale.
 //! assert!(out.iter().all(|q| q.pos.x.hypot(q.pos.z) <= p.tube_thickness + 1e-6));
@@ -110,17 +110,44 @@ pub struct Scratch {
     t: Vec<Vec3>,
 }
 
+/// The tube radius and velocity ramp at each of the `samples` points of a
+/// strand: sample `i` sits at `u = i / (samples − 1)` on every strand, so
+/// the ramps are evaluated once a build, not once a strand.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Profile {
+    /// `(tube radius (m), velocity ramp)` at each sample.
+    samples: Vec<(f32, f32)>,
+}
+
+impl Profile {
+    /// The profile of `params` (`samples`, `tube_thickness`, `tube_shape`,
+    /// `velocity_ramp`).
+    pub fn new(params: &ControlParameters) -> Self {
+        let n = params.samples.max(2) as usize;
+        let samples = (0..n)
+            .map(|i| {
+                let u = i as f32 / (n - 1) as f32;
+                let r = (params.tube_thickness * params.tube_shape.eval(u)).max(0.0);
+                (r, params.velocity_ramp.eval(u))
+            })
+            .collect();
+        Self { samples }
+    }
+}
+
 /// Appends strand `index`'s scattered points to `out`, without their curl
-/// noise ([`VoxelNoise`] adds it per voxel). A strand with under two
+/// noise ([`VoxelNoise`] adds it per voxel); `profile` is
+/// [`Profile::new`]`(params)`. A strand with under two
 /// points, zero length or non-finite coordinates adds nothing.
 pub fn scatter_strand(
     strand: &Strand,
     index: usize,
     params: &ControlParameters,
+    profile: &Profile,
     scratch: &mut Scratch,
     out: &mut Vec<ControlPoint>,
 ) {
-    let n = params.samples.max(2) as usize;
+    let n = profile.samples.len();
     let length = resample(
         &strand.points,
         &strand.velocities,
@@ -141,10 +168,8 @@ pub fn scatter_strand(
         if crate::signals::stop_requested() {
             return; // given up: the caller discards the field
         }
-        let u = i as f32 / (n - 1) as f32;
         let (x, t) = (scratch.p[i], scratch.t[i]);
-        let r = (params.tube_thickness * params.tube_shape.eval(u)).max(0.0);
-        let ramp = params.velocity_ramp.eval(u);
+        let (r, ramp) = profile.samples[i];
         let vel = t * (sign * params.velocity_scale) * ramp + scratch.v[i] * params.follow_motion;
         let (e1, e2) = t.any_orthonormal_pair();
         // Expected copies π r² Δs / d³: integer part + a seeded extra one.
@@ -189,7 +214,14 @@ mod tests {
             ..Default::default()
         };
         let mut out = Vec::new();
-        scatter_strand(&strand(), 3, &p, &mut Scratch::default(), &mut out);
+        scatter_strand(
+            &strand(),
+            3,
+            &p,
+            &Profile::new(&p),
+            &mut Scratch::default(),
+            &mut out,
+        );
         assert_eq!(out.len(), 100);
         let mut mean_r2 = 0.0;
         for (i, q) in out.iter().enumerate() {
@@ -217,7 +249,14 @@ mod tests {
             ..Default::default()
         };
         let mut out = Vec::new();
-        scatter_strand(&strand(), 0, &p, &mut Scratch::default(), &mut out);
+        scatter_strand(
+            &strand(),
+            0,
+            &p,
+            &Profile::new(&p),
+            &mut Scratch::default(),
+            &mut out,
+        );
         // Tube volume / d³ = π 0.02² 0.2 / 0.004³ ≈ 3927 points.
         let expect = std::f32::consts::PI * 0.02f32.powi(2) * 0.2 / 0.004f32.powi(3);
         let got = out.len() as f32;
