@@ -82,20 +82,13 @@ pub fn splat_average(
         .par_iter()
         .map(|p| transform.world_to_index(p.pos))
         .collect();
-    bins.build(points.len(), |i, out| {
+    bins.build(points.len(), |i| {
         let q = index_pos[i];
         if !(q.is_finite() && points[i].vel.is_finite()) || q.abs().max_element() > 1e9 {
-            return;
+            return None;
         }
         let (lo, hi) = kernel_box(q, h);
-        let (tlo, thi) = (tile_of(lo), tile_of(hi));
-        for x in tlo.x..=thi.x {
-            for y in tlo.y..=thi.y {
-                for z in tlo.z..=thi.z {
-                    out.push(IVec3::new(x, y, z));
-                }
-            }
-        }
+        Some((tile_of(lo), tile_of(hi)))
     });
     let tiles: Vec<Option<TileOut>> = (0..bins.len())
         .into_par_iter()

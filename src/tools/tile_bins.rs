@@ -181,10 +181,12 @@ impl TileBins {
 /// use firehair::tools::tile_bins::TileRuns;
 /// use glam::IVec3;
 /// let mut runs = TileRuns::new();
-/// // Items 0–4 touch tile 0, items 3–6 also tile X.
-/// runs.build(7, |i, out| {
-///     if i <= 4 { out.push(IVec3::ZERO) }
-///     if i >= 3 { out.push(IVec3::X) }
+/// // Items 0–2 touch tile 0, items 3–4 the box from tile 0 to tile X,
+/// // items 5–6 tile X.
+/// runs.build(7, |i| match i {
+///     0..=2 => Some((IVec3::ZERO, IVec3::ZERO)),
+///     3..=4 => Some((IVec3::ZERO, IVec3::X)),
+///     _ => Some((IVec3::X, IVec3::X)),
 /// });
 /// assert_eq!(runs.tiles(), &[IVec3::ZERO, IVec3::X]);
 /// assert_eq!(runs.runs(0).collect::<Vec<_>>(), [0..5]);
@@ -206,25 +208,28 @@ impl TileRuns {
         Self::default()
     }
 
-    /// Rebuilds the runs for `count` items, as [`TileBins::build`]: the
-    /// result does not depend on the thread count.
-    pub fn build(&mut self, count: usize, tiles_of: impl Fn(usize, &mut Vec<IVec3>) + Sync) {
+    /// Rebuilds the runs for `count` items; `tile_box(item)` is the box of
+    /// tiles the item touches, lowest and highest corner inclusive, or
+    /// `None`. It is called from several threads, each item once; the runs
+    /// do not depend on how many.
+    pub fn build(
+        &mut self,
+        count: usize,
+        tile_box: impl Fn(usize) -> Option<(IVec3, IVec3)> + Sync,
+    ) {
         let chunks = count.div_ceil(CHUNK);
         self.chunks.resize_with(chunks, Vec::new);
         self.chunks[..chunks]
             .par_iter_mut()
             .enumerate()
-            .for_each_init(
-                || (Vec::new(), Vec::new()),
-                |(scratch, open), (c, runs)| {
-                    runs.clear();
-                    if crate::signals::stop_requested() {
-                        return; // given up: the caller discards what it builds
-                    }
-                    let end = ((c + 1) * CHUNK).min(count);
-                    chunk_runs(c * CHUNK..end, &tiles_of, scratch, open, runs);
-                },
-            );
+            .for_each_init(Vec::new, |open, (c, runs)| {
+                runs.clear();
+                if crate::signals::stop_requested() {
+                    return; // given up: the caller discards what it builds
+                }
+                let end = ((c + 1) * CHUNK).min(count);
+                chunk_runs(c * CHUNK..end, &tile_box, open, runs);
+            });
         self.runs.clear();
         for c in &self.chunks[..chunks] {
             self.runs.extend_from_slice(c);
@@ -265,31 +270,43 @@ impl TileRuns {
 }
 
 /// The runs of `items`: `open` holds the runs still growing (tile, start);
-/// a run closes at the first item that does not touch its tile.
+/// a run closes at the first item that does not touch its tile. An item
+/// with its predecessor's box changes nothing, the common case.
 fn chunk_runs(
     items: std::ops::Range<usize>,
-    tiles_of: &impl Fn(usize, &mut Vec<IVec3>),
-    scratch: &mut Vec<IVec3>,
+    tile_box: &impl Fn(usize) -> Option<(IVec3, IVec3)>,
     open: &mut Vec<(IVec3, u32)>,
     runs: &mut Vec<(IVec3, u32, u32)>,
 ) {
     open.clear();
     let end = items.end as u32;
+    let mut current = None;
     for item in items {
-        scratch.clear();
-        tiles_of(item, scratch);
+        let b = tile_box(item);
+        if b == current {
+            continue;
+        }
+        let inside = |t: IVec3| b.is_some_and(|(lo, hi)| t.cmpge(lo).all() && t.cmple(hi).all());
         open.retain(|&(t, start)| {
-            let keep = scratch.contains(&t);
+            let keep = inside(t);
             if !keep {
                 runs.push((t, start, item as u32));
             }
             keep
         });
-        for &t in scratch.iter() {
-            if !open.iter().any(|o| o.0 == t) {
-                open.push((t, item as u32));
+        if let Some((lo, hi)) = b {
+            for x in lo.x..=hi.x {
+                for y in lo.y..=hi.y {
+                    for z in lo.z..=hi.z {
+                        let t = IVec3::new(x, y, z);
+                        if !open.iter().any(|o| o.0 == t) {
+                            open.push((t, item as u32));
+                        }
+                    }
+                }
             }
         }
+        current = b;
     }
     runs.extend(open.drain(..).map(|(t, start)| (t, start, end)));
 }
@@ -364,17 +381,20 @@ mod tests {
 
     #[test]
     fn runs_hold_the_items_of_the_bins_on_any_thread_count() {
-        // Items over several chunks whose tiles change every few items and
-        // sometimes come back, two tiles at once for some.
+        // Items over several chunks whose tile boxes change every few items
+        // and sometimes come back, two tiles for some, none for a few.
         let n = 4 * CHUNK + 123;
-        let tiles = |i: usize, out: &mut Vec<IVec3>| {
+        let tile_box = |i: usize| {
             let t = IVec3::new((i / 37) as i32 % 5, (i / 500) as i32 % 3, 0);
-            out.push(t);
-            if i % 7 < 3 {
-                out.push(t + IVec3::Z);
-            }
-            if i % 13 == 0 {
-                out.push(t); // duplicate ignored
+            let hi = t + IVec3::Z * (i % 7 < 3) as i32;
+            (i % 101 != 0).then_some((t, hi))
+        };
+        let tiles = |i: usize, out: &mut Vec<IVec3>| {
+            if let Some((lo, hi)) = tile_box(i) {
+                out.push(lo);
+                if hi != lo {
+                    out.push(hi);
+                }
             }
         };
         let mut bins = TileBins::new();
@@ -385,7 +405,7 @@ mod tests {
                 .build()
                 .unwrap();
             let mut runs = TileRuns::new();
-            pool.install(|| runs.build(n, tiles));
+            pool.install(|| runs.build(n, tile_box));
             assert_eq!(runs.tiles(), bins.tiles(), "{threads} threads");
             for b in 0..bins.len() {
                 let got: Vec<u32> = runs.runs(b).flatten().map(|i| i as u32).collect();
