@@ -29,7 +29,10 @@ parameters! {
         /// Weight of the strand's own simulated velocity added to each point: 1 = the field
         /// moves with the hair so the fire keeps up with a moving head, 0 = tangents only.
         follow_motion: f32 = 1.0, "", 0.0 => 100.0;
-        /// Curl-noise speed added to each point (Bridson et al. 2007), evaluated at the scattered position.
+        /// Curl-noise speed added to the field (Bridson et al. 2007). The thesis adds it to each
+        /// scattered point at its position; it is added once a voxel, at the centroid of the points
+        /// the voxel averages, times their mean velocity ramp: the same average up to the noise's
+        /// curvature over a kernel.
         noise_amplitude: f32 = 0.3, "m/s", 0.0 => 1000.0;
         /// Curl-noise spatial frequency (features ≈ 1 / frequency).
         noise_frequency: f32 = 8.0, "1/m", 0.0 => 10000.0;
