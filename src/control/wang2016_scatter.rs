@@ -197,6 +197,20 @@ pub fn scatter_strand(
 mod tests {
     use super::*;
 
+    /// The points of [`strand`] as strand `index`.
+    fn scatter(p: &ControlParameters, index: usize) -> Vec<ControlPoint> {
+        let (mut out, mut scratch) = (Vec::new(), Scratch::default());
+        scatter_strand(
+            &strand(),
+            index,
+            p,
+            &Profile::new(p),
+            &mut scratch,
+            &mut out,
+        );
+        out
+    }
+
     fn strand() -> Strand {
         Strand {
             points: vec![Vec3::ZERO, Vec3::X * 0.2],
@@ -213,15 +227,7 @@ mod tests {
             noise_amplitude: 0.0,
             ..Default::default()
         };
-        let mut out = Vec::new();
-        scatter_strand(
-            &strand(),
-            3,
-            &p,
-            &Profile::new(&p),
-            &mut Scratch::default(),
-            &mut out,
-        );
+        let out = scatter(&p, 3);
         assert_eq!(out.len(), 100);
         let mut mean_r2 = 0.0;
         for (i, q) in out.iter().enumerate() {
@@ -248,15 +254,7 @@ mod tests {
             noise_amplitude: 0.0,
             ..Default::default()
         };
-        let mut out = Vec::new();
-        scatter_strand(
-            &strand(),
-            0,
-            &p,
-            &Profile::new(&p),
-            &mut Scratch::default(),
-            &mut out,
-        );
+        let out = scatter(&p, 0);
         // Tube volume / d³ = π 0.02² 0.2 / 0.004³ ≈ 3927 points.
         let expect = std::f32::consts::PI * 0.02f32.powi(2) * 0.2 / 0.004f32.powi(3);
         let got = out.len() as f32;
