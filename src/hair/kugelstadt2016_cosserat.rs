@@ -61,11 +61,7 @@ impl Rod {
         steps: u32,
         passes: u32,
     ) {
-        let groomed: Vec<DVec3> = self.q.windows(2).map(|w| darboux(w[0], w[1])).collect();
-        let groomed_root = self
-            .root_frame
-            .zip(self.q.first())
-            .map(|(r, q)| darboux(r, *q));
+        let target = SagTarget::of(self);
         let mut solver = CosseratSolver::default();
         for _ in 0..passes {
             let mut probe = self.clone();
@@ -75,15 +71,71 @@ impl Rod {
                 }
                 solver.step(&mut probe, env, h, iterations);
             }
-            for (u, w) in probe.q.windows(2).enumerate() {
-                let settled = darboux(w[0], w[1]);
-                self.rest_darboux[u] =
-                    limit(self.rest_darboux[u] + (groomed[u] - settled).clamp_length_max(0.05));
+            target.correct(self, &probe);
+        }
+    }
+
+    /// [`Self::refine_sag_free`] of two rods at once, each exactly as
+    /// alone: their settling substeps go through
+    /// [`CosseratSolver::step_pair`].
+    pub fn refine_sag_free_pair(
+        (a, env_a): (&mut Rod, &StepEnv),
+        (b, env_b): (&mut Rod, &StepEnv),
+        h: f64,
+        iterations: u32,
+        steps: u32,
+        passes: u32,
+    ) {
+        let (target_a, target_b) = (SagTarget::of(a), SagTarget::of(b));
+        let (mut solver_a, mut solver_b) = (CosseratSolver::default(), CosseratSolver::default());
+        for _ in 0..passes {
+            let (mut probe_a, mut probe_b) = (a.clone(), b.clone());
+            for _ in 0..steps {
+                if crate::signals::stop_requested() {
+                    return;
+                }
+                CosseratSolver::step_pair(
+                    (&mut solver_a, &mut probe_a, env_a),
+                    (&mut solver_b, &mut probe_b, env_b),
+                    h,
+                    iterations,
+                );
             }
-            if let (Some(g), Some(r)) = (groomed_root, probe.root_frame) {
-                self.root_rest =
-                    limit(self.root_rest + (g - darboux(r, probe.q[0])).clamp_length_max(0.05));
-            }
+            target_a.correct(a, &probe_a);
+            target_b.correct(b, &probe_b);
+        }
+    }
+}
+
+/// The groomed shape a sag-free refinement restores: the rod's Darboux
+/// vectors (and its root's) before it settles.
+struct SagTarget {
+    groomed: Vec<DVec3>,
+    root: Option<DVec3>,
+}
+
+impl SagTarget {
+    fn of(rod: &Rod) -> Self {
+        Self {
+            groomed: rod.q.windows(2).map(|w| darboux(w[0], w[1])).collect(),
+            root: rod
+                .root_frame
+                .zip(rod.q.first())
+                .map(|(r, q)| darboux(r, *q)),
+        }
+    }
+
+    /// Shifts `rod`'s rest Darboux vectors by the groomed minus those of
+    /// `probe`, the rod settled (at most 0.05 a pass).
+    fn correct(&self, rod: &mut Rod, probe: &Rod) {
+        for (u, w) in probe.q.windows(2).enumerate() {
+            let settled = darboux(w[0], w[1]);
+            rod.rest_darboux[u] =
+                limit(rod.rest_darboux[u] + (self.groomed[u] - settled).clamp_length_max(0.05));
+        }
+        if let (Some(g), Some(r)) = (self.root, probe.root_frame) {
+            rod.root_rest =
+                limit(rod.root_rest + (g - darboux(r, probe.q[0])).clamp_length_max(0.05));
         }
     }
 }
@@ -385,5 +437,41 @@ mod tests {
             .map(|(a, b)| a.distance(*b))
             .fold(0.0f64, f64::max);
         assert!(err < 1e-6, "drift {err}");
+    }
+
+    #[test]
+    fn two_rods_refined_side_by_side_are_each_rod_refined_alone() {
+        // Two curved strands of different lengths under gravity, their
+        // roots clamped where they are.
+        let mat = RodMaterial {
+            young_modulus: 1e9,
+            shear_modulus: 4e8,
+            density: 1000.0,
+        };
+        let rod = |n: usize, bend: f64| {
+            let pts: Vec<DVec3> = (0..n)
+                .map(|i| DVec3::new(0.01 * i as f64, bend * (i * i) as f64, 0.0))
+                .collect();
+            let mut rod = Rod::new(&pts, &vec![0.001; n], &mat, true);
+            rod.make_sag_free(DVec3::new(0.0, -9.81, 0.0));
+            let env = StepEnv {
+                gravity: DVec3::new(0.0, -9.81, 0.0),
+                damping: 40.0,
+                root: Some((pts[0], rod.root_frame.unwrap_or(DQuat::IDENTITY))),
+                ..StepEnv::default()
+            };
+            (rod, env)
+        };
+        let ((mut a, env_a), (mut b, env_b)) = (rod(12, 0.002), rod(7, -0.003));
+        let (mut alone_a, mut alone_b) = (a.clone(), b.clone());
+        alone_a.refine_sag_free(&env_a, 1e-3, 2, 40, 2);
+        alone_b.refine_sag_free(&env_b, 1e-3, 2, 40, 2);
+        Rod::refine_sag_free_pair((&mut a, &env_a), (&mut b, &env_b), 1e-3, 2, 40, 2);
+        for (pair, alone) in [(&a, &alone_a), (&b, &alone_b)] {
+            assert_eq!(pair.rest_darboux, alone.rest_darboux);
+            assert_eq!(pair.root_rest, alone.root_rest);
+        }
+        // The refinement did something.
+        assert_ne!(a.rest_darboux, rod(12, 0.002).0.rest_darboux);
     }
 }

@@ -233,7 +233,7 @@ impl HairSimulation {
         let rot = pose.rotation.as_dquat();
         let colliders0 = character.colliders(0.0);
         // Strands settle independently: in parallel, collected in strand order.
-        let (roots, rods): (Vec<(DVec3, DQuat)>, Vec<Rod>) = strands
+        let mut settling: Vec<(Rod, StepEnv)> = strands
             .par_iter()
             .map(|s| {
                 let n = s.points.len();
@@ -249,22 +249,32 @@ impl HairSimulation {
                 let mut rod = Rod::new(&world, &radius, &mat, true);
                 if hp.sag_free {
                     rod.make_sag_free(hp.gravity.as_dvec3());
-                    // Settle with the head still and strong damping (the fixed
-                    // point does not depend on damping), then correct the rest.
-                    let env = StepEnv {
-                        gravity: hp.gravity.as_dvec3(),
-                        damping: 40.0,
-                        root: Some((world[0], rod.root_frame.unwrap_or(DQuat::IDENTITY))),
-                        ..StepEnv::default()
-                    };
-                    rod.refine_sag_free(
-                        &env,
-                        h,
-                        hp.iterations,
-                        (SAG_FREE_SETTLE_SECONDS / h) as u32,
-                        hp.sag_free_passes,
-                    );
                 }
+                // Settle with the head still and strong damping (the fixed
+                // point does not depend on damping), then correct the rest.
+                let env = StepEnv {
+                    gravity: hp.gravity.as_dvec3(),
+                    damping: 40.0,
+                    root: Some((world[0], rod.root_frame.unwrap_or(DQuat::IDENTITY))),
+                    ..StepEnv::default()
+                };
+                (rod, env)
+            })
+            .collect();
+        if hp.sag_free {
+            // Two strands a task, their settling substeps side by side.
+            let steps = (SAG_FREE_SETTLE_SECONDS / h) as u32;
+            let (iterations, passes) = (hp.iterations, hp.sag_free_passes);
+            settling.par_chunks_mut(2).for_each(|pair| match pair {
+                [(a, env_a), (b, env_b)] => {
+                    Rod::refine_sag_free_pair((a, env_a), (b, env_b), h, iterations, steps, passes)
+                }
+                [(a, env)] => a.refine_sag_free(env, h, iterations, steps, passes),
+                _ => {}
+            });
+        }
+        let (roots, rods): (Vec<(DVec3, DQuat)>, Vec<Rod>) = (strands.iter().zip(settling))
+            .map(|(s, (rod, _))| {
                 let frame = rod.root_frame.unwrap_or(DQuat::IDENTITY);
                 ((s.points[0].as_dvec3(), rot.conjugate() * frame), rod)
             })
