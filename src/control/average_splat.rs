@@ -10,11 +10,16 @@
 //! how well covered a voxel is (it is about the number of points within
 //! `h`, so it grows with the cloud density).
 //!
-//! Parallel and deterministic: points are binned by tile
-//! ([`crate::tools::tile_bins`]), each tile gathers its points in point order on
-//! one thread, so the bits do not depend on the thread count. Cost: one
-//! pass over the points for binning plus, per point, the voxels of its
-//! kernel box (`(2h/dx + 1)³`, 27 for `h` = one voxel).
+//! Parallel and deterministic: runs of consecutive points are binned by
+//! tile ([`crate::tools::tile_bins::TileRuns`]), each tile gathers its
+//! points in point order on one thread, so the bits do not depend on the
+//! thread count. Cost: one pass over the points for binning plus, per
+//! point, the voxels of its kernel box (`(2h/dx + 1)³` at most): for `h`
+//! of at most a voxel (the default) the 2 × 2 × 2 block from the point's
+//! voxel, its distances four at a time (`splat_block`, which says why).
+//!
+//! The curl noise ([`VoxelNoise`]) is added per voxel, at the centroid of
+//! the points it sees, from two more sums: `Σ w·ramp` and `Σ w·(q − ijk)`.
 //!
 //! ```
 //! use firehair::control::average_splat::splat_average;
@@ -239,6 +244,12 @@ fn splat_box<'a, const NOISE: bool>(
 /// distances are taken four at a time. Corners outside the box or the tile
 /// get weight 0 (and an offset wrapped into the tile, where they add
 /// zeros).
+///
+/// Why by hand: the box loop's bounds change from point to point (one or
+/// two voxels an axis), so most of its instructions were loop control and
+/// a branch per voxel the predictor loses; here every point does the same
+/// straight-line work. Tested bit for bit against [`splat_box`]
+/// (`the_block_splat_is_the_box_splat_bit_for_bit`).
 #[inline(always)]
 fn splat_block<'a, const NOISE: bool>(
     tile: IVec3,

@@ -190,10 +190,10 @@ const ROD_ROWS: [usize; 6] = [0, 0, 0, 3, 4, 5];
 pub type RodSystem<'a> = (&'a mut [M6], &'a mut [M6], &'a mut [V6]);
 
 /// [`solve_block_tridiagonal`] for the system of one rod, whose coupling
-/// blocks have the zeros of [`ROD_COLS`]: the same operations in the same
+/// blocks have the zeros of `ROD_COLS`: the same operations in the same
 /// order, leaving out only the products with those zeros (64 of the 216
 /// multiply-adds of `D_j −= W_{j−1}ᵀ W_{j−1}`, which also needs only its
-/// lower triangle, the one [`cholesky`] reads; about half those of `W_j`
+/// lower triangle, the one `cholesky` reads; about half those of `W_j`
 /// and of the back substitution). The same solution, value for value (a
 /// test holds it to the general solve); about 0.6 times its instructions.
 pub fn solve_rod_blocks(d: &mut [M6], u: &mut [M6], r: &mut [V6]) -> bool {
