@@ -262,7 +262,7 @@ impl Drop for Mount {
 }
 
 #[test]
-fn a_full_tmpfs_stops_the_run_naming_the_cache_file() {
+fn a_full_tmpfs_stops_the_run_naming_the_file_that_did_not_fit() {
     let dir = scratch("tmpfs");
     let uid = Command::new("id")
         .arg("-u")
@@ -302,13 +302,21 @@ fn a_full_tmpfs_stops_the_run_naming_the_cache_file() {
         .find(|f| !run.join(format!("firehair.{f:04}.vdb")).exists())
         .unwrap();
     assert!(failed >= 2, "{err}");
-    assert_eq!(
-        err.trim_end(),
+    // A frame's cache and hair files are written at once, so whichever of
+    // them meets the full disk first is the one named (a hair file prefixed
+    // by its side); the frame's other files are removed either way.
+    let named = |file: &str, prefix: &str| {
         format!(
-            "error: cannot write {}: No space left on device (os error 28)",
-            run.join(format!("firehair.{failed:04}.vdb")).display()
+            "error: {prefix}cannot write {}: No space left on device (os error 28)",
+            run.join(file).display()
         )
-    );
+    };
+    let choices = [
+        named(&format!("firehair.{failed:04}.vdb"), ""),
+        named(&format!("firehair_hair.{failed:04}.obj"), "hair: "),
+        named(&format!("firehair_hair.{failed:04}.json"), "hair: "),
+    ];
+    assert!(choices.iter().any(|c| c == err.trim_end()), "{err}");
     check_aftermath(&run, failed);
     drop(mount);
     std::fs::remove_dir_all(&dir).unwrap();
