@@ -61,18 +61,10 @@ impl Rod {
         steps: u32,
         passes: u32,
     ) {
-        let target = SagTarget::of(self);
         let mut solver = CosseratSolver::default();
-        for _ in 0..passes {
-            let mut probe = self.clone();
-            for _ in 0..steps {
-                if crate::signals::stop_requested() {
-                    return;
-                }
-                solver.step(&mut probe, env, h, iterations);
-            }
-            target.correct(self, &probe);
-        }
+        refine_sag_free_rods([self], steps, passes, |[probe]| {
+            solver.step(probe, env, h, iterations)
+        });
     }
 
     /// [`Self::refine_sag_free`] of two rods at once, each exactly as
@@ -86,23 +78,39 @@ impl Rod {
         steps: u32,
         passes: u32,
     ) {
-        let (target_a, target_b) = (SagTarget::of(a), SagTarget::of(b));
         let (mut solver_a, mut solver_b) = (CosseratSolver::default(), CosseratSolver::default());
-        for _ in 0..passes {
-            let (mut probe_a, mut probe_b) = (a.clone(), b.clone());
-            for _ in 0..steps {
-                if crate::signals::stop_requested() {
-                    return;
-                }
-                CosseratSolver::step_pair(
-                    (&mut solver_a, &mut probe_a, env_a),
-                    (&mut solver_b, &mut probe_b, env_b),
-                    h,
-                    iterations,
-                );
+        refine_sag_free_rods([a, b], steps, passes, |[probe_a, probe_b]| {
+            CosseratSolver::step_pair(
+                (&mut solver_a, probe_a, env_a),
+                (&mut solver_b, probe_b, env_b),
+                h,
+                iterations,
+            )
+        });
+    }
+}
+
+/// The passes of [`Rod::refine_sag_free`] for `N` rods: each pass settles
+/// a copy of every rod for `steps` calls of `step` (one substep of all the
+/// copies), then corrects each rod's rest shape from its copy. Gives up
+/// when a stop is requested.
+fn refine_sag_free_rods<const N: usize>(
+    mut rods: [&mut Rod; N],
+    steps: u32,
+    passes: u32,
+    mut step: impl FnMut([&mut Rod; N]),
+) {
+    let targets = rods.each_ref().map(|rod| SagTarget::of(rod));
+    for _ in 0..passes {
+        let mut probes = rods.each_ref().map(|rod| (*rod).clone());
+        for _ in 0..steps {
+            if crate::signals::stop_requested() {
+                return;
             }
-            target_a.correct(a, &probe_a);
-            target_b.correct(b, &probe_b);
+            step(probes.each_mut());
+        }
+        for ((target, rod), probe) in targets.iter().zip(rods.iter_mut()).zip(&probes) {
+            target.correct(rod, probe);
         }
     }
 }
