@@ -317,7 +317,8 @@ impl TileSums {
     ) -> Option<TileOut> {
         let origin = tile_origin(tile);
         // Voxels in tile order lie close together: the noise keeps its cell.
-        let mut curl = noise.map(|n| CachedCurl::new(n.seed));
+        let mut noise =
+            (noise.zip(self.noise.as_deref())).map(|(n, sums)| (n, sums, CachedCurl::new(n.seed)));
         let mut mask = Mask::EMPTY;
         let mut weight = Box::new([0.0f32; TILE_VOXELS]);
         let mut vel = Box::new([Vec3::ZERO; TILE_VOXELS]);
@@ -329,11 +330,11 @@ impl TileSums {
             }
             vel[o] = Vec3::new(vx, vy, vz) / w;
             mask.set(o, true);
-            if let (Some(n), Some(c), Some(sums)) = (noise, &mut curl, &self.noise) {
+            if let Some((n, sums, curl)) = &mut noise {
                 let [ramp, ox, oy, oz] = sums[o].to_array();
                 let local = (origin + offset_to_local(o)).as_vec3();
                 let at = transform.index_to_world_f(local + Vec3::new(ox, oy, oz) / w);
-                vel[o] += c.curl(at, n.time, n.frequency) * (n.amplitude * (ramp / w));
+                vel[o] += curl.curl(at, n.time, n.frequency) * (n.amplitude * (ramp / w));
             }
         }
         (!mask.is_empty()).then_some((tile, mask, weight, vel))

@@ -10,11 +10,12 @@
 //! frame): linear in the number of scattered points — `samples` per strand,
 //! more when `point_distance` asks for a denser cloud — with two parts:
 //! the scatter and the splat (8 voxels tested per point, the 2 × 2 × 2
-//! block around it, at the default `sample_distance`), plus one curl-noise evaluation per
-//! voxel of the field (skipped when `noise_amplitude = 0`): the noise is
-//! added where the points are averaged, at the centroid of the points a
-//! voxel sees ([`wang2016_scatter::VoxelNoise`]), about 20 points a voxel on
-//! the default shot. `benches/control_field.rs` measures it.
+//! block around it, at the default `sample_distance`), plus one curl-noise
+//! evaluation per voxel of the field (skipped when `noise_amplitude = 0`):
+//! the noise is added where the points are averaged, at the centroid of
+//! the points a voxel sees ([`wang2016_scatter::VoxelNoise`]), about 20
+//! points a voxel on the default shot. `benches/control_field.rs` measures
+//! it.
 //!
 //! ```
 //! use firehair::control::{ControlFieldBuilder, ControlParameters};

@@ -12,7 +12,6 @@
 //! of a zero result (`floor(-0.0) = -0.0`, `ceil(-0.5) = -0.0`), NaN and
 //! infinities, and values of 2²³ and more, which are whole already.
 //!
-//!
 //! Where the result is wanted as an integer (a voxel index), [`floor_i32`]
 //! and [`ceil_i32`] skip the float result: the same integers as
 //! `floor(x) as i32`, in a truncation, a compare and a subtract.

@@ -10,9 +10,9 @@
 //!
 //! [`TileRuns`] does the same for items that come in spatially coherent
 //! order, like the scattered points of a strand, and stores each tile's
-//! items as runs of consecutive indices: a point cloud of 400,000 points
-//! becomes some thousands of runs, and binning them costs nothing beside
-//! finding each point's tiles.
+//! items as runs of consecutive indices: the control field's cloud of
+//! 456,000 points at 300 strands becomes about 97,000 runs, so only the
+//! runs go through the serial sort.
 //!
 //! ```
 //! use firehair::tools::tile_bins::TileBins;
